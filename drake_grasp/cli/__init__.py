@@ -1,0 +1,1 @@
+"""The ``drake-grasp`` command line (contract: ``shared/CONTRACT.md``)."""

@@ -1,0 +1,129 @@
+"""``drake-grasp``: argument parsing and the one place user errors become ``error: ...`` and exit 2."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+import traceback
+from pathlib import Path
+from typing import Callable, NoReturn, Sequence
+
+from drake_grasp import __version__
+from drake_grasp.errors import UserError
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> NoReturn:
+        print(f"error: {self.prog}: {message}", file=sys.stderr)
+        raise SystemExit(2)
+
+
+def _out(args: argparse.Namespace, command: str) -> Path:
+    return Path(args.out) if args.out else Path("out") / command
+
+
+def cmd_scene(args: argparse.Namespace) -> int:
+    from drake_grasp.experiments.report import markdown_table, write_report
+    from drake_grasp.experiments.scene import run_scene
+
+    started = time.perf_counter()
+    out = _out(args, "scene")
+    meshcat = _live_meshcat() if args.meshcat else None
+    result = run_scene(args.scenario, frames_dir=out / "frames", recording=out / "recording.html",
+                       duration=args.duration, meshcat=meshcat)
+    fields = {"scenario": str(args.scenario), "duration_s": args.duration, "cameras": result.cameras,
+              "models": result.models, "realtime_factor": round(result.realtime_factor, 3)}
+    rows = [[n, c["width"], c["height"], round(c["fx"], 2), round(c["fy"], 2), c["cx"], c["cy"]]
+            for n, c in result.cameras.items()]
+    body = (f"Scenario `{args.scenario}` simulated for {args.duration} s "
+            f"(real-time factor {result.realtime_factor:.2f}, Meshcat recording on).\n\n"
+            f"Models: {', '.join(result.models)}\n\n"
+            + markdown_table(["camera", "width", "height", "fx", "fy", "cx", "cy"], rows)
+            + "\nFrames in `frames/`, recording in `recording.html`.\n")
+    write_report(out, "scene", None, started, fields, body)
+    print(out / "report.json")
+    return 0
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    from drake_grasp.experiments.demo import run_demo
+    from drake_grasp.experiments.report import write_report
+
+    started = time.perf_counter()
+    out = _out(args, "demo")
+    meshcat = _live_meshcat() if args.meshcat else None
+    fields, body = run_demo(args.pipeline, out, meshcat=meshcat)
+    write_report(out, "demo", args.seed, started, fields, body)
+    print(out / "report.md")
+    return 0
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    from drake_grasp.experiments.bench import run_bench
+    from drake_grasp.experiments.report import write_report
+
+    started = time.perf_counter()
+    out = _out(args, "bench")
+    fields, body = run_bench(duration=args.duration)
+    write_report(out, "bench", None, started, fields, body)
+    print(body)
+    return 0
+
+
+def _live_meshcat():
+    from pydrake.geometry import Meshcat
+
+    meshcat = Meshcat()
+    print(f"Meshcat: {meshcat.web_url()}", flush=True)
+    return meshcat
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="drake-grasp", description="Three published grasping pipelines on one Drake station.")
+    parser.add_argument("--version", action="version", version=f"drake-grasp {__version__}")
+    parser.add_argument("--debug", action="store_true", help="show tracebacks of errors")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    def command(name: str, run: Callable[[argparse.Namespace], int], help: str) -> argparse.ArgumentParser:
+        p = sub.add_parser(name, help=help, description=help)
+        p.add_argument("--out", help=f"output folder (default out/{name})")
+        p.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help="show tracebacks")
+        p.set_defaults(run=run)
+        return p
+
+    p = command("scene", cmd_scene, "simulate a scenario, save its camera frames, report.json and recording.html")
+    p.add_argument("scenario", help="scenario YAML file, or the name of a shipped scenario")
+    p.add_argument("--duration", type=float, default=0.5, help="simulated seconds (default 0.5)")
+    p.add_argument("--meshcat", action="store_true", help="also serve live Meshcat and print its URL")
+
+    p = command("demo", cmd_demo, "the main job on the embedded defaults")
+    p.add_argument("--pipeline", choices=["trained-grasp", "pose-class", "grasp-rectangle"], default="trained-grasp")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--meshcat", action="store_true", help="also serve live Meshcat and print its URL")
+
+    p = command("bench", cmd_bench, "performance benchmarks (real-time factor of each station, cameras on vs off)")
+    p.add_argument("--duration", type=float, default=2.0, help="simulated seconds per station (default 2)")
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as e:  # --help, --version, or a usage error already reported in one line
+        return int(e.code or 0)
+    try:
+        return args.run(args)
+    except UserError as e:
+        if args.debug:
+            traceback.print_exc()
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("error: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""Experiments: scene rendering, demos, benchmarks and campaigns, and the one report writer."""

@@ -1,0 +1,32 @@
+"""The one report writer: ``report.json`` (machine-read fields) and ``report.md`` (for people)."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+from drake_grasp import __version__
+from drake_grasp.io import atomic_write_text, write_json
+
+
+def write_report(out: Path, command: str, seed: int | None, started: float, fields: dict[str, Any],
+                 markdown: str) -> dict[str, Any]:
+    """Write ``out/report.json`` with the fields every report carries plus ``fields``, and
+    ``out/report.md`` with a header and ``markdown``. ``started`` is a ``time.perf_counter()`` value."""
+    report = {"command": command, "seed": seed, "version": __version__,
+              "wall_time_s": round(time.perf_counter() - started, 3), **fields}
+    write_json(out / "report.json", report)
+    header = (f"# drake-grasp {command}\n\n"
+              f"version {__version__}, seed {seed}, wall time {report['wall_time_s']:.1f} s\n\n")
+    atomic_write_text(out / "report.md", header + markdown.rstrip() + "\n")
+    return report
+
+
+def markdown_table(header: list[str], rows: list[list[Any]]) -> str:
+    def cell(value: Any) -> str:
+        return f"{value:.6g}" if isinstance(value, float) else str(value)
+
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(cell(v) for v in row) + " |" for row in rows]
+    return "\n".join(lines) + "\n"

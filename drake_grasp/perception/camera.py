@@ -1,0 +1,117 @@
+"""The pinhole camera model every pipeline shares: intrinsics K, extrinsics X_WC, projection, deprojection.
+
+Camera frame C follows Drake (and OpenCV): +z along the optical axis, +x right, +y down in the image.
+A pixel (u, v) = (column, row) names the pixel centre, so the principal point of a W x H camera with a
+centred optical axis is (W/2 - 0.5, H/2 - 0.5), as in Drake's ``CameraInfo``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.systems.sensors import CameraInfo
+
+from drake_grasp.errors import UserError
+
+
+@dataclass(frozen=True)
+class CameraModel:
+    width: int
+    height: int
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+    skew: float = 0.0
+    X_WC: RigidTransform = field(default_factory=RigidTransform)
+
+    @classmethod
+    def from_camera_info(cls, info: CameraInfo, X_WC: RigidTransform | None = None) -> CameraModel:
+        return cls(info.width(), info.height(), info.focal_x(), info.focal_y(), info.center_x(),
+                   info.center_y(), 0.0, X_WC if X_WC is not None else RigidTransform())
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any], source: str = "camera") -> CameraModel:
+        """From ``{width, height, fx, fy, cx, cy[, skew][, X_WC: 4x4]}``; errors name the field."""
+        if not isinstance(data, dict):
+            raise UserError(f"{source}: a camera must be a mapping with width, height, fx, fy, cx, cy")
+        values: dict[str, Any] = {}
+        for key, kind in (("width", int), ("height", int), ("fx", float), ("fy", float), ("cx", float), ("cy", float)):
+            if key not in data:
+                raise UserError(f"{source}: missing field '{key}'")
+            try:
+                values[key] = kind(data[key])
+            except (TypeError, ValueError):
+                raise UserError(f"{source}: field '{key}' must be a number (got {data[key]!r})") from None
+        if values["width"] <= 0 or values["height"] <= 0 or values["fx"] <= 0 or values["fy"] <= 0:
+            raise UserError(f"{source}: width, height, fx and fy must be positive")
+        unknown = set(data) - {"width", "height", "fx", "fy", "cx", "cy", "skew", "X_WC"}
+        if unknown:
+            raise UserError(f"{source}: unknown field '{sorted(unknown)[0]}'")
+        X_WC = RigidTransform()
+        if data.get("X_WC") is not None:
+            X_WC = _rigid_transform(data["X_WC"], f"{source}: field 'X_WC'")
+        return cls(**values, skew=float(data.get("skew", 0.0)), X_WC=X_WC)
+
+    @classmethod
+    def from_yaml(cls, path: str | Path) -> CameraModel:
+        try:
+            data = yaml.safe_load(Path(path).read_text())
+        except OSError as e:
+            raise UserError(f"{path}: cannot read camera file ({e.strerror})") from None
+        except yaml.YAMLError as e:
+            raise UserError(f"{path}: malformed YAML ({str(e).splitlines()[0]})") from None
+        return cls.from_dict(data, str(path))
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"width": self.width, "height": self.height, "fx": self.fx, "fy": self.fy, "cx": self.cx,
+                "cy": self.cy, "skew": self.skew, "X_WC": self.X_WC.GetAsMatrix4().tolist()}
+
+    @property
+    def K(self) -> np.ndarray:
+        return np.array([[self.fx, self.skew, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
+
+    def with_pose(self, X_WC: RigidTransform) -> CameraModel:
+        return CameraModel(self.width, self.height, self.fx, self.fy, self.cx, self.cy, self.skew, X_WC)
+
+    def project_camera(self, p_C: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Points in C (3,) or (N, 3) -> pixels (N, 2) as (u, v) and their depths z (N,)."""
+        p = np.atleast_2d(np.asarray(p_C, dtype=float))
+        z = p[:, 2]
+        uv = (p @ self.K.T)[:, :2] / z[:, None]
+        return uv, z
+
+    def project(self, p_W: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Points in W -> pixels and depths."""
+        p = np.atleast_2d(np.asarray(p_W, dtype=float))
+        return self.project_camera((self.X_WC.inverse().multiply(p.T)).T)
+
+    def deproject_camera(self, uv: np.ndarray, depth: np.ndarray | float) -> np.ndarray:
+        """Pixels (N, 2) with depth z along the optical axis -> points in C (N, 3)."""
+        uv = np.atleast_2d(np.asarray(uv, dtype=float))
+        z = np.broadcast_to(np.asarray(depth, dtype=float), (uv.shape[0],))
+        y = (uv[:, 1] - self.cy) / self.fy
+        x = (uv[:, 0] - self.cx - self.skew * y) / self.fx
+        return np.column_stack([x * z, y * z, z])
+
+    def deproject(self, uv: np.ndarray, depth: np.ndarray | float) -> np.ndarray:
+        """Pixels with depth -> points in W (N, 3)."""
+        return (self.X_WC.multiply(self.deproject_camera(uv, depth).T)).T
+
+
+def _rigid_transform(value: Any, where: str) -> RigidTransform:
+    try:
+        matrix = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise UserError(f"{where} must be a 4x4 matrix of numbers") from None
+    if matrix.shape != (4, 4) or not np.allclose(matrix[3], [0, 0, 0, 1]):
+        raise UserError(f"{where} must be a 4x4 homogeneous transform")
+    R = matrix[:3, :3]
+    if not np.allclose(R.T @ R, np.eye(3), atol=1e-4) or np.linalg.det(R) < 0:
+        raise UserError(f"{where}: the rotation part is not a rotation matrix")
+    return RigidTransform(RotationMatrix.ProjectToRotationMatrix(R), matrix[:3, 3])

@@ -1,0 +1,5 @@
+"""Scenario files (YAML in Drake's conventions) and the one station builder every command uses."""
+
+from drake_grasp.scenarios.scenario import ArmDriver, GripperDriver, Hold, RobotDriver, Scenario, load_scenario
+
+__all__ = ["ArmDriver", "GripperDriver", "Hold", "RobotDriver", "Scenario", "load_scenario"]

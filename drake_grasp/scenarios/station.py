@@ -1,0 +1,216 @@
+"""The one station builder: scenario -> Diagram (MultibodyPlant, SceneGraph, RgbdSensors, PD drivers,
+optional Meshcat). Every command, experiment, notebook and test builds its diagram here.
+
+Exported ports (``name`` is a robot, gripper or camera name from the scenario):
+
+* ``<camera>.rgb_image``, ``<camera>.depth_image`` (32F, metres), ``<camera>.label_image``, ``<camera>.X_WC``
+* ``<robot>.position_command`` (in), ``<robot>.<gripper>_opening_command`` (in, metres),
+  ``<robot>.position_measured``, ``<robot>.velocity_estimated``, ``<robot>.<gripper>_opening_measured``,
+  ``<robot>.state``
+* ``body_poses``, ``query_object``, ``contact_results``
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from pydrake.common.value import Value
+from pydrake.geometry import (
+    CollisionFilterDeclaration,
+    GeometrySet,
+    Meshcat,
+    MeshcatVisualizer,
+    MeshcatVisualizerParams,
+    SceneGraph,
+)
+from pydrake.math import RigidTransform
+from pydrake.multibody.parsing import ModelDirectives, Parser, ProcessModelDirectives
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant
+from pydrake.multibody.tree import Body, Frame, ModelInstanceIndex, MultibodyConstraintId
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import Context, Diagram, DiagramBuilder, LeafSystem
+from pydrake.systems.sensors import ApplyCameraConfig, CameraConfig, RgbdSensorDiscrete
+
+from drake_grasp.control.joint_pd import JointCommandMux, RobotLayout, RobotStateDemux, configure_robot
+from drake_grasp.errors import UserError
+from drake_grasp.perception.camera import CameraModel
+from drake_grasp.scenarios.scenario import Hold, Scenario, package_map
+
+
+@dataclass
+class HeldObject:
+    """An object welded at a holder frame by a constraint that the planner may release."""
+
+    constraint: MultibodyConstraintId
+    holder: Frame
+    object: Frame
+    X_HO: RigidTransform
+
+
+@dataclass
+class Station:
+    diagram: Diagram
+    plant: MultibodyPlant
+    scene_graph: SceneGraph
+    scenario: Scenario
+    robots: dict[str, RobotLayout]
+    cameras: dict[str, CameraConfig]
+    holds: list[HeldObject] = field(default_factory=list)
+    meshcat: Meshcat | None = None
+    visualizer: MeshcatVisualizer | None = None
+
+    def plant_context(self, root: Context) -> Context:
+        return self.plant.GetMyContextFromRoot(root)
+
+    def initialize(self, root: Context) -> None:
+        """Lock each holder's joints where they stand and put each held object at its holder frame."""
+        plant_context = self.plant_context(root)
+        for hold in self.holds:
+            holder_model = hold.holder.model_instance()
+            for index in self.plant.GetJointIndices(holder_model):
+                joint = self.plant.get_joint(index)
+                if joint.num_velocities() > 0:
+                    joint.Lock(plant_context)
+            body = hold.object.body()
+            X_WO = hold.holder.CalcPoseInWorld(plant_context) @ hold.X_HO
+            X_BO = hold.object.GetFixedPoseInBodyFrame()
+            self.plant.SetFreeBodyPose(plant_context, body, X_WO @ X_BO.inverse())
+            self.plant.SetConstraintActiveStatus(plant_context, hold.constraint, True)
+
+    def release(self, root: Context, index: int = 0) -> None:
+        """Let go of held object ``index`` (the holder stops holding; contact and friction remain)."""
+        self.plant.SetConstraintActiveStatus(self.plant_context(root), self.holds[index].constraint, False)
+
+    def camera_model(self, name: str, root: Context) -> CameraModel:
+        """Intrinsics and the current pose X_WC of camera ``name``."""
+        color, _ = self.cameras[name].MakeCameras()
+        X_WC = self.diagram.GetOutputPort(f"{name}.X_WC").Eval(root)
+        return CameraModel.from_camera_info(color.core().intrinsics(), X_WC)
+
+    def simulator(self) -> tuple[Simulator, Context]:
+        simulator = Simulator(self.diagram)
+        context = simulator.get_mutable_context()
+        self.initialize(context)
+        simulator.Initialize()
+        return simulator, context
+
+
+class _CameraPose(LeafSystem):
+    """X_WB of the sensor body -> X_WC = X_WB X_BC of its colour camera."""
+
+    def __init__(self, X_BC: RigidTransform):
+        super().__init__()
+        self._X_BC = X_BC
+        self._X_WB = self.DeclareAbstractInputPort("X_WB", Value(RigidTransform()))
+        self.DeclareAbstractOutputPort(
+            "X_WC", lambda: Value(RigidTransform()),
+            lambda context, output: output.set_value(self._X_WB.Eval(context) @ self._X_BC),
+        )
+
+
+def build_station(scenario: Scenario, *, meshcat: Meshcat | None = None, source: str = "scenario") -> Station:
+    """Build the simulated station of ``scenario``; ``source`` names the scenario in error messages."""
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)
+    parser = Parser(plant)
+    parser.package_map().AddMap(package_map())
+    try:
+        ProcessModelDirectives(ModelDirectives(directives=scenario.directives), plant, parser)
+    except RuntimeError as e:
+        raise UserError(f"{source}: directives: {str(e).splitlines()[0]}") from None
+    for name, driver in scenario.robots.items():
+        if not plant.HasModelInstanceNamed(driver.model):
+            raise UserError(f"{source}: 'robots.{name}.model': no model instance '{driver.model}'")
+        if driver.gravity_compensated:
+            plant.set_gravity_enabled(plant.GetModelInstanceByName(driver.model), False)
+    holds = [_add_hold(plant, i, hold, source) for i, hold in enumerate(scenario.holds)]
+    plant.Finalize()
+    for hold in holds:
+        _exclude_collisions(plant, scene_graph, hold.holder.model_instance(), hold.object.body())
+
+    robots: dict[str, RobotLayout] = {}
+    for name, driver in scenario.robots.items():
+        layout = configure_robot(plant, name, driver, source)
+        robots[name] = layout
+        mux = builder.AddNamedSystem(f"{name}_command", JointCommandMux(layout))
+        builder.Connect(mux.get_output_port(), plant.get_desired_state_input_port(layout.model))
+        builder.ExportInput(mux.GetInputPort("position"), f"{name}.position_command")
+        for gripper in layout.grippers:
+            builder.ExportInput(mux.GetInputPort(f"{gripper}_opening"), f"{name}.{gripper}_opening_command")
+        demux = builder.AddNamedSystem(
+            f"{name}_state",
+            RobotStateDemux(layout, plant.num_positions(layout.model), plant.num_velocities(layout.model)),
+        )
+        builder.Connect(plant.get_state_output_port(layout.model), demux.get_input_port())
+        builder.ExportOutput(demux.GetOutputPort("position"), f"{name}.position_measured")
+        builder.ExportOutput(demux.GetOutputPort("velocity"), f"{name}.velocity_estimated")
+        for gripper in layout.grippers:
+            builder.ExportOutput(demux.GetOutputPort(f"{gripper}_opening"), f"{name}.{gripper}_opening_measured")
+        builder.ExportOutput(plant.get_state_output_port(layout.model), f"{name}.state")
+
+    cameras: dict[str, CameraConfig] = {}
+    for name, config in scenario.cameras.items():
+        config.name = name
+        if config.X_PB.base_frame and not _has_frame(plant, config.X_PB.base_frame):
+            raise UserError(f"{source}: 'cameras.{name}.X_PB.base_frame': no frame '{config.X_PB.base_frame}'")
+        try:
+            ApplyCameraConfig(config=config, builder=builder, plant=plant, scene_graph=scene_graph)
+        except RuntimeError as e:
+            raise UserError(f"{source}: 'cameras.{name}': {str(e).splitlines()[0]}") from None
+        sensor: RgbdSensorDiscrete = builder.GetSubsystemByName(f"rgbd_sensor_{name}")
+        if config.rgb:
+            builder.ExportOutput(sensor.color_image_output_port(), f"{name}.rgb_image")
+        if config.depth:
+            builder.ExportOutput(sensor.depth_image_32F_output_port(), f"{name}.depth_image")
+        if config.label:
+            builder.ExportOutput(sensor.label_image_output_port(), f"{name}.label_image")
+        pose = builder.AddNamedSystem(f"{name}_pose", _CameraPose(config.X_BC.GetDeterministicValue()))
+        builder.Connect(sensor.body_pose_in_world_output_port(), pose.get_input_port())
+        builder.ExportOutput(pose.get_output_port(), f"{name}.X_WC")
+        cameras[name] = config
+
+    builder.ExportOutput(plant.get_body_poses_output_port(), "body_poses")
+    builder.ExportOutput(scene_graph.get_query_output_port(), "query_object")
+    builder.ExportOutput(plant.get_contact_results_output_port(), "contact_results")
+    visualizer = None
+    if meshcat is not None:
+        visualizer = MeshcatVisualizer.AddToBuilder(
+            builder, scene_graph, meshcat, MeshcatVisualizerParams(delete_on_initialization_event=False)
+        )
+    diagram = builder.Build()
+    diagram.set_name("station")
+    return Station(diagram, plant, scene_graph, scenario, robots, cameras, holds, meshcat, visualizer)
+
+
+def _has_frame(plant: MultibodyPlant, scoped_name: str) -> bool:
+    if scoped_name == "world":
+        return True
+    model, _, frame = scoped_name.rpartition("::")
+    return bool(model) and plant.HasModelInstanceNamed(model) and plant.HasFrameNamed(
+        frame, plant.GetModelInstanceByName(model))
+
+
+def _frame(plant: MultibodyPlant, scoped_name: str, key: str, source: str) -> Frame:
+    if not _has_frame(plant, scoped_name):
+        raise UserError(f"{source}: '{key}': no frame '{scoped_name}' (write it as model::frame)")
+    model, _, frame = scoped_name.rpartition("::")
+    return plant.GetFrameByName(frame, plant.GetModelInstanceByName(model))
+
+
+def _add_hold(plant: MultibodyPlant, i: int, hold: Hold, source: str) -> HeldObject:
+    holder = _frame(plant, hold.holder_frame, f"holds[{i}].holder_frame", source)
+    obj = _frame(plant, hold.object_frame, f"holds[{i}].object_frame", source)
+    X_HO = hold.X_HO.GetDeterministicValue()
+    constraint = plant.AddWeldConstraint(
+        holder.body(), holder.GetFixedPoseInBodyFrame() @ X_HO, obj.body(), obj.GetFixedPoseInBodyFrame()
+    )
+    return HeldObject(constraint, holder, obj, X_HO)
+
+
+def _exclude_collisions(plant: MultibodyPlant, scene_graph: SceneGraph, holder: ModelInstanceIndex, body: Body) -> None:
+    """The held object never collides with its holder's links."""
+    holder_geometries = [g for i in plant.GetBodyIndices(holder)
+                         for g in plant.GetCollisionGeometriesForBody(plant.get_body(i))]
+    declaration = CollisionFilterDeclaration().ExcludeBetween(
+        GeometrySet(holder_geometries), GeometrySet(plant.GetCollisionGeometriesForBody(body)))
+    scene_graph.collision_filter_manager().Apply(declaration)
