@@ -94,6 +94,34 @@ def add_gripper(model: Model, parent: str, palm_pose: Pose, spec: GripperSpec) -
     model.filters.append(CollisionFilter(f"{p}_gripper", [palm, *fingers]))
 
 
+@dataclass(frozen=True)
+class ChainLink:
+    """One revolute joint of a serial arm and the link it moves (at ``pose`` from the parent link)."""
+
+    joint: str
+    link: str
+    pose: Pose
+    axis: tuple[float, float, float]
+    limits: tuple[float, float] | None  # None: continuous
+    velocity: float
+    effort: float
+    mass: float
+    shapes: list[Shape]
+
+
+def add_chain(model: Model, parent: str, chain: list[ChainLink], damping: float) -> list[str]:
+    """Append a serial chain of revolute joints below ``parent``; returns the link names in order."""
+    links = []
+    for c in chain:
+        lower, upper = c.limits or (None, None)
+        model.links.append(Link(c.link, c.mass, c.shapes, pose=c.pose, relative_to=parent))
+        model.joints.append(Joint(c.joint, "revolute", parent, c.link, c.axis, lower, upper, c.velocity, c.effort,
+                                  damping=damping))
+        links.append(c.link)
+        parent = c.link
+    return links
+
+
 # ----------------------------------------------------------------------------------------------
 # PR2
 # ----------------------------------------------------------------------------------------------
@@ -162,18 +190,14 @@ def pr2() -> Model:
     m.frames.append(Frame("head_camera_optical_frame", "head_camera_link", (0, 0, 0, -PI / 2, 0, -PI / 2)))
     m.filters.append(CollisionFilter("torso_head", ["torso_lift_link", "head_pan_link", "head_tilt_link"]))
     for side, y in (("r", -0.188), ("l", 0.188)):
-        parent = "torso_lift_link"
-        links = []
-        for joint, offset, axis, limits, velocity, effort, mass in _PR2_ARM:
-            link = f"{side}_{joint}_link"
-            lower, upper = _PR2_ARM_LIMITS[side].get(joint, limits) or (None, None)  # None: continuous
-            pose = (0, y, 0, 0, 0, 0) if offset is None else (*offset, 0, 0, 0)
-            m.links.append(Link(link, mass, _pr2_arm_shapes(joint), pose=pose, relative_to=parent))
-            m.joints.append(Joint(f"{side}_{joint}_joint", "revolute", parent, link, axis, lower, upper,
-                                  velocity, effort, damping=0.1))
-            links.append(link)
-            parent = link
-        add_gripper(m, parent, (0, 0, 0, 0, 0, 0), GripperSpec(prefix=side, **PR2_GRIPPER))
+        chain = [
+            ChainLink(f"{side}_{joint}_joint", f"{side}_{joint}_link",
+                      (0, y, 0, 0, 0, 0) if offset is None else (*offset, 0, 0, 0), axis,
+                      _PR2_ARM_LIMITS[side].get(joint, limits), velocity, effort, mass, _pr2_arm_shapes(joint))
+            for joint, offset, axis, limits, velocity, effort, mass in _PR2_ARM
+        ]
+        links = add_chain(m, "torso_lift_link", chain, damping=0.1)
+        add_gripper(m, links[-1], (0, 0, 0, 0, 0, 0), GripperSpec(prefix=side, **PR2_GRIPPER))
         m.filters.append(CollisionFilter(f"{side}_arm", [*links, f"{side}_gripper_palm_link"]))
         m.filters.append(CollisionFilter(f"{side}_shoulder", ["torso_lift_link", *links[:3]]))
     return m
@@ -204,14 +228,10 @@ LWA4D_GRIPPER = dict(
 def lwa4d() -> Model:
     m = Model("lwa4d", comment="Schunk LWA 4D-like 7-DOF arm (schunk_description lwa4d kinematics) with a parallel gripper.")
     m.links.append(Link("arm_base_link", 2.0, [_along_z("plate", 0.075, 0.0, 0.012, DARK)]))
-    parent, links = "arm_base_link", ["arm_base_link"]
-    for i, (xyz, rpy, limit, velocity, effort, mass, shapes) in enumerate(_LWA4D, start=1):
-        link = f"arm_{i}_link"
-        m.links.append(Link(link, mass, shapes, pose=(*xyz, *rpy), relative_to=parent))
-        m.joints.append(Joint(f"arm_{i}_joint", "revolute", parent, link, (0, 0, 1), -limit, limit,
-                              velocity, effort, damping=0.1))
-        links.append(link)
-        parent = link
+    chain = [ChainLink(f"arm_{i}_joint", f"arm_{i}_link", (*xyz, *rpy), (0, 0, 1), (-limit, limit), velocity, effort,
+                       mass, shapes)
+             for i, (xyz, rpy, limit, velocity, effort, mass, shapes) in enumerate(_LWA4D, start=1)]
+    links = ["arm_base_link", *add_chain(m, "arm_base_link", chain, damping=0.1)]
     m.frames.append(Frame("arm_ee_link", "arm_7_link", (0, 0, 0.0824, 0, 0, 0)))
     # The gripper's palm frame carries the tool axes: x_G = z_ee (approach), y_G = y_ee.
     add_gripper(m, "arm_7_link", (0, 0, 0.0824, 0, -PI / 2, 0), GripperSpec(prefix="arm", **LWA4D_GRIPPER))
@@ -243,13 +263,10 @@ ARM5_GRIPPER = dict(
 def arm5() -> Model:
     m = Model("arm5", comment="Low-cost 5-DOF arm (AL5D-like: base yaw, shoulder, elbow, wrist pitch, wrist roll); straight up at zero.")
     m.links.append(Link("base_link", 0.4, [_along_z("base", 0.05, 0.0, 0.045, DARK)]))
-    parent, links = "base_link", ["base_link"]
-    for joint, link, z, axis, velocity, effort, mass, shapes in _ARM5:
-        m.links.append(Link(link, mass, shapes, pose=(0, 0, z, 0, 0, 0), relative_to=parent))
-        m.joints.append(Joint(f"{joint}_joint", "revolute", parent, link, axis, -PI / 2, PI / 2,
-                              velocity, effort, damping=0.01))
-        links.append(link)
-        parent = link
+    chain = [ChainLink(f"{joint}_joint", link, (0, 0, z, 0, 0, 0), axis, (-PI / 2, PI / 2), velocity, effort, mass,
+                       shapes)
+             for joint, link, z, axis, velocity, effort, mass, shapes in _ARM5]
+    links = ["base_link", *add_chain(m, "base_link", chain, damping=0.01)]
     # Palm axes: x_G along the wrist axis (link z), y_G along link y; tool 0.055 past the wrist pitch axis.
     add_gripper(m, "wrist_roll_link", (0, 0, 0, 0, -PI / 2, 0), GripperSpec(prefix="arm", **ARM5_GRIPPER))
     m.filters.append(CollisionFilter("arm_chain", [*links, "arm_gripper_palm_link"]))

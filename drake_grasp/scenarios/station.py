@@ -14,13 +14,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from pydrake.common.value import Value
+from pydrake.common.value import AbstractValue, Value
 from pydrake.geometry import (
     CollisionFilterDeclaration,
     GeometrySet,
     Meshcat,
     MeshcatVisualizer,
     MeshcatVisualizerParams,
+    MakeRenderEngineVtk,
+    RenderEngineVtkParams,
     SceneGraph,
 )
 from pydrake.math import RigidTransform
@@ -29,7 +31,7 @@ from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant
 from pydrake.multibody.tree import Body, Frame, ModelInstanceIndex, MultibodyConstraintId
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Context, Diagram, DiagramBuilder, LeafSystem
-from pydrake.systems.sensors import ApplyCameraConfig, CameraConfig, RgbdSensorDiscrete
+from pydrake.systems.sensors import CameraConfig, RgbdSensor
 
 from drake_grasp.control.joint_pd import JointCommandMux, RobotLayout, RobotStateDemux, configure_robot
 from drake_grasp.errors import UserError
@@ -95,6 +97,26 @@ class Station:
         return simulator, context
 
 
+class CameraSampler(LeafSystem):
+    """Samples a camera's images at its frame rate and holds them between frames, as a real camera does
+    (RgbdSensorDiscrete without its LCM publisher and duplicate 16-bit depth render)."""
+
+    def __init__(self, period: float, offset: float, images: dict[str, AbstractValue]):
+        super().__init__()
+        self._images = {}
+        for kind, model in images.items():
+            port = self.DeclareAbstractInputPort(kind, model)
+            state = self.DeclareAbstractState(model)
+            self.DeclareStateOutputPort(kind, state)
+            self._images[kind] = (port, state)
+        self.DeclareInitializationUnrestrictedUpdateEvent(self._sample)
+        self.DeclarePeriodicUnrestrictedUpdateEvent(period, offset, self._sample)
+
+    def _sample(self, context: Context, state) -> None:
+        for port, index in self._images.values():
+            state.get_mutable_abstract_state(index).set_value(port.Eval(context))
+
+
 class _CameraPose(LeafSystem):
     """X_WB of the sensor body -> X_WC = X_WB X_BC of its colour camera."""
 
@@ -151,22 +173,7 @@ def build_station(scenario: Scenario, *, meshcat: Meshcat | None = None, source:
     cameras: dict[str, CameraConfig] = {}
     for name, config in scenario.cameras.items():
         config.name = name
-        if config.X_PB.base_frame and not _has_frame(plant, config.X_PB.base_frame):
-            raise UserError(f"{source}: 'cameras.{name}.X_PB.base_frame': no frame '{config.X_PB.base_frame}'")
-        try:
-            ApplyCameraConfig(config=config, builder=builder, plant=plant, scene_graph=scene_graph)
-        except RuntimeError as e:
-            raise UserError(f"{source}: 'cameras.{name}': {str(e).splitlines()[0]}") from None
-        sensor: RgbdSensorDiscrete = builder.GetSubsystemByName(f"rgbd_sensor_{name}")
-        if config.rgb:
-            builder.ExportOutput(sensor.color_image_output_port(), f"{name}.rgb_image")
-        if config.depth:
-            builder.ExportOutput(sensor.depth_image_32F_output_port(), f"{name}.depth_image")
-        if config.label:
-            builder.ExportOutput(sensor.label_image_output_port(), f"{name}.label_image")
-        pose = builder.AddNamedSystem(f"{name}_pose", _CameraPose(config.X_BC.GetDeterministicValue()))
-        builder.Connect(sensor.body_pose_in_world_output_port(), pose.get_input_port())
-        builder.ExportOutput(pose.get_output_port(), f"{name}.X_WC")
+        _add_camera(builder, plant, scene_graph, name, config, source)
         cameras[name] = config
 
     builder.ExportOutput(plant.get_body_poses_output_port(), "body_poses")
@@ -180,6 +187,48 @@ def build_station(scenario: Scenario, *, meshcat: Meshcat | None = None, source:
     diagram = builder.Build()
     diagram.set_name("station")
     return Station(diagram, plant, scene_graph, scenario, robots, cameras, holds, meshcat, visualizer)
+
+
+def _add_camera(builder: DiagramBuilder, plant: MultibodyPlant, scene_graph: SceneGraph, name: str,
+                config: CameraConfig, source: str) -> None:
+    """An RgbdSensor for ``config`` (rendered by RenderEngineVtk), sampled at ``config.fps``, its images
+    and pose exported as ``<name>.rgb_image`` / ``.depth_image`` / ``.label_image`` / ``.X_WC``."""
+    key = f"cameras.{name}"
+    if not config.fps > 0:
+        raise UserError(f"{source}: '{key}.fps' must be positive (got {config.fps})")
+    if not scene_graph.HasRenderer(config.renderer_name):
+        params = config.renderer_class
+        if isinstance(params, str):
+            if params not in ("", "RenderEngineVtk"):
+                raise UserError(f"{source}: '{key}.renderer_class': only RenderEngineVtk is supported (got '{params}')")
+            params = RenderEngineVtkParams()
+        if not isinstance(params, RenderEngineVtkParams):
+            raise UserError(f"{source}: '{key}.renderer_class': only RenderEngineVtk is supported")
+        params.default_clear_color = config.background.rgba[:3]
+        scene_graph.AddRenderer(config.renderer_name, MakeRenderEngineVtk(params))
+    base = config.X_PB.base_frame or "world"
+    frame = plant.world_frame() if base == "world" else _frame(plant, base, f"{key}.X_PB.base_frame", source)
+    try:
+        color, depth = config.MakeCameras()
+    except RuntimeError as e:
+        raise UserError(f"{source}: '{key}': {str(e).splitlines()[0]}") from None
+    X_BodyS = frame.GetFixedPoseInBodyFrame() @ config.X_PB.GetDeterministicValue()
+    sensor = builder.AddNamedSystem(
+        f"rgbd_sensor_{name}",
+        RgbdSensor(plant.GetBodyFrameIdOrThrow(frame.body().index()), X_BodyS, color, depth),
+    )
+    builder.Connect(scene_graph.get_query_output_port(), sensor.query_object_input_port())
+    ports = {"rgb_image": (config.rgb, sensor.color_image_output_port()),
+             "depth_image": (config.depth, sensor.depth_image_32F_output_port()),
+             "label_image": (config.label, sensor.label_image_output_port())}
+    images = {kind: port.Allocate() for kind, (enabled, port) in ports.items() if enabled}
+    sampler = builder.AddNamedSystem(f"{name}_sampler", CameraSampler(1.0 / config.fps, config.capture_offset, images))
+    for kind in images:
+        builder.Connect(ports[kind][1], sampler.GetInputPort(kind))
+        builder.ExportOutput(sampler.GetOutputPort(kind), f"{name}.{kind}")
+    pose = builder.AddNamedSystem(f"{name}_pose", _CameraPose(config.X_BC.GetDeterministicValue()))
+    builder.Connect(sensor.body_pose_in_world_output_port(), pose.get_input_port())
+    builder.ExportOutput(pose.get_output_port(), f"{name}.X_WC")
 
 
 def _has_frame(plant: MultibodyPlant, scoped_name: str) -> bool:
