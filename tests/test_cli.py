@@ -91,3 +91,12 @@ def test_demo_writes_the_contract_files(tmp_path):
     assert (out / "report.md").is_file() and (out / "recording.html").is_file()
     assert sorted(p.name for p in (out / "frames").glob("*_color.png")) == ["pr2_hand_head_color.png",
                                                                           "pr2_tripod_head_color.png"]
+
+
+def test_outputs_are_written_atomically_with_normal_permissions(tmp_path):
+    from drake_grasp.io import atomic_write_text
+
+    path = atomic_write_text(tmp_path / "a" / "report.md", "hello\n")
+    assert path.read_text() == "hello\n"
+    assert path.stat().st_mode & 0o044 == 0o044  # readable by group and others, as with open()
+    assert [p.name for p in path.parent.iterdir()] == ["report.md"]  # no temporary left behind
