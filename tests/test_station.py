@@ -79,7 +79,7 @@ CUBE_SDF = """<?xml version="1.0"?>
 """
 
 
-def _solve_ik(station, X_WG: RigidTransform, q_seed: np.ndarray) -> np.ndarray:
+def _solve_ik(station, X_WG: RigidTransform) -> np.ndarray:
     plant = station.plant
     layout = station.robots["lwa4d"]
     ik = InverseKinematics(plant)
@@ -107,9 +107,9 @@ def test_gripper_closes_on_a_box_and_lifts_it(tmp_path):
     # Approach from above (x_G down), closing along world y.
     R_WG = RotationMatrix(np.array([[0.0, 0, 1], [0, 1, 0], [-1, 0, 0]]))
     layout = station.robots["lwa4d"]
-    q_pre = _solve_ik(station, RigidTransform(R_WG, p_WO + [0, 0, 0.12]), layout.home)
-    q_grasp = _solve_ik(station, RigidTransform(R_WG, p_WO), q_pre)
-    q_lift = _solve_ik(station, RigidTransform(R_WG, p_WO + [0, 0, 0.15]), q_grasp)
+    q_pre = _solve_ik(station, RigidTransform(R_WG, p_WO + [0, 0, 0.12]))
+    q_grasp = _solve_ik(station, RigidTransform(R_WG, p_WO))
+    q_lift = _solve_ik(station, RigidTransform(R_WG, p_WO + [0, 0, 0.15]))
     command = station.diagram.GetInputPort("lwa4d.position_command")
     opening = station.diagram.GetInputPort("lwa4d.gripper_opening_command")
     opening.FixValue(context, [0.07])
