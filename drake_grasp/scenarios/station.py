@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from pydrake.common.value import AbstractValue, Value
+from pydrake.common.value import Value
 from pydrake.geometry import (
     CollisionFilterDeclaration,
     GeometrySet,
@@ -31,6 +31,7 @@ from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant
 from pydrake.multibody.tree import Body, Frame, ModelInstanceIndex, MultibodyConstraintId
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Context, Diagram, DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import ZeroOrderHold
 from pydrake.systems.sensors import CameraConfig, RgbdSensor
 
 from drake_grasp.control.joint_pd import JointCommandMux, RobotLayout, RobotStateDemux, configure_robot
@@ -95,26 +96,6 @@ class Station:
         self.initialize(context)
         simulator.Initialize()
         return simulator, context
-
-
-class CameraSampler(LeafSystem):
-    """Samples a camera's images at its frame rate and holds them between frames, as a real camera does
-    (RgbdSensorDiscrete without its LCM publisher and duplicate 16-bit depth render)."""
-
-    def __init__(self, period: float, offset: float, images: dict[str, AbstractValue]):
-        super().__init__()
-        self._images = {}
-        for kind, model in images.items():
-            port = self.DeclareAbstractInputPort(kind, model)
-            state = self.DeclareAbstractState(model)
-            self.DeclareStateOutputPort(kind, state)
-            self._images[kind] = (port, state)
-        self.DeclareInitializationUnrestrictedUpdateEvent(self._sample)
-        self.DeclarePeriodicUnrestrictedUpdateEvent(period, offset, self._sample)
-
-    def _sample(self, context: Context, state) -> None:
-        for port, index in self._images.values():
-            state.get_mutable_abstract_state(index).set_value(port.Eval(context))
 
 
 class _CameraPose(LeafSystem):
@@ -191,8 +172,9 @@ def build_station(scenario: Scenario, *, meshcat: Meshcat | None = None, source:
 
 def _add_camera(builder: DiagramBuilder, plant: MultibodyPlant, scene_graph: SceneGraph, name: str,
                 config: CameraConfig, source: str) -> None:
-    """An RgbdSensor for ``config`` (rendered by RenderEngineVtk), sampled at ``config.fps``, its images
-    and pose exported as ``<name>.rgb_image`` / ``.depth_image`` / ``.label_image`` / ``.X_WC``."""
+    """An RgbdSensor for ``config`` (rendered by RenderEngineVtk) whose images are sampled and held at
+    ``config.fps``, as a real camera's frames are (ApplyCameraConfig would also publish them over LCM);
+    exported as ``<name>.rgb_image`` / ``.depth_image`` / ``.label_image``, its pose as ``<name>.X_WC``."""
     key = f"cameras.{name}"
     if not config.fps > 0:
         raise UserError(f"{source}: '{key}.fps' must be positive (got {config.fps})")
@@ -221,11 +203,12 @@ def _add_camera(builder: DiagramBuilder, plant: MultibodyPlant, scene_graph: Sce
     ports = {"rgb_image": (config.rgb, sensor.color_image_output_port()),
              "depth_image": (config.depth, sensor.depth_image_32F_output_port()),
              "label_image": (config.label, sensor.label_image_output_port())}
-    images = {kind: port.Allocate() for kind, (enabled, port) in ports.items() if enabled}
-    sampler = builder.AddNamedSystem(f"{name}_sampler", CameraSampler(1.0 / config.fps, config.capture_offset, images))
-    for kind in images:
-        builder.Connect(ports[kind][1], sampler.GetInputPort(kind))
-        builder.ExportOutput(sampler.GetOutputPort(kind), f"{name}.{kind}")
+    for kind, (enabled, port) in ports.items():
+        if enabled:
+            hold = builder.AddNamedSystem(f"{name}_{kind}_hold", ZeroOrderHold(
+                period_sec=1.0 / config.fps, abstract_model_value=port.Allocate(), offset_sec=config.capture_offset))
+            builder.Connect(port, hold.get_input_port())
+            builder.ExportOutput(hold.get_output_port(), f"{name}.{kind}")
     pose = builder.AddNamedSystem(f"{name}_pose", _CameraPose(config.X_BC.GetDeterministicValue()))
     builder.Connect(sensor.body_pose_in_world_output_port(), pose.get_input_port())
     builder.ExportOutput(pose.get_output_port(), f"{name}.X_WC")
