@@ -115,3 +115,47 @@ def _rigid_transform(value: Any, where: str) -> RigidTransform:
     if not np.allclose(R.T @ R, np.eye(3), atol=1e-4) or np.linalg.det(R) < 0:
         raise UserError(f"{where}: the rotation part is not a rotation matrix")
     return RigidTransform(RotationMatrix.ProjectToRotationMatrix(R), matrix[:3, 3])
+
+
+def read_rgb(path: str | Path) -> np.ndarray:
+    """A colour image (PNG/JPEG) as HxWx3 uint8 RGB."""
+    import cv2
+
+    image = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    if image is None:
+        raise UserError(f"{path}: not a readable colour image")
+    return cv2.cvtColor(image, cv2.COLOR_BGR2RGB)
+
+
+def read_depth(path: str | Path) -> np.ndarray:
+    """A depth image as HxW float32 metres, NaN where there is no return.
+
+    16-bit PNG: millimetres, 0 = no return; float TIFF or ``.npy``: metres, 0/NaN/inf = no return.
+    """
+    import cv2
+
+    path = Path(path)
+    if not path.is_file():
+        raise UserError(f"{path}: depth file not found")
+    if path.suffix.lower() == ".npy":
+        try:
+            depth = np.load(path, allow_pickle=False)
+        except (ValueError, OSError) as e:
+            raise UserError(f"{path}: not a readable .npy depth image ({e})") from None
+        scale = 1.0
+    else:
+        depth = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+        if depth is None:
+            raise UserError(f"{path}: not a readable depth image")
+        if depth.dtype == np.uint16:
+            scale = 1e-3
+        elif depth.dtype in (np.float32, np.float64):
+            scale = 1.0
+        else:
+            raise UserError(f"{path}: depth must be 16-bit millimetres or float metres (got {depth.dtype})")
+    depth = np.asarray(depth, dtype=np.float32).squeeze()
+    if depth.ndim != 2:
+        raise UserError(f"{path}: depth must be a single-channel image (got shape {depth.shape})")
+    depth = depth * np.float32(scale)
+    depth[~np.isfinite(depth) | (depth <= 0)] = np.nan
+    return depth

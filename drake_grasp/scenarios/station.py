@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import numpy as np
 from pydrake.common.value import Value
 from pydrake.geometry import (
     CollisionFilterDeclaration,
@@ -89,6 +90,21 @@ class Station:
         color, _ = self.cameras[name].MakeCameras()
         X_WC = self.diagram.GetOutputPort(f"{name}.X_WC").Eval(root)
         return CameraModel.from_camera_info(color.core().intrinsics(), X_WC)
+
+    def render(self, name: str, root: Context) -> dict[str, np.ndarray]:
+        """Render camera ``name`` now, at ``root``'s poses (no frame-rate hold): ``{"rgb": HxWx3 uint8,
+        "depth": HxW float32 metres, "label": HxW int16}`` for the images the camera makes."""
+        sensor: RgbdSensor = self.diagram.GetSubsystemByName(f"rgbd_sensor_{name}")
+        context = sensor.GetMyContextFromRoot(root)
+        config = self.cameras[name]
+        images = {}
+        if config.rgb:
+            images["rgb"] = sensor.color_image_output_port().Eval(context).data[:, :, :3].copy()
+        if config.depth:
+            images["depth"] = sensor.depth_image_32F_output_port().Eval(context).data[:, :, 0].copy()
+        if config.label:
+            images["label"] = sensor.label_image_output_port().Eval(context).data[:, :, 0].copy()
+        return images
 
     def simulator(self) -> tuple[Simulator, Context]:
         simulator = Simulator(self.diagram)

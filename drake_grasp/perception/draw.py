@@ -1,0 +1,36 @@
+"""Annotations drawn on camera frames: object frames, detections, text."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+from pydrake.math import RigidTransform
+
+from drake_grasp.perception.camera import CameraModel
+
+AXIS_COLOURS = ((255, 40, 40), (40, 220, 40), (60, 120, 255))  # x red, y green, z blue (RGB)
+
+
+def draw_frame(rgb: np.ndarray, camera: CameraModel, X_WF: RigidTransform, length: float = 0.05,
+               thickness: int = 2) -> np.ndarray:
+    """Draw frame F's axes into ``rgb`` (in place) and return it."""
+    points = np.vstack([np.zeros(3), np.eye(3) * length])
+    uv, z = camera.project((X_WF.multiply(points.T)).T)
+    if np.any(z <= 0):
+        return rgb
+    origin = tuple(int(round(c)) for c in uv[0])
+    for end, colour in zip(uv[1:], AXIS_COLOURS):
+        cv2.line(rgb, origin, tuple(int(round(c)) for c in end), colour, thickness, cv2.LINE_AA)
+    return rgb
+
+
+def draw_polygon(rgb: np.ndarray, corners_uv: np.ndarray, colour=(255, 255, 0), thickness: int = 2) -> np.ndarray:
+    cv2.polylines(rgb, [np.round(corners_uv).astype(np.int32).reshape(-1, 1, 2)], True, colour, thickness, cv2.LINE_AA)
+    return rgb
+
+
+def draw_text(rgb: np.ndarray, text: str, row: int = 0, colour=(255, 255, 255)) -> np.ndarray:
+    y = 18 + 18 * row
+    cv2.putText(rgb, text, (6, y), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (0, 0, 0), 3, cv2.LINE_AA)
+    cv2.putText(rgb, text, (6, y), cv2.FONT_HERSHEY_SIMPLEX, 0.5, colour, 1, cv2.LINE_AA)
+    return rgb
