@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from pydrake.common.schema import Rotation
 from pydrake.math import RigidTransform, RollPitchYaw
 
 from drake_grasp.perception.camera import CameraModel
@@ -27,7 +28,7 @@ def test_rendered_box_lands_where_the_camera_model_predicts(user_scenario):
     simulator, context = station.simulator()
     simulator.AdvanceTo(0.15)
     camera = station.camera_model("top", context)
-    assert (camera.fx, camera.fy, camera.cx, camera.cy) == (600.0, 610.0, 319.5, 239.5)
+    assert (camera.fx, camera.fy, camera.cx, camera.cy) == (600.0, 610.0, 319.0, 239.0)
     depth = station.diagram.GetOutputPort("top.depth_image").Eval(context).data.squeeze()
     label = station.diagram.GetOutputPort("top.label_image").Eval(context).data.squeeze()
     body = station.plant.GetBodyByName("my_box_link")
@@ -46,3 +47,21 @@ def test_rendered_box_lands_where_the_camera_model_predicts(user_scenario):
     outside = np.round(corner_uv[0] + 3 * direction).astype(int)
     assert label[inside[1], inside[0]] == int(body.index())
     assert label[outside[1], outside[0]] != int(body.index())
+
+
+def test_pixel_centres_follow_opencv(user_scenario):
+    """Rendered depth of a tilted box face agrees with the pinhole model at (u, v) = (column, row)."""
+    scenario = load_scenario(user_scenario)
+    scenario.directives[1].add_weld.X_PC.rotation = Rotation(RollPitchYaw(0.0, np.radians(35), 0.3))
+    station = build_station(scenario)
+    context = station.diagram.CreateDefaultContext()
+    camera = station.camera_model("top", context)
+    depth = station.render("top", context)["depth"]
+    X_WB = station.plant.GetBodyByName("my_box_link").EvalPoseInWorld(station.plant_context(context))
+    X_CB = camera.X_WC.inverse() @ X_WB
+    n_C, p_C = X_CB.rotation().col(2), X_CB @ np.array([0, 0, 0.03])  # the top face's plane
+    uv, _ = camera.project(X_WB @ np.array([0.0, 0.0, 0.03]))
+    c0, r0 = np.round(uv[0]).astype(int)
+    for c, r in [(c0 + dc, r0 + dr) for dc in (-8, 0, 8) for dr in (-6, 0, 6)]:
+        ray = camera.deproject_camera([[c, r]], 1.0)[0]
+        assert depth[r, c] == pytest.approx((n_C @ p_C) / (n_C @ ray) * ray[2], abs=2e-5)

@@ -19,7 +19,7 @@ def test_scene_on_a_users_own_scenario(user_scenario, tmp_path, capsys):
     assert report["command"] == "scene" and "version" in report and report["wall_time_s"] > 0
     assert report["models"] == ["my_box"]
     cam = report["cameras"]["top"]
-    assert (cam["width"], cam["height"], cam["fx"], cam["fy"], cam["cx"], cam["cy"]) == (640, 480, 600, 610, 319.5, 239.5)
+    assert (cam["width"], cam["height"], cam["fx"], cam["fy"], cam["cx"], cam["cy"]) == (640, 480, 600, 610, 319.0, 239.0)
     X_WC = RigidTransform(np.array(cam["X_WC"]))
     assert X_WC.translation() == pytest.approx([0, 0, 1.0])
     camera = CameraModel.from_dict(cam)

@@ -63,7 +63,9 @@ from .textures import COVER_SIZES, cover_filename
 Vec3 = tuple[float, float, float]
 
 FRICTION = 1.0
-MARKER_RADIUS = 0.012
+MARKER_RADIUS = 0.014  # larger than the screwdriver handle's radius, so a marker shows past it
+# Distance from O to each marker centre along x, per marker-carrying tool.
+MARKER_HALF_SPAN = {"screwdriver": 0.116, "wrench": 0.076}
 YELLOW: Rgba = (1.0, 0.9, 0.0, 1.0)
 GREEN: Rgba = (0.0, 0.8, 0.1, 1.0)
 RED: Rgba = (0.8, 0.08, 0.08, 1.0)
@@ -145,10 +147,10 @@ def _object(name: str, mass: float, shapes: list[Shape], frame: str) -> Model:
 
 def _screwdriver() -> Model:
     shapes = [
-        _x_rod("handle", 0.014, -0.10, -0.008, RED),
+        _x_rod("handle", 0.012, -0.10, -0.008, RED),
         _x_rod("ferrule", 0.011, -0.008, 0.0, BLACK),
         _x_rod("shaft", 0.003, 0.0, 0.10, STEEL),
-        *_markers(0.11),
+        *_markers(MARKER_HALF_SPAN["screwdriver"]),
     ]
     return _object("screwdriver", 0.08, shapes, "midway between the marker centres, +x from yellow to green.")
 
@@ -160,7 +162,7 @@ def _wrench() -> Model:
         shapes.append(_solid(f"{end}_head", Box((0.012, 0.036, t)), _at(side * 0.076)))
         for i, jaw in enumerate((-1, 1)):
             shapes.append(_solid(f"{end}_jaw{i}", Box((0.018, 0.009, t)), _at(side * 0.091, jaw * 0.0135)))
-    shapes += _markers(0.076)
+    shapes += _markers(MARKER_HALF_SPAN["wrench"])
     frame = "midway between the marker centres, +x from yellow to green, +z normal to the flat face."
     return _object("wrench", 0.15, shapes, frame)
 

@@ -1,8 +1,11 @@
 """The pinhole camera model every pipeline shares: intrinsics K, extrinsics X_WC, projection, deprojection.
 
 Camera frame C follows Drake (and OpenCV): +z along the optical axis, +x right, +y down in the image.
-A pixel (u, v) = (column, row) names the pixel centre, so the principal point of a W x H camera with a
-centred optical axis is (W/2 - 0.5, H/2 - 0.5), as in Drake's ``CameraInfo``.
+Pixel coordinates follow OpenCV: the centre of the pixel in column c and row r is at (u, v) = (c, r).
+Drake's ``CameraInfo`` measures from the image's top-left corner instead (pixel centres at c + 0.5, r +
+0.5; measured here: a rendered tilted plane's depth matches the pinhole model to 0.1 um there and is
+0.6 mm off at (c, r)), so :meth:`CameraModel.from_camera_info` subtracts half a pixel from its principal
+point: Drake's default (W/2 - 0.5, H/2 - 0.5) becomes (W/2 - 1, H/2 - 1).
 """
 
 from __future__ import annotations
@@ -32,8 +35,9 @@ class CameraModel:
 
     @classmethod
     def from_camera_info(cls, info: CameraInfo, X_WC: RigidTransform | None = None) -> CameraModel:
-        return cls(info.width(), info.height(), info.focal_x(), info.focal_y(), info.center_x(),
-                   info.center_y(), 0.0, X_WC if X_WC is not None else RigidTransform())
+        """From Drake's intrinsics (principal point shifted to OpenCV's pixel-centre convention)."""
+        return cls(info.width(), info.height(), info.focal_x(), info.focal_y(), info.center_x() - 0.5,
+                   info.center_y() - 0.5, 0.0, X_WC if X_WC is not None else RigidTransform())
 
     @classmethod
     def from_dict(cls, data: dict[str, Any], source: str = "camera") -> CameraModel:
