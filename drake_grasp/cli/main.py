@@ -71,6 +71,49 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_eval_pose(args: argparse.Namespace) -> int:
+    from drake_grasp.experiments.eval_pose import run_eval_pose
+    from drake_grasp.experiments.report import write_report
+
+    started = time.perf_counter()
+    out = _out(args, "eval-pose")
+    objects = [args.object] if args.object else None
+    fields, body = run_eval_pose(args.method, out, args.trials, args.seed, objects, args.texture,
+                                 tuple(args.size) if args.size else None, args.depth_noise, args.frames)
+    write_report(out, "eval-pose", args.seed, started, fields, body)
+    print(body)
+    return 0
+
+
+def cmd_perceive(args: argparse.Namespace) -> int:
+    import json
+
+    from drake_grasp.experiments.report import write_report
+    from drake_grasp.io import write_png
+    from drake_grasp.perception.camera import CameraModel, read_depth, read_rgb
+    from drake_grasp.perception.methods import make_method
+
+    started = time.perf_counter()
+    camera = CameraModel.from_yaml(args.camera)
+    rgb, depth = read_rgb(args.rgb), read_depth(args.depth)
+    for name, image in (("--rgb", rgb), ("--depth", depth)):
+        if image.shape[:2] != (camera.height, camera.width):
+            raise UserError(f"{getattr(args, name[2:])}: image is {image.shape[1]}x{image.shape[0]}, "
+                            f"the camera {args.camera} is {camera.width}x{camera.height}")
+    method = make_method(args.method, args.object, args.texture, tuple(args.size) if args.size else None)
+    start = time.perf_counter()
+    estimate = method.estimator.estimate(rgb, depth, camera)
+    result = estimate.to_json() | {"latency_ms": round((time.perf_counter() - start) * 1000, 3),
+                                   "object": method.object_name}
+    print(json.dumps(result))
+    if args.annotate:
+        write_png(Path(args.annotate), method.annotate(rgb, estimate, camera))
+    if args.out:
+        write_report(Path(args.out), "perceive", None, started, {"method": args.method, **result},
+                     f"```json\n{json.dumps(result, indent=2)}\n```\n")
+    return 0
+
+
 def _live_meshcat():
     from pydrake.geometry import Meshcat
 
@@ -101,6 +144,28 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--pipeline", choices=["trained-grasp", "pose-class", "grasp-rectangle"], default="trained-grasp")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--meshcat", action="store_true", help="also serve live Meshcat and print its URL")
+
+    def pose_method_options(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--method", required=True, choices=["color-markers", "homography"])
+        p.add_argument("--object", help="shipped object (screwdriver, wrench, sticker_book, cartoon_book)")
+        p.add_argument("--texture", help="homography: a photograph of your planar object, registered as its cover")
+        p.add_argument("--size", type=float, nargs=2, metavar=("W", "H"), help="--texture's size in metres")
+
+    p = command("perceive", cmd_perceive, "run one pose-estimation method on recorded frames; prints JSON")
+    pose_method_options(p)
+    p.add_argument("--rgb", required=True, help="colour image (PNG/JPEG)")
+    p.add_argument("--depth", required=True, help="depth: 16-bit PNG in mm, float32 TIFF or .npy in metres")
+    p.add_argument("--camera", required=True, help="CAMERA.yaml: width, height, fx, fy, cx, cy, optional skew, X_WC")
+    p.add_argument("--annotate", help="write the frame with the detection drawn to this PNG")
+    p.set_defaults(out=None)
+
+    p = command("eval-pose", cmd_eval_pose, "pose estimation on rendered random scenes, scored against ground truth")
+    pose_method_options(p)
+    p.add_argument("--trials", type=int, default=50, help="trials per object (default 50)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--depth-noise", choices=["none", "kinect", "both"], default="none",
+                   help="Kinect-like depth noise: none, kinect, or both (two rows per trial)")
+    p.add_argument("--frames", type=int, default=4, help="annotated frames saved per object (default 4)")
 
     p = command("bench", cmd_bench, "performance benchmarks (real-time factor of each station, cameras on vs off)")
     p.add_argument("--duration", type=float, default=2.0, help="simulated seconds per station (default 2)")

@@ -1,0 +1,64 @@
+"""Perception as Drake LeafSystems: images and camera pose in; estimated pose, validity, quality out."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from pydrake.common.value import AbstractValue, Value
+from pydrake.math import RigidTransform
+from pydrake.systems.framework import Context, LeafSystem, ValueProducer
+from pydrake.systems.sensors import ImageDepth32F, ImageRgba8U
+
+from drake_grasp.perception.camera import CameraModel
+from drake_grasp.perception.methods import PoseEstimator
+from drake_grasp.perception.pose import PoseEstimate
+
+
+class PoseEstimatorSystem(LeafSystem):
+    """Runs a pose estimator on a camera's images.
+
+    Inputs ``color_image`` (ImageRgba8U), ``depth_image`` (ImageDepth32F), ``X_WC``; outputs ``X_WO``
+    (identity while nothing is seen), ``valid`` and ``quality`` (1-vectors) and
+    ``estimate`` (the whole :class:`PoseEstimate`). The estimate is computed once per new input (the
+    images change at the camera's frame rate) and cached; ``latency_s`` in its details is the time the
+    estimator took.
+    """
+
+    def __init__(self, estimator: PoseEstimator, camera: CameraModel):
+        super().__init__()
+        self._estimator = estimator
+        self._camera = camera
+        self._color = self.DeclareAbstractInputPort("color_image", Value(ImageRgba8U(camera.width, camera.height)))
+        self._depth = self.DeclareAbstractInputPort("depth_image", Value(ImageDepth32F(camera.width, camera.height)))
+        self._X_WC = self.DeclareAbstractInputPort("X_WC", Value(RigidTransform()))
+        self._cache = self.DeclareCacheEntry(
+            "pose estimate",
+            ValueProducer(allocate=lambda: AbstractValue.Make(PoseEstimate.invalid("no image yet")),
+                          calc=self._calc_estimate),
+            {self.all_input_ports_ticket()},
+        )
+        self.DeclareAbstractOutputPort("X_WO", lambda: Value(RigidTransform()), self._calc_X_WO,
+                                       {self._cache.ticket()})
+        self.DeclareVectorOutputPort("valid", 1, lambda c, o: o.SetAtIndex(0, float(self._estimate(c).valid)),
+                                     {self._cache.ticket()})
+        self.DeclareVectorOutputPort("quality", 1, lambda c, o: o.SetAtIndex(0, self._estimate(c).quality),
+                                     {self._cache.ticket()})
+        self.DeclareAbstractOutputPort("estimate", lambda: AbstractValue.Make(PoseEstimate.invalid("")),
+                                       lambda c, o: o.set_value(self._estimate(c)), {self._cache.ticket()})
+
+    def _estimate(self, context: Context) -> PoseEstimate:
+        return self._cache.Eval(context)
+
+    def _calc_estimate(self, context: Context, value: AbstractValue) -> None:
+        rgb = self._color.Eval(context).data[:, :, :3]
+        depth = self._depth.Eval(context).data[:, :, 0]
+        camera = self._camera.with_pose(self._X_WC.Eval(context))
+        start = time.perf_counter()
+        estimate = self._estimator.estimate(rgb, np.where(depth > 0, depth, np.nan).astype(np.float32), camera)
+        estimate.details["latency_s"] = time.perf_counter() - start
+        value.set_value(estimate)
+
+    def _calc_X_WO(self, context: Context, output: AbstractValue) -> None:
+        estimate = self._estimate(context)
+        output.set_value(estimate.X_WO if estimate.valid else RigidTransform())
