@@ -63,12 +63,15 @@ class Station:
     meshcat: Meshcat | None = None
     visualizer: MeshcatVisualizer | None = None
 
-    def plant_context(self, root: Context) -> Context:
-        return self.plant.GetMyContextFromRoot(root)
+    # Every method takes the station diagram's own context: the root context when the station is simulated
+    # alone, ``station.diagram.GetMyMutableContextFromRoot(root)`` when it is part of a larger diagram.
 
-    def initialize(self, root: Context) -> None:
+    def plant_context(self, context: Context) -> Context:
+        return self.diagram.GetMutableSubsystemContext(self.plant, context)
+
+    def initialize(self, context: Context) -> None:
         """Lock each holder's joints where they stand and put each held object at its holder frame."""
-        plant_context = self.plant_context(root)
+        plant_context = self.plant_context(context)
         for hold in self.holds:
             holder_model = hold.holder.model_instance()
             for index in self.plant.GetJointIndices(holder_model):
@@ -81,29 +84,29 @@ class Station:
             self.plant.SetFreeBodyPose(plant_context, body, X_WO @ X_BO.inverse())
             self.plant.SetConstraintActiveStatus(plant_context, hold.constraint, True)
 
-    def release(self, root: Context, index: int = 0) -> None:
+    def release(self, context: Context, index: int = 0) -> None:
         """Let go of held object ``index`` (the holder stops holding; contact and friction remain)."""
-        self.plant.SetConstraintActiveStatus(self.plant_context(root), self.holds[index].constraint, False)
+        self.plant.SetConstraintActiveStatus(self.plant_context(context), self.holds[index].constraint, False)
 
-    def camera_model(self, name: str, root: Context) -> CameraModel:
+    def camera_model(self, name: str, context: Context) -> CameraModel:
         """Intrinsics and the current pose X_WC of camera ``name``."""
         color, _ = self.cameras[name].MakeCameras()
-        X_WC = self.diagram.GetOutputPort(f"{name}.X_WC").Eval(root)
+        X_WC = self.diagram.GetOutputPort(f"{name}.X_WC").Eval(context)
         return CameraModel.from_camera_info(color.core().intrinsics(), X_WC)
 
-    def render(self, name: str, root: Context) -> dict[str, np.ndarray]:
-        """Render camera ``name`` now, at ``root``'s poses (no frame-rate hold): ``{"rgb": HxWx3 uint8,
+    def render(self, name: str, context: Context) -> dict[str, np.ndarray]:
+        """Render camera ``name`` now, at ``context``'s poses (no frame-rate hold): ``{"rgb": HxWx3 uint8,
         "depth": HxW float32 metres, "label": HxW int16}`` for the images the camera makes."""
         sensor: RgbdSensor = self.diagram.GetSubsystemByName(f"rgbd_sensor_{name}")
-        context = sensor.GetMyContextFromRoot(root)
+        sensor_context = self.diagram.GetSubsystemContext(sensor, context)
         config = self.cameras[name]
         images = {}
         if config.rgb:
-            images["rgb"] = sensor.color_image_output_port().Eval(context).data[:, :, :3].copy()
+            images["rgb"] = sensor.color_image_output_port().Eval(sensor_context).data[:, :, :3].copy()
         if config.depth:
-            images["depth"] = sensor.depth_image_32F_output_port().Eval(context).data[:, :, 0].copy()
+            images["depth"] = sensor.depth_image_32F_output_port().Eval(sensor_context).data[:, :, 0].copy()
         if config.label:
-            images["label"] = sensor.label_image_output_port().Eval(context).data[:, :, 0].copy()
+            images["label"] = sensor.label_image_output_port().Eval(sensor_context).data[:, :, 0].copy()
         return images
 
     def simulator(self) -> tuple[Simulator, Context]:
