@@ -15,11 +15,10 @@ import numpy as np
 def kinect_noise(depth: np.ndarray, rng: np.random.Generator, edge_jump_m: float = 0.05,
                  dropout: float = 0.01) -> np.ndarray:
     """A noisy copy of ``depth`` (HxW float32 metres, NaN/0/inf = no return) with NaN for no return."""
-    z = np.asarray(depth, dtype=np.float32).copy()
-    valid = np.isfinite(z) & (z > 0)
-    sigma = 0.0012 + 0.0019 * (z - 0.4) ** 2
-    z = np.where(valid, z + rng.normal(size=z.shape).astype(np.float32) * sigma, np.nan).astype(np.float32)
+    valid = np.isfinite(depth) & (depth > 0)
     filled = np.where(valid, depth, 0.0).astype(np.float32)
+    sigma = 0.0012 + 0.0019 * (filled - 0.4) ** 2
+    z = np.where(valid, filled + rng.normal(size=filled.shape).astype(np.float32) * sigma, np.nan).astype(np.float32)
     kernel = np.ones((3, 3), np.uint8)
     jump = cv2.dilate(filled, kernel) - cv2.erode(np.where(valid, filled, 1e3).astype(np.float32), kernel)
     lost = (jump > edge_jump_m) & (rng.random(z.shape) < 0.5) | (rng.random(z.shape) < dropout)
