@@ -36,4 +36,13 @@ class PoseEstimate:
         else:
             out["reason"] = self.reason
         out["quality"] = round(float(self.quality), 4)
+        out["details"] = {k: v for k, v in self.details.items() if _is_json(v)}
         return out
+
+
+def _is_json(value: Any) -> bool:
+    if isinstance(value, (str, int, float, bool)) or value is None:
+        return True
+    if isinstance(value, (list, tuple)):
+        return all(_is_json(v) for v in value)
+    return False
