@@ -1,0 +1,1 @@
+"""Arm planning shared by every robot: inverse kinematics, collision-free and Cartesian trajectories."""

@@ -1,0 +1,420 @@
+"""Inverse kinematics of one arm of a station's robot, collision-aware (Drake's InverseKinematics, SNOPT).
+
+Every planner works in the station's *planning context*, a private context of the station diagram made once
+per station: the caller's context is only read (its plant positions are copied in). While a planner runs,
+transient collision filters in that context keep only the pairs whose distance the arm's motion changes
+(the arm's links and hand against everything else: the rest of the robot, holders, tables, objects); the
+hand may touch the bodies named in ``allow_contact`` (the object being grasped).
+
+Postures are posture vectors of the robot (``RobotLayout.posture_joints`` order), as the station's
+``<robot>.position_command`` takes them; only the chosen arm's joints move, every other joint of the plant
+stays at its value in the caller's context.
+"""
+
+from __future__ import annotations
+
+import itertools
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.common.value import AbstractValue, Value
+from pydrake.geometry import CollisionFilterDeclaration, GeometryId, GeometrySet, QueryObject, Role
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.inverse_kinematics import InverseKinematics
+from pydrake.multibody.tree import Body
+from pydrake.solvers import SnoptSolver, SolverOptions
+from pydrake.systems.framework import BasicVector, Context, LeafSystem
+
+from drake_grasp.poses import angle_between
+from drake_grasp.scenarios.station import Station
+
+DISTANCE_SLACK = 1e-4  # m: how far below min_distance a checked configuration may come (solver tolerance)
+_TIGHTER = 0.98  # the solver's share of a pose tolerance
+_SNOPT_OPTIONS = SolverOptions()
+_SNOPT_OPTIONS.SetOption(SnoptSolver.id(), "Major iterations limit", 100)
+
+
+@dataclass
+class CollisionOptions:
+    """Clearance kept by the arm (its links and hand) from everything else."""
+
+    min_distance: float | None = 0.005  # m; None: no collision constraint
+    # Bodies the hand (last arm link, palm, fingers) may touch: model instance names ("wrench"), scoped body
+    # or collision geometry names ("wrench::body"), or Body objects.
+    allow_contact: tuple[str | Body, ...] = ()
+
+
+@dataclass
+class IkOptions(CollisionOptions):
+    position_tolerance: float = 0.002  # m, Euclidean
+    orientation_tolerance: float = np.deg2rad(2.0)  # rad
+    free_roll: bool = False  # constrain only the approach axis +x_G (any roll about it)
+    restarts: int = 8  # random restarts after the first try from the seed
+    seed: int = 0
+
+
+@dataclass
+class IkResult:
+    success: bool
+    q: np.ndarray  # posture vector: the solution, or the scene's posture on failure
+    arm: str  # the arm solved for ("" when no arm of solve_ik_any_arm succeeded)
+    solve_time_s: float
+    attempts: int  # solver runs
+    reason: str = ""  # why it failed
+
+
+class ArmScene:
+    """One arm of a station's robot in the station's planning context."""
+
+    def __init__(self, station: Station, robot: str, arm: str):
+        plant = station.plant
+        layout = station.robots[robot]
+        driver = station.scenario.robots[robot].arms[arm]
+        self.station, self.robot, self.arm = station, robot, arm
+        self.context = _planning_context(station)
+        self.plant_context = station.plant_context(self.context)
+        joints = [plant.GetJointByName(j, layout.model) for j in driver.joints]
+        self.arm_indices = np.array([j.position_start() for j in joints])  # in the plant's q
+        self.posture_indices = posture_indices(station, robot)
+        self.arm_in_posture = np.array([layout.posture_joints.index(j) for j in driver.joints])
+        self.lower = plant.GetPositionLowerLimits()[self.arm_indices]
+        self.upper = plant.GetPositionUpperLimits()[self.arm_indices]
+        self.velocity_limit = plant.GetVelocityUpperLimits()[[j.velocity_start() for j in joints]]
+        self._continuous = np.array([j.type_name() == "revolute" for j in joints]) & np.isinf(self.lower) & np.isinf(
+            self.upper)
+        self.G = plant.GetFrameByName(driver.tool_frame, layout.model)
+        self.shoulder = joints[0].frame_on_parent()
+        self.reach = self._reach(joints)
+        self._moving = self._geometries(plant.GetBodiesKinematicallyAffectedBy([j.index() for j in joints]))
+        self._hand = self._geometries(plant.GetBodiesKinematicallyAffectedBy([joints[-1].index()]))
+
+    def _geometries(self, bodies: list) -> list[GeometryId]:
+        plant = self.station.plant
+        return [g for b in bodies for g in plant.GetCollisionGeometriesForBody(plant.get_body(b))]
+
+    def _reach(self, joints: list) -> float:
+        """An upper bound on the distance from the first joint to the tool frame: the sum of the distances
+        between successive revolute joint origins (fixed on each link) and on to the tool frame."""
+        if any(j.type_name() != "revolute" for j in joints):
+            return np.inf
+        points = [j.frame_on_child().CalcPoseInWorld(self.plant_context).translation() for j in joints]
+        points.append(self.G.CalcPoseInWorld(self.plant_context).translation())
+        return float(sum(np.linalg.norm(b - a) for a, b in itertools.pairwise(points)))
+
+    def shoulder_distance(self, q_plant: np.ndarray, p_WT: np.ndarray) -> float:
+        """Distance from the arm's first joint to the point ``p_WT`` with the plant at ``q_plant``."""
+        self.set_positions(q_plant)
+        return float(np.linalg.norm(p_WT - self.shoulder.CalcPoseInWorld(self.plant_context).translation()))
+
+    def set_positions(self, q_plant: np.ndarray) -> None:
+        self.station.plant.SetPositions(self.plant_context, q_plant)
+
+    def nearest_equivalent(self, q_arm: np.ndarray, q_reference: np.ndarray) -> np.ndarray:
+        """``q_arm`` with each unbounded revolute joint turned by whole turns to within half a turn of
+        ``q_reference`` (the same configuration)."""
+        q = np.array(q_arm, dtype=float)
+        q[self._continuous] = q_reference[self._continuous] + np.remainder(
+            q[self._continuous] - q_reference[self._continuous] + np.pi, 2 * np.pi) - np.pi
+        return q
+
+    def with_arm(self, q_plant: np.ndarray, q_arm: np.ndarray) -> np.ndarray:
+        q = q_plant.copy()
+        q[self.arm_indices] = q_arm
+        return q
+
+    def X_WG(self, q_plant: np.ndarray) -> RigidTransform:
+        self.set_positions(q_plant)
+        return self.G.CalcPoseInWorld(self.plant_context)
+
+    def query_object(self) -> QueryObject:
+        return self.station.scene_graph.get_query_output_port().Eval(
+            self.station.diagram.GetSubsystemContext(self.station.scene_graph, self.context))
+
+    @contextmanager
+    def collisions(self, allow_contact: tuple[str | Body, ...] = ()) -> Iterator[None]:
+        """Within the block, the planning context's distance queries see only the pairs that this arm's
+        motion changes, less the hand's pairs with ``allow_contact`` and pairs within the hand."""
+        scene_graph = self.station.scene_graph
+        manager = scene_graph.collision_filter_manager(
+            self.station.diagram.GetMutableSubsystemContext(scene_graph, self.context))
+        inspector = self.query_object().inspector()
+        moving = set(self._moving)
+        still = [g for g in inspector.GetAllGeometryIds(Role.kProximity) if g not in moving]
+        declaration = (CollisionFilterDeclaration().ExcludeWithin(GeometrySet(still))
+                       .ExcludeWithin(GeometrySet(self._hand)))
+        allowed = self._resolve(allow_contact)
+        if allowed:
+            declaration.ExcludeBetween(GeometrySet(self._hand), GeometrySet(allowed))
+        filter_id = manager.ApplyTransient(declaration)
+        try:
+            yield
+        finally:
+            manager.RemoveDeclaration(filter_id)
+
+    def _resolve(self, items: tuple[str | Body, ...]) -> list[GeometryId]:
+        plant = self.station.plant
+        inspector = self.query_object().inspector()
+        names = {inspector.GetName(g): g for g in inspector.GetAllGeometryIds(Role.kProximity)}
+        geometries: list[GeometryId] = []
+        for item in items:
+            model, _, body = item.rpartition("::") if isinstance(item, str) else ("", "", "")
+            if isinstance(item, Body):
+                geometries += plant.GetCollisionGeometriesForBody(item)
+            elif plant.HasModelInstanceNamed(item):
+                geometries += self._geometries(plant.GetBodyIndices(plant.GetModelInstanceByName(item)))
+            elif item in names:
+                geometries.append(names[item])
+            elif plant.HasModelInstanceNamed(model) and plant.HasBodyNamed(body, plant.GetModelInstanceByName(model)):
+                geometries += plant.GetCollisionGeometriesForBody(
+                    plant.GetBodyByName(body, plant.GetModelInstanceByName(model)))
+            else:
+                raise ValueError(f"allow_contact: no model, body or geometry named '{item}'")
+        return geometries
+
+    def min_distance(self, q_plant: np.ndarray, max_distance: float) -> tuple[float, str]:
+        """Smallest signed distance of the arm's pairs (inside :meth:`collisions`) and the pair's names;
+        ``(inf, "")`` when no pair is closer than ``max_distance``."""
+        self.set_positions(q_plant)
+        query = self.query_object()
+        pairs = query.ComputeSignedDistancePairwiseClosestPoints(max_distance)
+        if not pairs:
+            return np.inf, ""
+        closest = min(pairs, key=lambda p: p.distance)
+        inspector = query.inspector()
+        return closest.distance, f"{inspector.GetName(closest.id_A)} / {inspector.GetName(closest.id_B)}"
+
+
+def _cache(station: Station) -> dict:
+    """Planning state kept on ``station`` itself (so freed with it): ``"context"``, the planning context,
+    and ``(robot, arm)`` -> :class:`ArmScene`."""
+    return station.__dict__.setdefault("_planning_cache", {})
+
+
+def arm_scene(station: Station, robot: str, arm: str) -> ArmScene:
+    """The (cached) :class:`ArmScene` of ``robot``'s ``arm``."""
+    cache = _cache(station)
+    if (robot, arm) not in cache:
+        cache[robot, arm] = ArmScene(station, robot, arm)
+    return cache[robot, arm]
+
+
+def posture_indices(station: Station, robot: str) -> np.ndarray:
+    """Where each entry of ``robot``'s posture vector sits in the plant's q."""
+    layout = station.robots[robot]
+    return np.array([station.plant.GetJointByName(j, layout.model).position_start() for j in layout.posture_joints])
+
+
+def plant_positions(station: Station, context: Context) -> np.ndarray:
+    """A copy of the plant's q in a station context."""
+    return station.plant.GetPositions(station.plant_context(context)).copy()
+
+
+def _planning_context(station: Station) -> Context:
+    cache = _cache(station)
+    if "context" not in cache:
+        cache["context"] = station.diagram.CreateDefaultContext()
+    return cache["context"]
+
+
+def solve_arm_ik(station: Station, context: Context, arm: tuple[str, str], X_WG: RigidTransform,
+                 options: IkOptions | None = None, q_seed: np.ndarray | None = None) -> IkResult:
+    """Posture of robot ``arm[0]`` that puts ``arm[1]``'s tool frame G at ``X_WG``, moving only that arm.
+
+    ``context`` is a station context (the scene: every other joint and body stays where it is there);
+    the arm's entries of ``q_seed`` (posture vector, default: the posture in ``context``) seed the first try,
+    then up to ``options.restarts`` tries start from uniform samples within the joint limits (seeded). Joints
+    without limits come back within half a turn of the seed.
+    """
+    scene = arm_scene(station, *arm)
+    return _solve(scene, plant_positions(station, context), X_WG, options or IkOptions(), q_seed)
+
+
+def _solve(scene: ArmScene, q_plant: np.ndarray, X_WG: RigidTransform, options: IkOptions,
+           q_seed: np.ndarray | None) -> IkResult:
+    start = time.perf_counter()
+    q_posture = q_plant[scene.posture_indices]
+    distance = scene.shoulder_distance(q_plant, X_WG.translation())
+    if distance > scene.reach + options.position_tolerance:
+        return IkResult(False, q_posture, scene.arm, time.perf_counter() - start, 0,
+                        f"{scene.arm} arm: target {distance:.2f} m from the shoulder, reach {scene.reach:.2f} m")
+    ik = ArmIk(scene, q_plant, X_WG, options)
+    seed_arm = q_plant[scene.arm_indices] if q_seed is None else np.asarray(q_seed)[scene.arm_in_posture]
+    rng = np.random.default_rng(options.seed)
+    low, high = np.maximum(scene.lower, -np.pi), np.minimum(scene.upper, np.pi)
+    with scene.collisions(options.allow_contact):
+        for attempt in range(1, options.restarts + 2):
+            q_solution = ik.solve(seed_arm if attempt == 1 else rng.uniform(low, high))
+            if q_solution is not None:
+                q_solution[scene.arm_indices] = scene.nearest_equivalent(q_solution[scene.arm_indices], seed_arm)
+                return IkResult(True, q_solution[scene.posture_indices], scene.arm, time.perf_counter() - start,
+                                attempt)
+    return IkResult(False, q_posture, scene.arm, time.perf_counter() - start, options.restarts + 1,
+                    f"{scene.arm} arm: no solution in {options.restarts + 1} tries ({ik.last_failure})")
+
+
+class ArmIk:
+    """The IK of one tool pose for one arm, the rest of the plant fixed at ``q_plant``.
+
+    :meth:`solve` first solves without the clearance constraint (cheap) and keeps the answer if it has the
+    clearance; otherwise it solves again from there with Drake's MinimumDistanceLowerBoundConstraint. Every
+    answer is checked: tolerances by forward kinematics, clearance by a distance query. ``lower``/``upper``
+    (arm joints) narrow the joint limits, e.g. to bound a step from the previous posture.
+    """
+
+    def __init__(self, scene: ArmScene, q_plant: np.ndarray, X_WG: RigidTransform, options: IkOptions,
+                 lower: np.ndarray | None = None, upper: np.ndarray | None = None):
+        self._scene, self._q_plant, self._X_WG, self._options = scene, q_plant, X_WG, options
+        self._lower = scene.lower if lower is None else lower
+        self._upper = scene.upper if upper is None else upper
+        self._free = self._program(with_clearance=False)
+        self._clear: InverseKinematics | None = None
+        self.last_failure = ""
+
+    def _program(self, with_clearance: bool) -> InverseKinematics:
+        scene, options, X_WG = self._scene, self._options, self._X_WG
+        plant = scene.station.plant
+        ik = InverseKinematics(plant, scene.plant_context, with_joint_limits=False)
+        q = ik.q()
+        others = np.setdiff1d(np.arange(plant.num_positions()), scene.arm_indices)
+        ik.prog().AddBoundingBoxConstraint(self._q_plant[others], self._q_plant[others], q[others])
+        ik.prog().AddBoundingBoxConstraint(self._lower, self._upper, q[scene.arm_indices])
+        # Solve within slightly tighter bounds than promised: the solver stops on the boundary, give or take
+        # its constraint tolerance. The position box lies inside the tolerance ball.
+        half_width = np.full(3, _TIGHTER * options.position_tolerance / np.sqrt(3))
+        ik.AddPositionConstraint(scene.G, np.zeros(3), plant.world_frame(),
+                                 X_WG.translation() - half_width, X_WG.translation() + half_width)
+        angle = _TIGHTER * options.orientation_tolerance
+        if options.free_roll:
+            ik.AddAngleBetweenVectorsConstraint(plant.world_frame(), X_WG.rotation().col(0), scene.G,
+                                                [1.0, 0.0, 0.0], 0.0, angle)
+        else:
+            ik.AddOrientationConstraint(scene.G, RotationMatrix(), plant.world_frame(), X_WG.rotation(), angle)
+        if with_clearance:
+            ik.AddMinimumDistanceLowerBoundConstraint(options.min_distance)
+        return ik
+
+    def solve(self, q_arm_guess: np.ndarray) -> np.ndarray | None:
+        """The plant's q at a solution from ``q_arm_guess``, or None (call inside ``scene.collisions``)."""
+        q_plant = self._run(self._free, self._scene.with_arm(self._q_plant, q_arm_guess))
+        if q_plant is None or self._clear_enough(q_plant):
+            return q_plant
+        if self._clear is None:
+            self._clear = self._program(with_clearance=True)
+        q_plant = self._run(self._clear, q_plant)
+        return q_plant if q_plant is not None and self._clear_enough(q_plant) else None
+
+    def _run(self, ik: InverseKinematics, guess: np.ndarray) -> np.ndarray | None:
+        result = SnoptSolver().Solve(ik.prog(), guess, _SNOPT_OPTIONS)
+        if not result.is_success():
+            self.last_failure = f"SNOPT: {result.get_solution_result().name}"
+            return None
+        q_plant = result.GetSolution(ik.q())
+        if not _meets_tolerances(self._scene, q_plant, self._X_WG, self._options):
+            self.last_failure = "tolerances missed"
+            return None
+        return q_plant
+
+    def _clear_enough(self, q_plant: np.ndarray) -> bool:
+        if self._options.min_distance is None:
+            return True
+        distance, pair = self._scene.min_distance(q_plant, self._options.min_distance)
+        if distance < self._options.min_distance - DISTANCE_SLACK:
+            self.last_failure = f"{pair} {distance * 1e3:.1f} mm apart"
+            return False
+        return True
+
+
+def _meets_tolerances(scene: ArmScene, q_plant: np.ndarray, X_WG: RigidTransform, options: IkOptions) -> bool:
+    """Forward kinematics check of a solution."""
+    X_WG_found = scene.X_WG(q_plant)
+    position_error = np.linalg.norm(X_WG_found.translation() - X_WG.translation())
+    if options.free_roll:
+        angle = angle_between(X_WG_found.rotation().col(0), X_WG.rotation().col(0))
+    else:
+        angle = (X_WG_found.rotation().inverse() @ X_WG.rotation()).ToAngleAxis().angle()
+    return position_error <= options.position_tolerance and angle <= options.orientation_tolerance
+
+
+def solve_ik_any_arm(station: Station, context: Context, robot: str, X_WG_by_arm: dict[str, RigidTransform],
+                     options: IkOptions | None = None, preferred: str | None = None,
+                     q_seed: np.ndarray | None = None) -> IkResult:
+    """IK for whichever arm of ``robot`` reaches its target in ``X_WG_by_arm`` (arm -> tool pose).
+
+    Arms are tried in turn: first those whose target lies within their reach (shoulder distance below the
+    arm's length), ``preferred`` first among them, then the nearer; the next arm is tried when one fails.
+    The result sums the tries' times and attempts; on failure its reason lists every arm's. ``q_seed`` is
+    as in :func:`solve_arm_ik`.
+    """
+    return _solve_any(station, plant_positions(station, context), robot, X_WG_by_arm, options or IkOptions(),
+                      preferred, q_seed)
+
+
+def _solve_any(station: Station, q_plant: np.ndarray, robot: str, X_WG_by_arm: dict[str, RigidTransform],
+               options: IkOptions, preferred: str | None, q_seed: np.ndarray | None) -> IkResult:
+    def key(arm: str) -> tuple[bool, bool, float]:
+        scene = arm_scene(station, robot, arm)
+        distance = scene.shoulder_distance(q_plant, X_WG_by_arm[arm].translation())
+        return distance > scene.reach, arm != preferred, distance
+
+    elapsed, attempts, reasons = 0.0, 0, []
+    for arm in sorted(X_WG_by_arm, key=key):
+        result = _solve(arm_scene(station, robot, arm), q_plant, X_WG_by_arm[arm], options, q_seed)
+        elapsed += result.solve_time_s
+        attempts += result.attempts
+        if result.success:
+            result.solve_time_s, result.attempts = elapsed, attempts
+            return result
+        reasons.append(result.reason)
+    return IkResult(False, q_plant[posture_indices(station, robot)], "", elapsed, attempts, "; ".join(reasons))
+
+
+class IkSystem(LeafSystem):
+    """Tool pose target(s) -> IK posture of one robot, solved again only when a target changes.
+
+    Inputs: ``X_WG`` (abstract RigidTransform: one target for whichever arm reaches it), ``X_WG_<arm>`` for
+    each arm (that arm's own target; connected ones replace ``X_WG``) and ``q_seed`` (posture vector, e.g.
+    the station's ``<robot>.position_measured``: the first try's seed and the other arm's posture; unconnected:
+    the posture in the scene context). Outputs: ``q`` (posture vector: the solution, or the seed posture on
+    failure) and ``status`` (abstract :class:`IkResult`).
+
+    ``scene_context`` is a station context whose plant positions (holders, objects, the robot) are copied at
+    construction as the scene that the IK avoids.
+    """
+
+    def __init__(self, station: Station, robot: str, scene_context: Context, options: IkOptions | None = None,
+                 preferred: str | None = None):
+        super().__init__()
+        self._station, self._robot, self._preferred = station, robot, preferred
+        self._options = options or IkOptions()
+        self._q_plant = plant_positions(station, scene_context)
+        arms = list(station.scenario.robots[robot].arms)
+        self._posture_indices = posture_indices(station, robot)
+        n = len(self._posture_indices)
+        self._X_WG = self.DeclareAbstractInputPort("X_WG", Value(RigidTransform()))
+        self._X_WG_arm = {arm: self.DeclareAbstractInputPort(f"X_WG_{arm}", Value(RigidTransform())) for arm in arms}
+        self._q_seed = self.DeclareVectorInputPort("q_seed", n)
+        targets = {self.input_port_ticket(p.get_index()) for p in [self._X_WG, *self._X_WG_arm.values()]}
+        self._status = self.DeclareAbstractOutputPort(
+            "status", lambda: AbstractValue.Make(IkResult(False, np.zeros(n), "", 0.0, 0)), self._calc_status,
+            prerequisites_of_calc=targets)
+        self.DeclareVectorOutputPort("q", n, self._calc_q, prerequisites_of_calc=targets)
+
+    def _calc_status(self, context: Context, output: AbstractValue) -> None:
+        q_plant = self._q_plant.copy()
+        if self._q_seed.HasValue(context):
+            q_plant[self._posture_indices] = self._q_seed.Eval(context)
+        X_WG_by_arm = {arm: port.Eval(context) for arm, port in self._X_WG_arm.items() if port.HasValue(context)}
+        if not X_WG_by_arm and self._X_WG.HasValue(context):
+            X_WG_by_arm = {arm: self._X_WG.Eval(context) for arm in self._X_WG_arm}
+        if not X_WG_by_arm:
+            result = IkResult(False, q_plant[self._posture_indices], "", 0.0, 0, "no target pose connected")
+        else:
+            result = _solve_any(self._station, q_plant, self._robot, X_WG_by_arm, self._options, self._preferred,
+                                None)
+        output.set_value(result)
+
+    def _calc_q(self, context: Context, output: BasicVector) -> None:
+        output.SetFromVector(self._status.Eval(context).q)

@@ -1,0 +1,315 @@
+"""Arm trajectories over a robot's posture vector: collision-free joint-space motions
+(KinematicTrajectoryOptimization, SNOPT), straight-line tool motions (a chain of IK solves) and a system
+that plays them.
+
+Like :mod:`drake_grasp.planning.ik`, the planners read the scene from the caller's station context and work
+in the station's planning context; only the chosen arm moves, every other posture joint stays at ``q_start``.
+Every trajectory is checked densely afterwards (every ``CHECK_STEP`` of joint-space path, at least
+``MIN_CHECK_SAMPLES`` samples) with a distance query over the arm's pairs.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.math import BsplineBasis, RigidTransform
+from pydrake.multibody.inverse_kinematics import MinimumDistanceLowerBoundConstraint
+from pydrake.planning import KinematicTrajectoryOptimization
+from pydrake.solvers import MathematicalProgram, MathematicalProgramResult, SnoptSolver, SolutionResult, SolverOptions
+from pydrake.systems.framework import BasicVector, Context, LeafSystem
+from pydrake.trajectories import BsplineTrajectory, PiecewisePolynomial, Trajectory
+
+from drake_grasp.planning.ik import (
+    DISTANCE_SLACK,
+    ArmIk,
+    ArmScene,
+    CollisionOptions,
+    IkOptions,
+    arm_scene,
+    plant_positions,
+)
+from drake_grasp.scenarios.station import Station
+
+CHECK_STEP = 0.01  # rad of joint-space path (Euclidean) between two dense-check samples
+MIN_CHECK_SAMPLES = 200
+REPORTED_DISTANCE = 0.1  # m: a dense check reports clearances up to this (inf beyond)
+_MIN_DURATION = 0.1  # s
+# A clear path matters, not the last digit of its cost: at SNOPT's default optimality tolerance (1e-6) the
+# clearance-constrained stage can run for tens of seconds; at 1e-3 it takes a fraction of one.
+_KTO_OPTIONS = SolverOptions()
+_KTO_OPTIONS.SetOption(SnoptSolver.id(), "Major optimality tolerance", 1e-3)
+_KTO_OPTIONS.SetOption(SnoptSolver.id(), "Major iterations limit", 200)
+
+
+@dataclass
+class TrajectoryOptions(CollisionOptions):
+    velocity_scale: float = 1.0  # of the joints' velocity limits (the SDF's)
+    num_control_points: int = 10
+    collision_samples: int = 25  # path parameters s at which the second stage constrains the clearance
+    # The second stage asks for min_distance + margin at its samples, so that the path between them keeps
+    # min_distance (thin links such as finger pads pass a column between two samples otherwise).
+    margin: float = 0.01  # m
+    refinements: int = 2  # solves again with the clearance also constrained where a dense check failed
+    max_duration: float = 20.0  # s
+
+
+@dataclass
+class ToolMotionOptions:
+    ik: IkOptions = field(default_factory=lambda: IkOptions(restarts=0))  # each step's IK (restarts unused)
+    tool_speed: float = 0.05  # m/s along the line
+    tool_angular_speed: float = 0.5  # rad/s about the rotation axis
+    max_joint_step: float = 0.2  # rad: a joint's largest change from one step to the next
+    velocity_scale: float = 1.0  # of the joints' velocity limits
+
+
+@dataclass
+class TrajectoryResult:
+    success: bool
+    trajectory: Trajectory | None  # posture vector over t in [0, duration]
+    duration: float
+    solve_time_s: float
+    min_distance: float  # smallest clearance of the arm at the dense samples (inf: none within REPORTED_DISTANCE)
+    reason: str = ""  # why it failed
+    method: str = ""  # "direct" (straight joint-space line), "kto" (trajectory optimization) or "cartesian"
+
+
+def _start_positions(scene: ArmScene, context: Context, q_start: np.ndarray) -> np.ndarray:
+    q_plant = plant_positions(scene.station, context)
+    q_plant[scene.posture_indices] = q_start
+    return q_plant
+
+
+def _posture_path(scene: ArmScene, q_start: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
+    """Arm joint values -> posture vector, the other joints at ``q_start``."""
+    def embed(q_arm: np.ndarray) -> np.ndarray:
+        q = np.array(q_start, dtype=float)
+        q[scene.arm_in_posture] = np.ravel(q_arm)
+        return q
+    return embed
+
+
+def _dense_check(scene: ArmScene, q_plant: np.ndarray, trajectory: Trajectory) -> tuple[float, str, np.ndarray]:
+    """Smallest clearance along a posture trajectory (inside ``scene.collisions``), the pair, and the sample
+    times with their clearances (rows ``[t, distance]``)."""
+    times = np.linspace(trajectory.start_time(), trajectory.end_time(), MIN_CHECK_SAMPLES)
+    q_arm = np.column_stack([trajectory.value(t) for t in times])[scene.arm_in_posture]
+    length = np.linalg.norm(np.diff(q_arm, axis=1), axis=0).sum()
+    if length / (len(times) - 1) > CHECK_STEP:
+        times = np.linspace(trajectory.start_time(), trajectory.end_time(), int(np.ceil(length / CHECK_STEP)) + 1)
+    closest, closest_pair, samples = np.inf, "", []
+    for t in times:
+        distance, pair = scene.min_distance(scene.with_arm(q_plant, trajectory.value(t)[scene.arm_in_posture, 0]),
+                                            REPORTED_DISTANCE)
+        samples.append((t, distance))
+        if distance < closest:
+            closest, closest_pair = distance, pair
+    return closest, closest_pair, np.array(samples)
+
+
+def _result(start: float, trajectory: Trajectory | None, min_distance: float, method: str,
+            reason: str = "") -> TrajectoryResult:
+    duration = trajectory.end_time() - trajectory.start_time() if trajectory is not None else 0.0
+    return TrajectoryResult(not reason, trajectory if not reason else None, duration,
+                            time.perf_counter() - start, min_distance, reason, method)
+
+
+def plan_collision_free(station: Station, context: Context, robot: str, arm: str, q_start: np.ndarray,
+                        q_goal: np.ndarray, options: TrajectoryOptions | None = None) -> TrajectoryResult:
+    """A collision-free trajectory of ``robot``'s ``arm`` from posture ``q_start`` to ``q_goal``, at rest at both.
+
+    The straight joint-space line when it is clear (``method="direct"``); otherwise Drake's two-stage
+    KinematicTrajectoryOptimization over the arm's joints (position and velocity limits, duration and
+    path-length costs; first without, then with the clearance constrained at ``collision_samples`` path
+    parameters, seeded from the first), refined where the dense check finds the clearance short.
+    ``q_goal`` may differ from ``q_start`` only in the arm's joints.
+    """
+    start = time.perf_counter()
+    options = options or TrajectoryOptions()
+    scene = arm_scene(station, robot, arm)
+    q_start, q_goal = np.asarray(q_start, dtype=float), np.asarray(q_goal, dtype=float)
+    others = np.setdiff1d(np.arange(len(q_start)), scene.arm_in_posture)
+    if not np.allclose(q_start[others], q_goal[others]):
+        raise ValueError(f"q_goal differs from q_start outside the {arm} arm's joints")
+    q_plant = _start_positions(scene, context, q_start)
+    q0, q1 = q_start[scene.arm_in_posture], q_goal[scene.arm_in_posture]
+    v_max = options.velocity_scale * scene.velocity_limit
+    with scene.collisions(options.allow_contact):
+        for name, q_arm in [("start", q0), ("goal", q1)]:
+            distance, pair = scene.min_distance(scene.with_arm(q_plant, q_arm), REPORTED_DISTANCE)
+            if options.min_distance is not None and distance < options.min_distance - DISTANCE_SLACK:
+                return _result(start, None, distance, "", f"{name} in collision: {pair} {distance * 1e3:.1f} mm")
+        # A cubic s(t) at rest at both ends peaks at 1.5 times the mean speed.
+        duration = max(_MIN_DURATION, 1.5 * float(np.max(np.abs(q1 - q0) / v_max)))
+        direct = PiecewisePolynomial.CubicHermite(
+            [0.0, duration], np.column_stack([q_start, q_goal]), np.zeros((len(q_start), 2)))
+        distance, pair, _ = _dense_check(scene, q_plant, direct)
+        if options.min_distance is None or distance >= options.min_distance - DISTANCE_SLACK:
+            return _result(start, direct, distance, "direct")
+        return _optimize(scene, q_plant, q_start, q0, q1, duration, v_max, options, start)
+
+
+def _optimize(scene: ArmScene, q_plant: np.ndarray, q_start: np.ndarray, q0: np.ndarray, q1: np.ndarray,
+              duration: float, v_max: np.ndarray, options: TrajectoryOptions, start: float) -> TrajectoryResult:
+    n = len(q0)
+    trajopt = KinematicTrajectoryOptimization(n, options.num_control_points, 4, duration)
+    prog = trajopt.get_mutable_prog()
+    trajopt.AddDurationCost(1.0)
+    trajopt.AddPathLengthCost(1.0)
+    # Limits widened to the end points: a measured start may lie a hair beyond a limit.
+    trajopt.AddPositionBounds(np.minimum(scene.lower, np.minimum(q0, q1)), np.maximum(scene.upper, np.maximum(q0, q1)))
+    trajopt.AddVelocityBounds(-v_max, v_max)
+    trajopt.AddDurationConstraint(_MIN_DURATION, options.max_duration)
+    for s, q in [(0.0, q0), (1.0, q1)]:
+        trajopt.AddPathPositionConstraint(q, q, s)
+        trajopt.AddPathVelocityConstraint(np.zeros(n), np.zeros(n), s)
+    line = np.linspace(q0, q1, options.num_control_points)
+    trajopt.SetInitialGuess(BsplineTrajectory(trajopt.basis(), [q[:, np.newaxis] for q in line]))
+    solver = SnoptSolver()
+    result = solver.Solve(prog, None, _KTO_OPTIONS)
+    if not result.is_success():
+        return _result(start, None, np.nan, "kto", f"stage 1: SNOPT {result.get_solution_result().name}")
+    clearance = MinimumDistanceLowerBoundConstraint(
+        scene.station.plant, options.min_distance + options.margin, scene.plant_context, None, 0.01)
+    path_parameters = np.linspace(0.0, 1.0, options.collision_samples)[1:-1]
+    embed = _posture_path(scene, q_start)
+    for _ in range(options.refinements + 1):
+        control_points = result.GetSolution(trajopt.control_points())
+        prog.SetInitialGuess(prog.decision_variables()[:result.get_x_val().size], result.get_x_val())
+        for s in path_parameters:
+            _add_path_clearance(prog, trajopt, clearance, scene, q_plant, s, control_points)
+        result = solver.Solve(prog, None, _KTO_OPTIONS)
+        if not _usable(prog, result):
+            return _result(start, None, np.nan, "kto", f"stage 2: SNOPT {result.get_solution_result().name}")
+        arm_trajectory = trajopt.ReconstructTrajectory(result)
+        trajectory = BsplineTrajectory(arm_trajectory.basis(),
+                                       [embed(c)[:, np.newaxis] for c in arm_trajectory.control_points()])
+        distance, pair, samples = _dense_check(scene, q_plant, trajectory)
+        if distance >= options.min_distance - DISTANCE_SLACK:
+            return _result(start, trajectory, distance, "kto")
+        path_parameters = _worst_of_each_run(samples, options.min_distance - DISTANCE_SLACK) / trajectory.end_time()
+    return _result(start, None, distance, "kto",
+                   f"clearance short after {options.refinements} refinements: {pair} {distance * 1e3:.1f} mm")
+
+
+def _usable(prog: MathematicalProgram, result: MathematicalProgramResult) -> bool:
+    """SNOPT's answer, or its last iterate when it ran out of iterations but meets every linear constraint
+    (limits, end points, duration): the dense check then judges the clearance."""
+    if result.is_success():
+        return True
+    linear = [*prog.bounding_box_constraints(), *prog.linear_constraints(), *prog.linear_equality_constraints()]
+    return (result.get_solution_result() == SolutionResult.kIterationLimit
+            and prog.CheckSatisfied(linear, result.get_x_val(), 1e-6))
+
+
+def _worst_of_each_run(samples: np.ndarray, bound: float) -> np.ndarray:
+    """The time of the smallest clearance in each run of consecutive samples (rows ``[t, distance]``) below
+    ``bound``."""
+    short = samples[:, 1] < bound
+    runs = np.split(np.arange(len(samples)), np.flatnonzero(np.diff(short)) + 1)
+    return np.array([samples[run[np.argmin(samples[run, 1])], 0] for run in runs if short[run[0]]])
+
+
+def _add_path_clearance(prog: MathematicalProgram, trajopt: KinematicTrajectoryOptimization,
+                        clearance: MinimumDistanceLowerBoundConstraint, scene: ArmScene, q_plant: np.ndarray,
+                        s: float, x_guess: np.ndarray) -> None:
+    """Constrain the clearance at path parameter ``s``. The constraint takes the plant's whole q: new variables
+    q_s, the arm's tied to r(s) (a combination of the active control points), the others fixed at
+    ``q_plant``; their initial guess follows ``x_guess`` (the control points' values)."""
+    basis: BsplineBasis = trajopt.basis()
+    active = basis.ComputeActiveBasisFunctionIndices(s)
+    weights = np.array([basis.EvaluateBasisFunctionI(i, s) for i in active])
+    control_points = trajopt.control_points()
+    q_s = prog.NewContinuousVariables(len(q_plant), f"q_s{s:.3f}")
+    others = np.setdiff1d(np.arange(len(q_plant)), scene.arm_indices)
+    prog.AddBoundingBoxConstraint(q_plant[others], q_plant[others], q_s[others])
+    for row, index in enumerate(scene.arm_indices):
+        prog.AddLinearEqualityConstraint(np.concatenate([[1.0], -weights])[np.newaxis, :], [0.0],
+                                         np.concatenate([[q_s[index]], control_points[row, active]]))
+    prog.AddConstraint(clearance, q_s)
+    prog.SetInitialGuess(q_s, scene.with_arm(q_plant, x_guess[:, active] @ weights))
+
+
+def straight_line_tool_motion(station: Station, context: Context, robot: str, arm: str, q_start: np.ndarray,
+                              X_WG_end: RigidTransform, steps: int,
+                              options: ToolMotionOptions | None = None) -> TrajectoryResult:
+    """Move the tool frame G along the straight line (and the shortest rotation) from its pose at ``q_start``
+    to ``X_WG_end``, at rest at both ends: the final approach to a grasp, or the lift after closing.
+
+    ``steps`` IK solves at evenly spaced poses, each seeded from the previous and within ``max_joint_step``
+    of it, joined by a C2 cubic spline timed by the tool speeds (slowed to the joint velocity limits).
+    """
+    start = time.perf_counter()
+    options = options or ToolMotionOptions()
+    scene = arm_scene(station, robot, arm)
+    q_start = np.asarray(q_start, dtype=float)
+    q_plant = _start_positions(scene, context, q_start)
+    X_WG_start = scene.X_WG(q_plant)
+    Q_start, Q_end = X_WG_start.rotation().ToQuaternion(), X_WG_end.rotation().ToQuaternion()
+    q_arm = [q_start[scene.arm_in_posture]]
+    with scene.collisions(options.ik.allow_contact):
+        for k in range(1, steps + 1):
+            fraction = k / steps
+            X_WG = RigidTransform(Q_start.slerp(fraction, Q_end),
+                                  (1 - fraction) * X_WG_start.translation() + fraction * X_WG_end.translation())
+            ik = ArmIk(scene, q_plant, X_WG, options.ik, np.maximum(scene.lower, q_arm[-1] - options.max_joint_step),
+                       np.minimum(scene.upper, q_arm[-1] + options.max_joint_step))
+            q_solution = ik.solve(q_arm[-1])
+            if q_solution is None:
+                return _result(start, None, np.nan, "cartesian", f"step {k}/{steps}: {ik.last_failure}")
+            q_arm.append(q_solution[scene.arm_indices])
+        length = np.linalg.norm(X_WG_end.translation() - X_WG_start.translation())
+        angle = (X_WG_start.rotation().inverse() @ X_WG_end.rotation()).ToAngleAxis().angle()
+        duration = max(_MIN_DURATION, length / options.tool_speed, angle / options.tool_angular_speed)
+        embed = _posture_path(scene, q_start)
+        samples = np.column_stack([embed(q) for q in q_arm])
+
+        def spline(duration: float) -> PiecewisePolynomial:
+            zero = np.zeros(len(q_start))
+            return PiecewisePolynomial.CubicWithContinuousSecondDerivatives(
+                np.linspace(0.0, duration, steps + 1), samples, zero, zero)
+
+        trajectory = spline(duration)
+        v_max = options.velocity_scale * scene.velocity_limit
+        times = np.linspace(0.0, duration, MIN_CHECK_SAMPLES)
+        speed = max(float(np.max(np.abs(trajectory.EvalDerivative(t)[scene.arm_in_posture, 0]) / v_max))
+                    for t in times)
+        if speed > 1.0:  # the same path, slower: velocities scale as 1 / duration
+            trajectory = spline(duration * speed)
+        distance, pair, _ = _dense_check(scene, q_plant, trajectory)
+    min_distance = options.ik.min_distance
+    if min_distance is not None and distance < min_distance - DISTANCE_SLACK:
+        return _result(start, None, distance, "cartesian", f"between steps: {pair} {distance * 1e3:.1f} mm")
+    return _result(start, trajectory, distance, "cartesian")
+
+
+class TrajectorySource(LeafSystem):
+    """Plays a posture trajectory set at runtime: output ``q`` is traj(t - t0), held at its end values after
+    it ends (and at its start values before t0); ``q_initial`` until a trajectory is set."""
+
+    def __init__(self, q_initial: np.ndarray):
+        super().__init__()
+        self._q_initial = np.asarray(q_initial, dtype=float)
+        self._playing = self.DeclareAbstractState(AbstractValue.Make((None, 0.0)))
+        self.DeclareVectorOutputPort("q", len(self._q_initial), self._calc_q)
+
+    def set_trajectory(self, context: Context, trajectory: Trajectory, t0: float | None = None) -> None:
+        """Play ``trajectory`` from time ``t0`` (default: now). ``context`` is this system's context."""
+        start = context.get_time() if t0 is None else t0
+        context.get_mutable_abstract_state(self._playing).set_value((trajectory, start))
+
+    def end_time(self, context: Context) -> float:
+        """When the trajectory being played ends (-inf when none is set)."""
+        trajectory, t0 = context.get_abstract_state(self._playing).get_value()
+        return -np.inf if trajectory is None else t0 + trajectory.end_time()
+
+    def _calc_q(self, context: Context, output: BasicVector) -> None:
+        trajectory, t0 = context.get_abstract_state(self._playing).get_value()
+        if trajectory is None:
+            output.SetFromVector(self._q_initial)
+            return
+        t = np.clip(context.get_time() - t0, trajectory.start_time(), trajectory.end_time())
+        output.SetFromVector(trajectory.value(t)[:, 0])
