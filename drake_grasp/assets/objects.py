@@ -332,11 +332,14 @@ def _floor() -> Model:
 
 
 def _positioner(
-    name: str, base: Link, lift: Link, lift_range: tuple[float, float], end: Link, grip: Pose, comment: str
+    name: str, base: Link, lift: Link, lift_range: tuple[float, float], end: Link, grip: Pose, comment: str,
+    stand: Link | None = None,
 ) -> Model:
-    """base -x-> slide_x -y-> slide_y -z-> lift -ball-> end, each child at its parent's origin; frame grip on end."""
+    """base -x-> slide_x -y-> slide_y -z-> lift -ball-> end, each child at its parent's origin; frame grip on end.
+
+    ``stand`` (mass and shapes) rides on slide_y: it moves across the floor with x and y, not with z."""
     slide_x = Link("slide_x", 0.01, relative_to=base.name)
-    slide_y = Link("slide_y", 0.01, relative_to=slide_x.name)
+    slide_y = Link("slide_y", stand.mass if stand else 0.01, stand.shapes if stand else [], relative_to=slide_x.name)
     lift = replace(lift, relative_to=slide_y.name)
     end = replace(end, relative_to=lift.name)
     links = [base, slide_x, slide_y, lift, end]
@@ -360,14 +363,16 @@ def _tripod() -> Model:
     hub, reach, leg_radius = 0.45, 0.3, 0.012
     feet = [(reach * math.cos(a), reach * math.sin(a), leg_radius) for a in (0, 2 * math.pi / 3, 4 * math.pi / 3)]
     legs = [_rod(f"leg{i}", leg_radius, (0, 0, hub), foot, DARK) for i, foot in enumerate(feet)]
-    base = Link("base", 3.0, [*legs, _z_rod("hub", 0.03, hub - 0.02, hub + 0.02, BLACK)])
+    stand = Link("stand", 3.0, [*legs, _z_rod("hub", 0.03, hub - 0.02, hub + 0.02, BLACK)])
     column = Link("column", 0.4, [_z_rod("column", 0.012, -0.5, 0.0, STEEL)])
     head_shapes = [
         _solid("ball", Sphere(0.02), rgba=BLACK),
         _solid("clamp", Box((0.035, 0.035, 0.014)), _at(z=0.027), DARK),
     ]
-    comment = "Positioner: joints x, y, z put the column top (head origin) in base; ball turns head; weld at grip."
-    return _positioner("tripod", base, column, (0.3, 1.6), Link("head", 0.15, head_shapes), _at(z=0.05), comment)
+    comment = ("Positioner: joints x, y, z put the column top (head origin) in base (the legs move with x, y);"
+               " ball turns head; weld at grip.")
+    return _positioner("tripod", Link("base", 0.01), column, (0.3, 1.6), Link("head", 0.15, head_shapes), _at(z=0.05),
+                       comment, stand)
 
 
 def _hand_shapes() -> list[Shape]:

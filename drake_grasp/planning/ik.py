@@ -208,8 +208,24 @@ def posture_indices(station: Station, robot: str) -> np.ndarray:
 
 
 def plant_positions(station: Station, context: Context) -> np.ndarray:
-    """A copy of the plant's q in a station context."""
-    return station.plant.GetPositions(station.plant_context(context)).copy()
+    """A copy of the plant's q in a station context, free bodies' quaternions normalised (a simulation drifts
+    from unit length by ~1e-9, and InverseKinematics' unit-quaternion constraint would then be infeasible
+    with those coordinates held fixed)."""
+    plant = station.plant
+    q = plant.GetPositions(station.plant_context(context)).copy()
+    for index in plant.GetFloatingBaseBodies():
+        start = plant.get_body(index).floating_positions_start()
+        q[start:start + 4] /= np.linalg.norm(q[start:start + 4])
+    return q
+
+
+def _drop_plant_welds(ik: InverseKinematics) -> None:
+    """InverseKinematics imposes the plant's weld constraints (a holder's grip on its object) whatever their
+    active status; they belong to the simulation, and with the scene held fixed they only make the program
+    infeasible (the weld sags microns in simulation)."""
+    for binding in ik.prog().GetAllConstraints():
+        if binding.evaluator().get_description().startswith("Weld "):
+            ik.prog().RemoveConstraint(binding)
 
 
 def _planning_context(station: Station) -> Context:
@@ -277,6 +293,7 @@ class ArmIk:
         scene, options, X_WG = self._scene, self._options, self._X_WG
         plant = scene.station.plant
         ik = InverseKinematics(plant, scene.plant_context, with_joint_limits=False)
+        _drop_plant_welds(ik)
         q = ik.q()
         others = np.setdiff1d(np.arange(plant.num_positions()), scene.arm_indices)
         ik.prog().AddBoundingBoxConstraint(self._q_plant[others], self._q_plant[others], q[others])

@@ -1,0 +1,362 @@
+"""The trained-grasp pipeline end to end; one trial is a pure function of (trial spec, seed).
+
+A holder (tripod or human hand) presents an object at a random pose in front of one side of the PR2; the
+head camera sees it; the object's pose comes from vision alone (colour markers or homography); the taught
+grasp X_OG gives the wrist target X_WG = X_WO X_OG (eq. 4); the planner chooses an arm by IK (falling back
+to the other), plans a collision-free path to the pre-grasp, approaches in a straight line, closes, the
+holder lets go, and the arm lifts. The simulator's ground truth only places the object and scores the trial.
+The PR2's base is welded at the world origin, so the paper's base frame B is the world frame W here.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from functools import cache
+from typing import Any
+
+import numpy as np
+from pydrake.common.schema import Rotation, Transform
+from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import Context, Diagram, DiagramBuilder
+
+from drake_grasp.grasping.demonstrations import HOLD_POINTS
+from drake_grasp.grasping.taught import TaughtGrasp
+from drake_grasp.grasping.transforms import grasp_pose, pregrasp_pose
+from drake_grasp.perception.methods import PoseMethod, make_method
+from drake_grasp.perception.pose import PoseEstimate
+from drake_grasp.perception.systems import PoseEstimatorSystem
+from drake_grasp.planning.ik import IkOptions, solve_ik_any_arm
+from drake_grasp.planning.planner import GraspPlan, GraspPlanner, Mode, PlanFailure
+from drake_grasp.planning.trajectory import (
+    ToolMotionOptions,
+    TrajectoryOptions,
+    plan_collision_free,
+    straight_line_tool_motion,
+)
+from drake_grasp.poses import Symmetry, pose_error
+from drake_grasp.scenarios.scenario import Hold, load_scenario
+from drake_grasp.scenarios.station import Station, build_station
+
+ROBOT = "pr2"
+CAMERA = "head"
+ARMS = ("right", "left")
+OBJECT_METHOD = {"wrench": "color-markers", "screwdriver": "color-markers",
+                 "sticker_book": "homography", "cartoon_book": "homography"}
+PREGRASP_DISTANCE = 0.10  # m behind the grasp along the approach
+LIFT_HEIGHT = 0.10  # m
+OPEN_WIDTH = 0.085  # m
+SUCCESS_TOLERANCE = (0.01, np.radians(10.0))  # achieved vs taught object-to-wrist pose
+MAX_SIM_TIME = 14.0  # s per trial
+CHUNK = 0.05  # s between the trial runner's checks (release, contacts, end)
+
+
+@dataclass(frozen=True)
+class TrialSpec:
+    """One row of the experiment design: what is presented, by whom, in front of which arm."""
+
+    trial: int
+    object: str
+    grasp: str  # "top" | "side"
+    holder: str  # "tripod" | "hand"
+    side: str  # "right" | "left"
+
+
+@dataclass
+class TrialResult:
+    spec: TrialSpec
+    seed: int
+    outcome: str
+    arm: str | None = None
+    reason: str = ""
+    perception_s: float | None = None
+    planning_s: float | None = None
+    grasp_done_after_pose_s: float | None = None  # simulated time from the pose estimate to the end of the lift
+    translation_error_mm: float | None = None  # achieved vs taught X_OG
+    rotation_error_deg: float | None = None
+    estimate_error_mm: float | None = None  # the vision error itself, for diagnosis
+    wall_time_s: float = 0.0
+    frames: dict[str, np.ndarray] = field(default_factory=dict)
+
+    def record(self) -> dict[str, Any]:
+        return {"trial": self.spec.trial, "seed": self.seed, "object": self.spec.object, "grasp": self.spec.grasp,
+                "scenario": {"tripod": "general", "hand": "human"}[self.spec.holder], "holder": self.spec.holder,
+                "side": self.spec.side, "arm": self.arm, "outcome": self.outcome, "reason": self.reason,
+                "perception_s": _round(self.perception_s), "planning_s": _round(self.planning_s),
+                "grasp_done_after_pose_s": _round(self.grasp_done_after_pose_s),
+                "translation_error_mm": _round(self.translation_error_mm),
+                "rotation_error_deg": _round(self.rotation_error_deg),
+                "estimate_error_mm": _round(self.estimate_error_mm), "wall_time_s": round(self.wall_time_s, 3)}
+
+
+def _round(value: float | None, digits: int = 4) -> float | None:
+    return None if value is None else round(float(value), digits)
+
+
+def symmetric_variants(X_OG: RigidTransform, symmetry: Symmetry) -> list[RigidTransform]:
+    """The grasps equivalent to X_OG under the object's symmetry (the same grasp of the same object)."""
+    turns = {"x_half_turn": [0.0, np.pi], "x_axis": list(np.linspace(0, 2 * np.pi, 8, endpoint=False))}
+    return [RigidTransform(RotationMatrix.MakeXRotation(a)) @ X_OG for a in turns.get(symmetry, [0.0])]
+
+
+# ------------------------------------------------------------------------------------------- the station
+@dataclass
+class TrialRig:
+    """A station with one held object, its perception and planner, built once and reused across trials."""
+
+    station: Station
+    diagram: Diagram
+    method: PoseMethod
+    planner: GraspPlanner
+    object_name: str
+    holder: str
+    plan_context: dict  # filled per trial: the plan function's view of the world
+
+
+@cache
+def trial_rig(holder: str, object_name: str) -> TrialRig:
+    scenario = load_scenario("pr2_tripod" if holder == "tripod" else "pr2_hand")
+    held = scenario.holds[0].object_frame.split("::")[0]
+    for directive in scenario.directives:
+        if directive.add_model is not None and directive.add_model.name == held:
+            directive.add_model.name = object_name
+            directive.add_model.file = f"package://drake_grasp/objects/{object_name}.sdf"
+    X_HO = HOLD_POINTS[object_name].inverse()
+    scenario.holds = [Hold(holder_frame=f"{holder}::grip", object_frame=f"{object_name}::body",
+                           X_HO=Transform(translation=X_HO.translation(), rotation=Rotation(X_HO.rotation())))]
+    station = build_station(scenario, source=f"{holder} holding {object_name}")
+    method = make_method(OBJECT_METHOD[object_name], object_name)
+    builder = DiagramBuilder()
+    builder.AddSystem(station.diagram)
+    context0 = station.diagram.CreateDefaultContext()
+    estimator = builder.AddNamedSystem("perception", PoseEstimatorSystem(method.estimator,
+                                                                         station.camera_model(CAMERA, context0)))
+    for port, name in ((f"{CAMERA}.rgb_image", "color_image"), (f"{CAMERA}.depth_image", "depth_image"),
+                       (f"{CAMERA}.X_WC", "X_WC")):
+        builder.Connect(station.diagram.GetOutputPort(port), estimator.GetInputPort(name))
+    layout = station.robots[ROBOT]
+    shared: dict = {}
+    planner = builder.AddNamedSystem("planner", GraspPlanner(lambda e, q: _plan(shared, e, q), layout.home,
+                                                             {g: OPEN_WIDTH for g in layout.grippers}, timeout=2.0))
+    builder.Connect(estimator.GetOutputPort("estimate"), planner.GetInputPort("estimate"))
+    builder.Connect(station.diagram.GetOutputPort(f"{ROBOT}.position_measured"), planner.GetInputPort("position_measured"))
+    builder.Connect(planner.GetOutputPort("position_command"), station.diagram.GetInputPort(f"{ROBOT}.position_command"))
+    for gripper in layout.grippers:
+        builder.Connect(planner.GetOutputPort(f"{gripper}_opening_command"),
+                        station.diagram.GetInputPort(f"{ROBOT}.{gripper}_opening_command"))
+    diagram = builder.Build()
+    return TrialRig(station, diagram, method, planner, object_name, holder, shared)
+
+
+def place_object(station: Station, context: Context, X_WO: RigidTransform) -> None:
+    """Set the holder's joints so that the held object's frame O lands at X_WO, then lock them."""
+    plant, plant_context = station.plant, station.plant_context(context)
+    hold = station.holds[0]
+    X_WH = X_WO @ hold.X_HO.inverse()
+    model = hold.holder.model_instance()
+    X_WBase = plant.GetFrameByName("base", model).CalcPoseInWorld(plant_context)
+    for name in ("x", "y", "z"):
+        plant.GetJointByName(name, model).set_translation(plant_context, 0.0)
+    plant.GetJointByName("ball", model).set_angles(
+        plant_context, RollPitchYaw(X_WBase.rotation().inverse() @ X_WH.rotation()).vector())
+    offset = X_WBase.rotation().inverse() @ (X_WH.translation() - hold.holder.CalcPoseInWorld(plant_context).translation())
+    for name, value in zip(("x", "y", "z"), offset):
+        plant.GetJointByName(name, model).set_translation(plant_context, value)
+    station.initialize(context)
+
+
+def sample_object_pose(rng: np.random.Generator, object_name: str, side: str, X_OG: RigidTransform,
+                       symmetry: Symmetry) -> RigidTransform:
+    """A random pose in front of one side of the PR2 that a person would present for this grasp.
+
+    Position uniform in x 0.50-0.65 m, |y| 0.10-0.35 m on the given side, z 0.85-1.05 m. Tools: the tool
+    axis at any heading, pitched up to 25 deg, any roll. Books: held up facing the robot (cover normal within
+    35 deg of the robot's direction), turned within 30 deg of having the grasped edge outwards. As the
+    paper's experimenters did, poses are redrawn until the taught grasp (``X_OG``, or an equivalent under the
+    object's symmetry) approaches from the robot's side: its approach axis points away from the robot
+    (x component >= 0.3) and not upwards from below (z component <= 0.3).
+    """
+    for _ in range(1000):
+        X_WO = _random_object_pose(rng, object_name, side)
+        for X in symmetric_variants(X_OG, symmetry):
+            approach = (X_WO @ X).rotation().matrix()[:, 0].copy()
+            if approach[0] >= 0.3 and approach[2] <= 0.3:
+                return X_WO
+    raise RuntimeError(f"no pose of {object_name} lets its taught grasp approach from the robot")
+
+
+def _random_object_pose(rng: np.random.Generator, object_name: str, side: str) -> RigidTransform:
+    sign = -1.0 if side == "right" else 1.0
+    p_WO = [rng.uniform(0.50, 0.65), sign * rng.uniform(0.10, 0.35), rng.uniform(0.85, 1.05)]
+    if object_name.endswith("book"):
+        # Cover facing -x (the robot), +x_O (the grasped edge) towards the robot's outer side.
+        R_face = RotationMatrix(np.column_stack([[0, sign, 0], [0, 0, 1], [-1, 0, 0]]))
+        tilt = RotationMatrix(RollPitchYaw(*rng.uniform(-np.radians(35), np.radians(35), 2), 0.0))
+        turn = RotationMatrix.MakeZRotation(rng.uniform(-np.radians(30), np.radians(30)))
+        R_WO = R_face @ tilt @ turn
+    else:
+        R_WO = RotationMatrix(RollPitchYaw(rng.uniform(0, 2 * np.pi), rng.uniform(-np.radians(25), np.radians(25)),
+                                           rng.uniform(0, 2 * np.pi)))
+    return RigidTransform(R_WO, p_WO)
+
+
+def look_at(station: Station, context: Context, side: str) -> np.ndarray:
+    """Point the head at the centre of the side's workspace; returns the robot's posture command."""
+    layout = station.robots[ROBOT]
+    q = layout.home.copy()
+    pan = np.arctan2((-1.0 if side == "right" else 1.0) * 0.22, 0.58)
+    q[layout.posture_joints.index("head_pan_joint")] = pan
+    plant_context = station.plant_context(context)
+    station.plant.GetJointByName("head_pan_joint").set_angle(plant_context, pan)
+    return q
+
+
+# ------------------------------------------------------------------------------------------- planning
+def _approach_score(X_WG: RigidTransform) -> float:
+    """How well a gripper pose approaches from the robot: its approach axis forward, not up from below."""
+    approach = X_WG.rotation().matrix()[:, 0]
+    return float(approach[0] - max(0.0, approach[2]))
+
+def _plan(shared: dict, estimate: PoseEstimate, q_now: np.ndarray) -> GraspPlan | PlanFailure:
+    """Taught grasp -> wrist target (eq. 4) -> arm by IK (with fallback) -> path -> approach -> lift."""
+    station: Station = shared["station"]
+    # The planning scene: the robot as it stands, the object where vision puts it (the holder's geometry is
+    # still read from the simulator: a stand-in for an obstacle map built from depth, not done yet).
+    context: Context = shared.setdefault("scene", station.diagram.CreateDefaultContext())
+    plant, scene = station.plant, station.plant_context(context)
+    plant.SetPositions(scene, plant.GetPositions(station.plant_context(shared["context"])))
+    plant.SetFreeBodyPose(scene, station.holds[0].object.body(), estimate.X_WO)
+    grasps: dict[str, TaughtGrasp] = shared["grasps"]
+    object_name, side, symmetry = shared["object"], shared["side"], shared["symmetry"]
+    X_WO = estimate.X_WO
+    # Equivalent grasps under the object's symmetry, the ones approaching from the robot's side first.
+    variants = {arm: sorted(symmetric_variants(g.X_OG, symmetry), key=lambda X_OG: -_approach_score(X_WO @ X_OG))
+                for arm, g in grasps.items()}
+    ik_options = IkOptions(allow_contact=(object_name,))
+    ik = None
+    for k in range(max(len(v) for v in variants.values())):
+        X_WG_by_arm = {arm: grasp_pose(X_WO, v[k]) for arm, v in variants.items() if k < len(v)}
+        pre = {arm: pregrasp_pose(X, PREGRASP_DISTANCE) for arm, X in X_WG_by_arm.items()}
+        ik = solve_ik_any_arm(station, context, ROBOT, pre, ik_options, preferred=side, q_seed=q_now)
+        if ik.success:
+            break
+    if ik is None or not ik.success:
+        return PlanFailure("unreachable", ik.reason if ik else "no taught grasp")
+    arm, X_WG = ik.arm, X_WG_by_arm[ik.arm]
+    to_pregrasp = plan_collision_free(station, context, ROBOT, arm, q_now, ik.q, TrajectoryOptions())
+    if not to_pregrasp.success:
+        return PlanFailure("planning_failed", to_pregrasp.reason, {"arm": arm})
+    motion = ToolMotionOptions(ik=IkOptions(restarts=0, allow_contact=(object_name,)), tool_speed=0.2)
+    approach = straight_line_tool_motion(station, context, ROBOT, arm, ik.q, X_WG, 6, motion)
+    if not approach.success:
+        return PlanFailure("unreachable", f"approach: {approach.reason}", {"arm": arm})
+    q_grasp = approach.trajectory.value(approach.trajectory.end_time()).ravel()
+    X_WG_lift = RigidTransform(X_WG.rotation(), X_WG.translation() + [0.0, 0.0, LIFT_HEIGHT])
+    lift = straight_line_tool_motion(station, context, ROBOT, arm, q_grasp, X_WG_lift, 6, motion)
+    if not lift.success:
+        return PlanFailure("unreachable", f"lift: {lift.reason}", {"arm": arm})
+    gripper = station.scenario.robots[ROBOT].arms[arm].gripper
+    return GraspPlan(gripper, to_pregrasp.trajectory, approach.trajectory, lift.trajectory, OPEN_WIDTH,
+                     info={"arm": arm, "X_WG": X_WG})
+
+
+# ------------------------------------------------------------------------------------------- one trial
+def run_trial(spec: TrialSpec, seed: int, grasps: dict[tuple[str, str, str], TaughtGrasp],
+              keep_frames: bool = False) -> TrialResult:
+    """Run one trial of the experiment design; ``grasps`` keyed by (object, grasp, arm)."""
+    start = time.perf_counter()
+    rig = trial_rig(spec.holder, spec.object)
+    station, diagram = rig.station, rig.diagram
+    rng = np.random.default_rng([seed, spec.trial])
+    arm_grasps = {arm: grasps[(spec.object, spec.grasp, arm)] for arm in ARMS if (spec.object, spec.grasp, arm) in grasps}
+    if not arm_grasps:
+        return TrialResult(spec, seed, "no_taught_grasp", reason=f"no taught {spec.grasp} grasp for {spec.object}")
+    simulator = Simulator(diagram)
+    root = simulator.get_mutable_context()
+    context = diagram.GetMutableSubsystemContext(station.diagram, root)
+    side_grasp = arm_grasps.get(spec.side) or next(iter(arm_grasps.values()))
+    X_WO_true0 = sample_object_pose(rng, spec.object, spec.side, side_grasp.X_OG, rig.method.symmetry)
+    q_home = look_at(station, context, spec.side)
+    place_object(station, context, X_WO_true0)
+    planner_context = diagram.GetMutableSubsystemContext(rig.planner, root)
+    rig.planner.reset(planner_context, q_home)
+    rig.plan_context.update(station=station, context=context, grasps=arm_grasps, object=spec.object, side=spec.side,
+                            symmetry=rig.method.symmetry)
+    simulator.Initialize()
+    plant = station.plant
+    released, touched_holder = False, False
+    holder_bodies = {int(plant.get_body(i).index()) for i in plant.GetBodyIndices(station.holds[0].holder.model_instance())}
+    frames = {}
+    while root.get_time() < MAX_SIM_TIME:
+        simulator.AdvanceTo(root.get_time() + CHUNK)
+        status = rig.planner.status(planner_context)
+        if keep_frames and "perceived" not in frames and status.estimate is not None:
+            frames["perceived"] = rig.method.annotate(station.render(CAMERA, context)["rgb"], status.estimate,
+                                                      station.camera_model(CAMERA, context))
+        if status.mode in (Mode.RELEASE_HOLD, Mode.LIFT, Mode.DONE) and not released:
+            station.release(context)
+            released = True
+        if status.mode in (Mode.PRE_GRASP, Mode.GRASP, Mode.CLOSE, Mode.RELEASE_HOLD, Mode.LIFT):
+            touched_holder |= _gripper_touches(station, context, holder_bodies)
+        if status.mode in (Mode.DONE, Mode.FAILED):
+            break
+    result = _score(spec, seed, rig, status, context, X_WO_true0, arm_grasps, touched_holder)
+    if keep_frames:
+        frames["final"] = station.render(CAMERA, context)["rgb"]
+        result.frames = frames
+    result.wall_time_s = time.perf_counter() - start
+    return result
+
+
+def _gripper_touches(station: Station, context: Context, bodies: set[int]) -> bool:
+    contacts = station.diagram.GetOutputPort("contact_results").Eval(context)
+    plant = station.plant
+    robot = station.robots[ROBOT].model
+    for i in range(contacts.num_point_pair_contacts()):
+        info = contacts.point_pair_contact_info(i)
+        a, b = plant.get_body(info.bodyA_index()), plant.get_body(info.bodyB_index())
+        for mine, other in ((a, b), (b, a)):
+            if mine.model_instance() == robot and "gripper" in mine.name() and int(other.index()) in bodies:
+                return True
+    return False
+
+
+def _score(spec: TrialSpec, seed: int, rig: TrialRig, status, context: Context, X_WO_true0: RigidTransform,
+           grasps: dict[str, TaughtGrasp], touched_holder: bool) -> TrialResult:
+    result = TrialResult(spec, seed, "planning_failed")
+    if status.estimate is not None:
+        result.perception_s = status.estimate.details.get("latency_s")
+        if status.estimate.valid:
+            result.estimate_error_mm = pose_error(status.estimate.X_WO, X_WO_true0)[0] * 1000.0
+    result.planning_s = status.planning_wall_s
+    if status.mode == Mode.FAILED:
+        result.outcome, result.reason = status.failure.outcome, status.failure.reason
+        result.arm = status.failure.info.get("arm")
+        return result
+    if status.mode != Mode.DONE:
+        result.outcome, result.reason = "timeout", f"planner still in {status.mode.value}"
+        return result
+    station = rig.station
+    arm = status.plan.info["arm"]
+    result.arm = arm
+    done_time = next(t for mode, t in status.history if mode == Mode.DONE.value)
+    result.grasp_done_after_pose_s = done_time - status.pose_time
+    plant_context = station.plant_context(context)
+    X_WO = station.holds[0].object.CalcPoseInWorld(plant_context)
+    tool = station.scenario.robots[ROBOT].arms[arm].tool_frame
+    X_WG = station.plant.GetFrameByName(tool).CalcPoseInWorld(plant_context)
+    X_OG = X_WO.inverse() @ X_WG
+    errors = [pose_error(X_OG, X) for X in symmetric_variants(grasps[arm].X_OG, rig.method.symmetry)]
+    translation, rotation = min(errors, key=lambda e: e[0] / SUCCESS_TOLERANCE[0] + e[1] / SUCCESS_TOLERANCE[1])
+    result.translation_error_mm, result.rotation_error_deg = translation * 1000.0, float(np.degrees(rotation))
+    lifted = X_WO.translation()[2] - X_WO_true0.translation()[2]
+    if touched_holder:
+        result.outcome, result.reason = "collision", f"the gripper touched the {spec.holder}"
+    elif lifted < 0.5 * LIFT_HEIGHT or np.linalg.norm(X_OG.translation()) > 0.15:
+        result.outcome, result.reason = "dropped", f"object rose {lifted * 100:.1f} cm"
+    elif translation > SUCCESS_TOLERANCE[0] or rotation > SUCCESS_TOLERANCE[1]:
+        result.outcome, result.reason = "misaligned", f"{translation * 1000:.1f} mm, {np.degrees(rotation):.1f} deg off"
+    else:
+        result.outcome = "success"
+    return result

@@ -1,0 +1,64 @@
+"""The demonstrations a teacher gives: where the gripper goes on each object for each grasp type, and
+where a holder (tripod clamp or human hand) takes the object so that the two never meet.
+
+In the paper a person places the gripper by hand and the system records X_BO (vision) and X_BG (the
+wrist's kinematics). Here the demonstrated gripper placement X_OG_demo is this table; ``teach`` moves the
+arm there with IK, then records X_BO from vision and X_BG from forward kinematics of the joints reached,
+so a taught grasp carries the same errors a real teaching session would.
+
+Gripper frame G: +x approach (palm to finger tips), +y closing direction. Object frames: see
+``drake_grasp/assets/objects.py`` (tools: x from the yellow to the green marker; the wrench's z faces the
+camera, the screwdriver's z is "up"; books: O on the cover, z out of it).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.math import RigidTransform, RotationMatrix
+
+from drake_grasp.assets.objects import BOOK_THICKNESS
+from drake_grasp.assets.textures import COVER_SIZES
+from drake_grasp.errors import UserError
+
+_X, _Y, _Z = np.eye(3)
+
+
+def _frame(approach: np.ndarray, closing: np.ndarray, p_OG: tuple[float, float, float]) -> RigidTransform:
+    R_OG = RotationMatrix(np.column_stack([approach, closing, np.cross(approach, closing)]))
+    return RigidTransform(R_OG, p_OG)
+
+
+def _book_side(name: str) -> RigidTransform:
+    width, _ = COVER_SIZES[name]
+    # Into the book from its +x edge, fingers across the thickness, 2.5 cm in from the edge.
+    return _frame(-_X, _Z, (width / 2 - 0.025, 0.0, -BOOK_THICKNESS[name] / 2))
+
+
+# (object, grasp) -> X_OG_demo
+DEMONSTRATIONS: dict[tuple[str, str], RigidTransform] = {
+    # Down onto the wrench's face, across its 2 cm bar, on the yellow half of the handle.
+    ("wrench", "top"): _frame(-_Z, _Y, (-0.02, 0.0, 0.0)),
+    # From the side of the bar, across its 6 mm thickness: the way a hand takes a wrench.
+    ("wrench", "side"): _frame(-_Y, _Z, (-0.02, 0.0, 0.0)),
+    # From above onto the handle ("the top of its base"), across the handle.
+    ("screwdriver", "top"): _frame(-_Z, _Y, (-0.055, 0.0, 0.0)),
+    ("sticker_book", "side"): _book_side("sticker_book"),
+    ("cartoon_book", "side"): _book_side("cartoon_book"),
+}
+
+# Where a holder's grip frame H sits on the object (X_OH): the end away from the demonstrated grasp.
+HOLD_POINTS: dict[str, RigidTransform] = {
+    "wrench": RigidTransform([0.065, 0.0, 0.0]),
+    "screwdriver": RigidTransform(RotationMatrix.MakeYRotation(np.pi / 2), [0.06, 0.0, 0.0]),
+    "sticker_book": RigidTransform([-COVER_SIZES["sticker_book"][0] / 2 + 0.03, 0.0, -0.006]),
+    "cartoon_book": RigidTransform([-COVER_SIZES["cartoon_book"][0] / 2 + 0.03, 0.0, -0.01]),
+}
+
+
+def demonstration(object_name: str, grasp: str) -> RigidTransform:
+    """The demonstrated gripper pose X_OG for ``object_name`` and ``grasp``."""
+    try:
+        return DEMONSTRATIONS[(object_name, grasp)]
+    except KeyError:
+        known = ", ".join(f"{o} {g}" for o, g in DEMONSTRATIONS)
+        raise UserError(f"no {grasp} grasp is demonstrated for '{object_name}' (known: {known})") from None

@@ -1,0 +1,181 @@
+"""The grasp planner: a LeafSystem state machine shared by the pipelines.
+
+HOME -> GET_POSE -> PRE_GRASP -> GRASP -> CLOSE -> RELEASE_HOLD -> LIFT -> DONE, or FAILED with an
+outcome. In GET_POSE it waits for a valid pose estimate, then asks the pipeline's ``plan`` function for a
+:class:`GraspPlan` (IK, trajectory optimisation: the pipeline decides where to grasp); from then on it
+plays the plan's joint trajectories and gripper commands. RELEASE_HOLD raises the ``release_hold`` output,
+on which the trial runner turns the holder's weld off (a plant parameter the planner cannot write).
+
+Inputs: ``estimate`` (abstract :class:`PoseEstimate`), ``position_measured`` (the robot's posture vector).
+Outputs: ``position_command``, ``<gripper>_opening_command``, ``mode`` (abstract :class:`PlannerStatus`),
+``release_hold`` (1-vector).
+"""
+
+from __future__ import annotations
+
+import enum
+import time
+from dataclasses import dataclass, field, replace
+from typing import Callable
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, Context, LeafSystem, State
+from pydrake.trajectories import PiecewisePolynomial, Trajectory
+
+from drake_grasp.perception.pose import PoseEstimate
+
+
+class Mode(enum.Enum):
+    HOME = "home"
+    GET_POSE = "get_pose"
+    PRE_GRASP = "pre_grasp"
+    GRASP = "grasp"
+    CLOSE = "close"
+    RELEASE_HOLD = "release_hold"
+    LIFT = "lift"
+    DONE = "done"
+    FAILED = "failed"
+
+
+@dataclass
+class GraspPlan:
+    """Joint trajectories (posture vectors over time from 0) for each moving phase, and the arm's gripper."""
+
+    gripper: str
+    to_pregrasp: Trajectory
+    approach: Trajectory
+    lift: Trajectory
+    open_width: float
+    close_width: float = 0.0
+    close_time: float = 0.8
+    settle_time: float = 0.3
+    info: dict = field(default_factory=dict)
+
+
+@dataclass
+class PlanFailure:
+    outcome: str  # "unreachable", "planning_failed", ...
+    reason: str
+    info: dict = field(default_factory=dict)
+
+
+PlanFunction = Callable[[PoseEstimate, np.ndarray], "GraspPlan | PlanFailure"]
+
+
+@dataclass
+class PlannerStatus:
+    mode: Mode = Mode.HOME
+    mode_start: float = 0.0
+    plan: GraspPlan | None = None
+    failure: PlanFailure | None = None
+    estimate: PoseEstimate | None = None
+    pose_time: float | None = None  # simulated time of the estimate used
+    planning_wall_s: float | None = None
+    q_hold: np.ndarray | None = None
+    history: list[tuple[str, float]] = field(default_factory=list)
+
+
+class GraspPlanner(LeafSystem):
+    def __init__(self, plan: PlanFunction, q_home: np.ndarray, grippers: dict[str, float], period: float = 0.01,
+                 home_time: float = 0.2, timeout: float = 10.0):
+        """``grippers``: name -> opening commanded outside a grasp (open)."""
+        super().__init__()
+        self._plan = plan
+        self._q_home = np.asarray(q_home, float)
+        self._grippers = dict(grippers)
+        self._home_time = home_time
+        self._timeout = timeout
+        n = len(self._q_home)
+        self._estimate = self.DeclareAbstractInputPort("estimate", AbstractValue.Make(PoseEstimate.invalid("none")))
+        self._measured = self.DeclareVectorInputPort("position_measured", n)
+        self._status = self.DeclareAbstractState(AbstractValue.Make(PlannerStatus(q_hold=self._q_home.copy())))
+        self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._update)
+        self.DeclareVectorOutputPort("position_command", n, self._calc_position)
+        for name in self._grippers:
+            self.DeclareVectorOutputPort(f"{name}_opening_command", 1,
+                                         lambda c, o, name=name: o.SetAtIndex(0, self._opening(c, name)))
+        self.DeclareAbstractOutputPort("mode", lambda: AbstractValue.Make(PlannerStatus()),
+                                       lambda c, o: o.set_value(self.status(c)))
+        self.DeclareVectorOutputPort("release_hold", 1, lambda c, o: o.SetAtIndex(0, float(self._released(c))))
+
+    def reset(self, context: Context, q_home: np.ndarray) -> None:
+        """Start over in HOME, holding ``q_home`` (e.g. with the head turned for this trial)."""
+        context.SetAbstractState(int(self._status), PlannerStatus(q_hold=np.asarray(q_home, float).copy()))
+
+    def status(self, context: Context) -> PlannerStatus:
+        return context.get_abstract_state(int(self._status)).get_value()
+
+    # ------------------------------------------------------------------ the state machine
+    def _update(self, context: Context, state: State) -> None:
+        status: PlannerStatus = context.get_abstract_state(int(self._status)).get_value()
+        t = context.get_time()
+        elapsed = t - status.mode_start
+        plan = status.plan
+        new = None
+        if status.mode == Mode.HOME and elapsed >= self._home_time:
+            new = Mode.GET_POSE
+        elif status.mode == Mode.GET_POSE:
+            estimate: PoseEstimate = self._estimate.Eval(context)
+            if estimate.valid:
+                start = time.perf_counter()
+                result = self._plan(estimate, self._measured.Eval(context).copy())
+                status = _replace(status, estimate=estimate, pose_time=t, planning_wall_s=time.perf_counter() - start)
+                if isinstance(result, PlanFailure):
+                    status = _replace(status, failure=result)
+                    new = Mode.FAILED
+                else:
+                    status = _replace(status, plan=result)
+                    new = Mode.PRE_GRASP
+            elif elapsed > self._timeout:
+                status = _replace(status, failure=PlanFailure("no_detection", estimate.reason or "no pose"))
+                new = Mode.FAILED
+        elif status.mode == Mode.PRE_GRASP and elapsed >= plan.to_pregrasp.end_time():
+            new = Mode.GRASP
+        elif status.mode == Mode.GRASP and elapsed >= plan.approach.end_time():
+            new = Mode.CLOSE
+        elif status.mode == Mode.CLOSE and elapsed >= plan.close_time:
+            new = Mode.RELEASE_HOLD
+        elif status.mode == Mode.RELEASE_HOLD and elapsed >= plan.settle_time:
+            new = Mode.LIFT
+        elif status.mode == Mode.LIFT and elapsed >= plan.lift.end_time() + plan.settle_time:
+            new = Mode.DONE
+        if new is not None:
+            status = _replace(status, mode=new, mode_start=t, q_hold=self._command(status, t),
+                              history=[*status.history, (new.value, t)])
+        state.get_mutable_abstract_state(int(self._status)).set_value(status)
+
+    # ------------------------------------------------------------------ outputs
+    def _command(self, status: PlannerStatus, t: float) -> np.ndarray:
+        plan, elapsed = status.plan, t - status.mode_start
+        if status.mode == Mode.PRE_GRASP:
+            return plan.to_pregrasp.value(min(elapsed, plan.to_pregrasp.end_time())).ravel()
+        if status.mode == Mode.GRASP:
+            return plan.approach.value(min(elapsed, plan.approach.end_time())).ravel()
+        if status.mode == Mode.LIFT:
+            return plan.lift.value(min(elapsed, plan.lift.end_time())).ravel()
+        return status.q_hold if status.q_hold is not None else self._q_home
+
+    def _calc_position(self, context: Context, output: BasicVector) -> None:
+        output.SetFromVector(self._command(self.status(context), context.get_time()))
+
+    def _opening(self, context: Context, gripper: str) -> float:
+        status = self.status(context)
+        open_width = self._grippers[gripper]
+        if status.plan is None or status.plan.gripper != gripper:
+            return open_width
+        closed = status.mode in (Mode.CLOSE, Mode.RELEASE_HOLD, Mode.LIFT, Mode.DONE)
+        return status.plan.close_width if closed else status.plan.open_width
+
+    def _released(self, context: Context) -> bool:
+        return self.status(context).mode in (Mode.RELEASE_HOLD, Mode.LIFT, Mode.DONE)
+
+
+def _replace(status: PlannerStatus, **changes) -> PlannerStatus:
+    return replace(status, **changes)
+
+
+def hold_trajectory(q: np.ndarray, duration: float = 0.0) -> PiecewisePolynomial:
+    """A trajectory that stays at ``q``."""
+    q = np.asarray(q, float).reshape(-1, 1)
+    return PiecewisePolynomial.ZeroOrderHold([0.0, max(duration, 1e-3)], np.hstack([q, q]))

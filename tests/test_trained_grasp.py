@@ -1,0 +1,49 @@
+"""The trained-grasp pipeline end to end: teach from vision and kinematics, then grasp from vision."""
+
+import numpy as np
+import pytest
+
+from drake_grasp.experiments.teach import teach
+from drake_grasp.experiments.trained_grasp import TrialSpec, place_object, run_trial, symmetric_variants, trial_rig
+from drake_grasp.grasping.demonstrations import demonstration
+from drake_grasp.poses import pose_error
+
+
+@pytest.fixture(scope="module")
+def wrench_side_grasps():
+    return {("wrench", "side", arm): teach("wrench", "side", arm) for arm in ("right", "left")}
+
+
+def test_teaching_records_the_demonstrated_grasp(wrench_side_grasps):
+    taught = wrench_side_grasps[("wrench", "side", "right")]
+    translation, rotation = pose_error(taught.X_OG, demonstration("wrench", "side"))
+    assert translation < 0.002 and np.degrees(rotation) < 2.0  # IK tolerance plus vision error
+    assert taught.vision_method == "color-markers" and taught.arm == "right"
+
+
+def test_symmetric_variants_are_the_same_grasp_of_a_symmetric_object():
+    X_OG = demonstration("wrench", "top")
+    variants = symmetric_variants(X_OG, "x_half_turn")
+    assert len(variants) == 2 and pose_error(variants[0], X_OG) == pytest.approx((0.0, 0.0), abs=1e-12)
+    assert np.degrees(pose_error(variants[1], X_OG)[1]) > 90
+
+
+def test_place_object_puts_the_held_object_where_asked():
+    from pydrake.math import RigidTransform, RollPitchYaw
+
+    rig = trial_rig("tripod", "wrench")
+    context = rig.station.diagram.CreateDefaultContext()
+    X_WO = RigidTransform(RollPitchYaw(0.3, -0.2, 1.2), [0.6, -0.2, 0.95])
+    place_object(rig.station, context, X_WO)
+    actual = rig.station.holds[0].object.CalcPoseInWorld(rig.station.plant_context(context))
+    translation, rotation = pose_error(actual, X_WO)
+    assert translation < 1e-9 and rotation < 1e-9
+
+
+def test_a_tripod_trial_grasps_the_wrench_from_vision(wrench_side_grasps):
+    result = run_trial(TrialSpec(1, "wrench", "side", "tripod", "left"), 0, wrench_side_grasps)
+    record = result.record()
+    assert record["outcome"] == "success", record
+    assert record["translation_error_mm"] < 10 and record["rotation_error_deg"] < 10
+    assert record["grasp_done_after_pose_s"] < 5.0
+    assert set(record) >= {"trial", "seed", "object", "grasp", "scenario", "arm", "outcome", "wall_time_s"}
