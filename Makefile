@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test bench assets clean
+.PHONY: demo test bench assets grasps clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -16,6 +16,10 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
+
+grasps: $(STAMP)
+	for spec in "wrench top" "wrench side" "screwdriver top" "sticker_book side" "cartoon_book side"; do \
+	  for arm in right left; do $(BIN)/drake-grasp teach --object $${spec% *} --grasp $${spec#* } --arm $$arm --grasps models/grasps --out out/teach || exit 1; done; done
 
 bench: $(STAMP)
 	$(BIN)/drake-grasp bench

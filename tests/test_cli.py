@@ -81,16 +81,19 @@ def test_bad_option_is_one_line(capsys):
     assert "nonsense" in line
 
 
-def test_demo_writes_the_contract_files(tmp_path):
+@pytest.mark.parametrize("argv", [["--pipeline", "pose-class"], ["--trials", "1"]])
+def test_demo_writes_the_contract_files(tmp_path, argv):
     out = tmp_path / "demo"
-    assert main(["demo", "--out", str(out), "--seed", "3"]) == 0
+    assert main(["demo", "--out", str(out), "--seed", "3", *argv]) == 0
     report = json.loads((out / "report.json").read_text())
     for key in ("command", "seed", "version", "wall_time_s", "trials", "successes", "rows", "outcomes", "timing_s"):
         assert key in report
     assert report["seed"] == 3
     assert (out / "report.md").is_file() and (out / "recording.html").is_file()
-    assert sorted(p.name for p in (out / "frames").glob("*_color.png")) == ["pr2_hand_head_color.png",
-                                                                          "pr2_tripod_head_color.png"]
+    assert list((out / "frames").glob("*.png"))
+    if "--trials" in argv:  # trained-grasp: real trials, one record each
+        assert report["trials"] == 1 and len((out / "trials.jsonl").read_text().splitlines()) == 1
+        assert {"object", "grasp", "scenario", "arm", "trials", "successes"} <= set(report["rows"][0])
 
 
 def test_outputs_are_written_atomically_with_normal_permissions(tmp_path):

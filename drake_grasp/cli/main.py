@@ -53,7 +53,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     out = _out(args, "demo")
     meshcat = _live_meshcat() if args.meshcat else None
-    fields, body = run_demo(args.pipeline, out, meshcat=meshcat)
+    fields, body = run_demo(args.pipeline, out, args.trials, args.seed, meshcat=meshcat)
     write_report(out, "demo", args.seed, started, fields, body)
     print(out / "report.md")
     return 0
@@ -114,6 +114,39 @@ def cmd_perceive(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_teach(args: argparse.Namespace) -> int:
+    from drake_grasp.experiments.report import write_report
+    from drake_grasp.experiments.teach import teach
+    from drake_grasp.grasping.taught import default_grasp_path, save_taught_grasp
+    from drake_grasp.grasping.transforms import homogeneous
+
+    if args.interactive:
+        raise UserError("--interactive (Meshcat jogging) is not implemented yet; teach without it")
+    started = time.perf_counter()
+    out = _out(args, "teach")
+    grasp = teach(args.object, args.grasp, args.arm)
+    folder = Path(args.grasps) if args.grasps else out
+    path = save_taught_grasp(grasp, default_grasp_path(folder, args.object, args.grasp, args.arm))
+    fields = {"object": args.object, "grasp": args.grasp, "arm": args.arm, "file": str(path),
+              "X_OG": homogeneous(grasp.X_OG).tolist(), "vision_method": grasp.vision_method}
+    write_report(out, "teach", None, started, fields, f"Taught {args.object} {args.grasp} grasp, {args.arm} arm: "
+                 f"`{path}` ({grasp.note}).\n")
+    print(path)
+    return 0
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    from drake_grasp.experiments.reproduce import run_reproduce
+    from drake_grasp.experiments.report import write_report
+
+    started = time.perf_counter()
+    out = _out(args, f"reproduce-{args.pipeline}")
+    fields, body = run_reproduce(args.pipeline, out, args.trials, args.seed, args.resume)
+    write_report(out, "reproduce", args.seed, started, fields, body)
+    print(body)
+    return 0
+
+
 def _live_meshcat():
     from pydrake.geometry import Meshcat
 
@@ -142,6 +175,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = command("demo", cmd_demo, "the main job on the embedded defaults")
     p.add_argument("--pipeline", choices=["trained-grasp", "pose-class", "grasp-rectangle"], default="trained-grasp")
+    p.add_argument("--trials", type=int, default=3, help="grasp trials (trained-grasp; default 3)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--meshcat", action="store_true", help="also serve live Meshcat and print its URL")
 
@@ -166,6 +200,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--depth-noise", choices=["none", "kinect", "both"], default="none",
                    help="Kinect-like depth noise: none, kinect, or both (two rows per trial)")
     p.add_argument("--frames", type=int, default=4, help="annotated frames saved per object (default 4)")
+
+    p = command("teach", cmd_teach, "record a taught grasp (object pose from vision, wrist pose from the robot)")
+    p.add_argument("--object", required=True, help="wrench, screwdriver, sticker_book or cartoon_book")
+    p.add_argument("--grasp", required=True, choices=["top", "side"])
+    p.add_argument("--arm", required=True, choices=["right", "left"])
+    p.add_argument("--interactive", action="store_true", help="jog the wrist in Meshcat (not implemented yet)")
+    p.add_argument("--grasps", help="folder for the taught-grasp file (default: --out)")
+
+    p = command("reproduce", cmd_reproduce, "a paper's experiment, its tables rebuilt from measurement")
+    p.add_argument("pipeline", choices=["trained-grasp"])
+    p.add_argument("--trials", type=int, default=None, help="run the first N trials of the design (default: all)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--resume", action="store_true", help="keep the records in OUT/trials.jsonl, run the rest")
 
     p = command("bench", cmd_bench, "performance benchmarks (real-time factor of each station, cameras on vs off)")
     p.add_argument("--duration", type=float, default=2.0, help="simulated seconds per station (default 2)")

@@ -1,7 +1,8 @@
-"""``drake-grasp demo``: each pipeline's station simulated with its cameras, frames and a recording.
+"""``drake-grasp demo``: the main job on the embedded defaults.
 
-Until the grasping pipelines land, the demo tours the stations a pipeline runs on: it renders every
-camera, records the simulation for Meshcat and reports what it measured (no grasp trials yet).
+``trained-grasp`` runs grasp trials end to end (shipped taught grasps, vision, planning, physics) with a
+Meshcat recording per trial; the pipelines that have not landed yet tour their stations instead: every
+camera rendered, the simulation recorded, what was measured reported.
 """
 
 from __future__ import annotations
@@ -11,19 +12,61 @@ from typing import Any
 
 from pydrake.geometry import Meshcat
 
+import json
+from dataclasses import replace
+
+from drake_grasp.errors import UserError
 from drake_grasp.experiments.report import markdown_table
+from drake_grasp.experiments.reproduce import summarise
 from drake_grasp.experiments.scene import run_scene
+from drake_grasp.experiments.trained_grasp import TrialSpec, run_trial
+from drake_grasp.grasping.taught import load_taught_grasps
+from drake_grasp.io import atomic_write_text, write_png
+from drake_grasp.paths import models_root
 from drake_grasp.progress import progress
 
 PIPELINE_SCENARIOS = {
-    "trained-grasp": ["pr2_tripod", "pr2_hand"],
     "pose-class": ["lwa4d_table"],
     "grasp-rectangle": ["arm5_bench"],
 }
 
 
-def run_demo(pipeline: str, out: Path, duration: float = 1.0, meshcat: Meshcat | None = None
+DEMO_TRIALS = [TrialSpec(0, "wrench", "side", "tripod", "right"), TrialSpec(1, "screwdriver", "top", "hand", "right"),
+               TrialSpec(2, "sticker_book", "side", "tripod", "left")]
+
+
+def run_demo(pipeline: str, out: Path, trials: int = 3, seed: int = 0, meshcat: Meshcat | None = None
              ) -> tuple[dict[str, Any], str]:
+    """Run the pipeline's demo; returns report fields and the report's markdown body."""
+    if pipeline == "trained-grasp":
+        return _trained_grasp_demo(out, trials, seed, meshcat)
+    return _station_tour(pipeline, out, meshcat=meshcat)
+
+
+def _trained_grasp_demo(out: Path, trials: int, seed: int, live: Meshcat | None) -> tuple[dict[str, Any], str]:
+    if trials < 1:
+        raise UserError(f"--trials must be at least 1 (got {trials})")
+    grasps = load_taught_grasps(models_root() / "grasps")
+    specs = [replace(DEMO_TRIALS[i % len(DEMO_TRIALS)], trial=i) for i in range(trials)]
+    records = []
+    out.mkdir(parents=True, exist_ok=True)
+    with (out / "trials.jsonl").open("w") as log:
+        for spec in progress(specs, desc="trials", unit="trial"):
+            meshcat = live or Meshcat()
+            result = run_trial(spec, seed, grasps, keep_frames=True, meshcat=meshcat)
+            atomic_write_text(out / ("recording.html" if spec.trial == 0 else f"recording_{spec.trial}.html"),
+                              meshcat.StaticHtml())
+            for name, image in result.frames.items():
+                write_png(out / "frames" / f"trial{spec.trial}_{spec.object}_{name}.png", image)
+            record = result.record()
+            log.write(json.dumps(record) + "\n")
+            log.flush()
+            records.append(record)
+    return summarise(records, out)
+
+
+def _station_tour(pipeline: str, out: Path, duration: float = 1.0, meshcat: Meshcat | None = None
+                  ) -> tuple[dict[str, Any], str]:
     """Simulate the pipeline's stations; returns report fields and the report's markdown body."""
     stations = []
     for i, scenario in enumerate(progress(PIPELINE_SCENARIOS[pipeline], desc="stations", unit="station")):

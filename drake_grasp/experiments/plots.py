@@ -34,3 +34,20 @@ def histogram(path: Path, series: dict[str, list[float]], xlabel: str, bins: int
     fig.savefig(buffer, format="png")
     plt.close(fig)
     return atomic_write_bytes(path, buffer.getvalue())
+
+
+def bar_chart(path: Path, labels: list[str], totals: list[int], successes: list[int]) -> Path:
+    """Horizontal bars: trials per row, the successful part filled."""
+    fig, ax = plt.subplots(figsize=(7.5, 0.35 * max(len(labels), 3) + 1.0), dpi=100)
+    y = np.arange(len(labels))
+    ax.barh(y, totals, color="#dddddd", label="trials")
+    ax.barh(y, successes, color="#3a7d44", label="successes")
+    ax.set_yticks(y, labels, fontsize=8)
+    ax.invert_yaxis()
+    ax.set_xlabel("trials")
+    ax.legend(fontsize=8, loc="lower right")
+    fig.tight_layout()
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png")
+    plt.close(fig)
+    return atomic_write_bytes(path, buffer.getvalue())

@@ -25,7 +25,9 @@ def teaching_pose(object_name: str, arm: str) -> RigidTransform:
     sign = -1.0 if arm == "right" else 1.0
     p_WO = [0.55, sign * 0.22, 0.95]
     if object_name.endswith("book"):
-        return RigidTransform(RotationMatrix(np.column_stack([[0, sign, 0], [0, 0, 1], [-1, 0, 0]])), p_WO)
+        # The cover faces the robot, tilted back 40 deg towards the head camera.
+        x_O, z_O = np.array([0.0, sign, 0.0]), np.array([-np.cos(0.7), 0.0, np.sin(0.7)])
+        return RigidTransform(RotationMatrix(np.column_stack([x_O, np.cross(z_O, x_O), z_O])), p_WO)
     return RigidTransform(RotationMatrix.MakeZRotation(np.pi / 2), p_WO)
 
 

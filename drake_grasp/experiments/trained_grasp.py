@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 from pydrake.common.schema import Rotation, Transform
+from pydrake.geometry import Meshcat
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Context, Diagram, DiagramBuilder
@@ -94,9 +95,10 @@ def _round(value: float | None, digits: int = 4) -> float | None:
     return None if value is None else round(float(value), digits)
 
 
-def symmetric_variants(X_OG: RigidTransform, symmetry: Symmetry) -> list[RigidTransform]:
-    """The grasps equivalent to X_OG under the object's symmetry (the same grasp of the same object)."""
-    turns = {"x_half_turn": [0.0, np.pi], "x_axis": list(np.linspace(0, 2 * np.pi, 8, endpoint=False))}
+def symmetric_variants(X_OG: RigidTransform, symmetry: Symmetry, steps: int = 8) -> list[RigidTransform]:
+    """The grasps equivalent to X_OG under the object's symmetry (the same grasp of the same object); a
+    continuous symmetry about x is sampled every 360/``steps`` deg."""
+    turns = {"x_half_turn": [0.0, np.pi], "x_axis": list(np.linspace(0, 2 * np.pi, steps, endpoint=False))}
     return [RigidTransform(RotationMatrix.MakeXRotation(a)) @ X_OG for a in turns.get(symmetry, [0.0])]
 
 
@@ -115,7 +117,7 @@ class TrialRig:
 
 
 @cache
-def trial_rig(holder: str, object_name: str) -> TrialRig:
+def trial_rig(holder: str, object_name: str, meshcat: Meshcat | None = None) -> TrialRig:
     scenario = load_scenario("pr2_tripod" if holder == "tripod" else "pr2_hand")
     held = scenario.holds[0].object_frame.split("::")[0]
     for directive in scenario.directives:
@@ -125,7 +127,7 @@ def trial_rig(holder: str, object_name: str) -> TrialRig:
     X_HO = HOLD_POINTS[object_name].inverse()
     scenario.holds = [Hold(holder_frame=f"{holder}::grip", object_frame=f"{object_name}::body",
                            X_HO=Transform(translation=X_HO.translation(), rotation=Rotation(X_HO.rotation())))]
-    station = build_station(scenario, source=f"{holder} holding {object_name}")
+    station = build_station(scenario, meshcat=meshcat, source=f"{holder} holding {object_name}")
     method = make_method(OBJECT_METHOD[object_name], object_name)
     builder = DiagramBuilder()
     builder.AddSystem(station.diagram)
@@ -263,10 +265,11 @@ def _plan(shared: dict, estimate: PoseEstimate, q_now: np.ndarray) -> GraspPlan 
 
 # ------------------------------------------------------------------------------------------- one trial
 def run_trial(spec: TrialSpec, seed: int, grasps: dict[tuple[str, str, str], TaughtGrasp],
-              keep_frames: bool = False) -> TrialResult:
-    """Run one trial of the experiment design; ``grasps`` keyed by (object, grasp, arm)."""
+              keep_frames: bool = False, meshcat: Meshcat | None = None) -> TrialResult:
+    """Run one trial of the experiment design; ``grasps`` keyed by (object, grasp, arm). With ``meshcat``
+    the trial is drawn there and recorded (publish the recording afterwards)."""
     start = time.perf_counter()
-    rig = trial_rig(spec.holder, spec.object)
+    rig = trial_rig(spec.holder, spec.object, meshcat)
     station, diagram = rig.station, rig.diagram
     rng = np.random.default_rng([seed, spec.trial])
     arm_grasps = {arm: grasps[(spec.object, spec.grasp, arm)] for arm in ARMS if (spec.object, spec.grasp, arm) in grasps}
@@ -284,6 +287,8 @@ def run_trial(spec: TrialSpec, seed: int, grasps: dict[tuple[str, str, str], Tau
     rig.plan_context.update(station=station, context=context, grasps=arm_grasps, object=spec.object, side=spec.side,
                             symmetry=rig.method.symmetry)
     simulator.Initialize()
+    if station.visualizer is not None:
+        station.visualizer.StartRecording()
     plant = station.plant
     released, touched_holder = False, False
     holder_bodies = {int(plant.get_body(i).index()) for i in plant.GetBodyIndices(station.holds[0].holder.model_instance())}
@@ -301,6 +306,9 @@ def run_trial(spec: TrialSpec, seed: int, grasps: dict[tuple[str, str, str], Tau
             touched_holder |= _gripper_touches(station, context, holder_bodies)
         if status.mode in (Mode.DONE, Mode.FAILED):
             break
+    if station.visualizer is not None:
+        station.visualizer.StopRecording()
+        station.visualizer.PublishRecording()
     result = _score(spec, seed, rig, status, context, X_WO_true0, arm_grasps, touched_holder)
     if keep_frames:
         frames["final"] = station.render(CAMERA, context)["rgb"]
@@ -347,7 +355,7 @@ def _score(spec: TrialSpec, seed: int, rig: TrialRig, status, context: Context, 
     tool = station.scenario.robots[ROBOT].arms[arm].tool_frame
     X_WG = station.plant.GetFrameByName(tool).CalcPoseInWorld(plant_context)
     X_OG = X_WO.inverse() @ X_WG
-    errors = [pose_error(X_OG, X) for X in symmetric_variants(grasps[arm].X_OG, rig.method.symmetry)]
+    errors = [pose_error(X_OG, X) for X in symmetric_variants(grasps[arm].X_OG, rig.method.symmetry, steps=360)]
     translation, rotation = min(errors, key=lambda e: e[0] / SUCCESS_TOLERANCE[0] + e[1] / SUCCESS_TOLERANCE[1])
     result.translation_error_mm, result.rotation_error_deg = translation * 1000.0, float(np.degrees(rotation))
     lifted = X_WO.translation()[2] - X_WO_true0.translation()[2]

@@ -36,12 +36,13 @@ def _book_side(name: str) -> RigidTransform:
 
 # (object, grasp) -> X_OG_demo
 DEMONSTRATIONS: dict[tuple[str, str], RigidTransform] = {
-    # Down onto the wrench's face, across its 2 cm bar, on the yellow half of the handle.
-    ("wrench", "top"): _frame(-_Z, _Y, (-0.02, 0.0, 0.0)),
+    # Down onto the wrench's face, across its 2 cm bar, at its centre of mass (pinched on its edges, the bar
+    # would otherwise swing about the closing axis).
+    ("wrench", "top"): _frame(-_Z, _Y, (0.0, 0.0, 0.0)),
     # From the side of the bar, across its 6 mm thickness: the way a hand takes a wrench.
     ("wrench", "side"): _frame(-_Y, _Z, (-0.02, 0.0, 0.0)),
-    # From above onto the handle ("the top of its base"), across the handle.
-    ("screwdriver", "top"): _frame(-_Z, _Y, (-0.055, 0.0, 0.0)),
+    # From above onto the handle ("the top of its base"), across the handle, near the centre of mass.
+    ("screwdriver", "top"): _frame(-_Z, _Y, (-0.035, 0.0, 0.0)),
     ("sticker_book", "side"): _book_side("sticker_book"),
     ("cartoon_book", "side"): _book_side("cartoon_book"),
 }

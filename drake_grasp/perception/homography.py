@@ -3,12 +3,15 @@
 A *planar target* is a reference image of a flat face (a book cover) with its physical size. The estimator
 
 1. finds candidate regions: the targets are the strongly textured things in view, so a contrast-normalised
-   corner-energy map at a quarter of the resolution, thresholded into blobs, gives the crops to search
-   (the whole frame is the fallback when no blob yields a pose);
-2. matches features of a crop (SIFT, or ORB) against reference features precomputed once over several
-   scales and simulated tilts of the reference (ASIFT-like affine simulation), so that far and steeply
-   tilted views still match; FLANN nearest neighbours with Lowe's ratio test against the nearest
-   neighbour that lies elsewhere on the target (the same point seen in another simulated view is no rival);
+   corner-energy map at a quarter of the resolution, thresholded into blobs, gives the crops to search;
+   the strongest blob is retried with a stronger contrast equalisation (a cover lit at a grazing angle is
+   nearly black), and the whole frame, scaled down, is the last resort;
+2. detects SIFT (or ORB) features in a crop scaled to a fixed size and contrast-equalised (CLAHE) and
+   matches them against reference features precomputed once over several scales and simulated tilts of
+   the reference (ASIFT-like affine simulation), so that far and steeply tilted views still match: FLANN
+   nearest neighbours, Lowe's ratio test against the nearest neighbour that lies elsewhere on the target
+   (the same point seen in another simulated view is no rival); keypoint positions are corrected for
+   OpenCV's sub-pixel offsets, which alone are worth a millimetre;
 3. fits the homography from the target plane (metres) to the image with MAGSAC and checks the warped
    cover quadrilateral (in front of the camera, convex, not mirrored, not tiny);
 4. fits the plane of the cover to the depth pixels inside the quadrilateral (robustly), intersects the
@@ -23,6 +26,7 @@ is at (-W/2, +H/2) and the centre of pixel (c, r) of a w x h image at ((c + 0.5)
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
@@ -31,7 +35,10 @@ import cv2
 import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 
+from drake_grasp.assets.objects import COVER_LIFT
+from drake_grasp.assets.textures import COVER_SIZES, cover_filename
 from drake_grasp.errors import UserError
+from drake_grasp.paths import sdf_root
 from drake_grasp.perception.camera import CameraModel, read_rgb
 from drake_grasp.perception.draw import draw_frame, draw_polygon, draw_text
 from drake_grasp.perception.pose import PoseEstimate
@@ -39,6 +46,8 @@ from drake_grasp.perception.pose import PoseEstimate
 Roi = tuple[int, int, int, int]  # x0, y0, x1, y1 (exclusive) in frame pixels
 
 _ENERGY_SCALE = 4  # the candidate map is computed at 1/4 of the frame resolution
+_ORB_SCALE = 1.25  # ORB's pyramid step
+_TEXTURE_THRESHOLD = 0.006  # of the contrast-normalised corner energy; covers in dim light reach ~0.01
 
 
 @dataclass
@@ -53,13 +62,9 @@ class PlanarTarget:
     plane_offset_m: float = 0.0
 
     def __post_init__(self) -> None:
-        image = np.asarray(self.image)
-        if image.ndim != 3 or image.shape[2] != 3 or image.dtype != np.uint8:
-            raise UserError(f"{self.name}: the reference image must be HxWx3 uint8 RGB (got {image.dtype} {image.shape})")
-        if min(image.shape[:2]) < 32:
-            raise UserError(f"{self.name}: the reference image is too small ({image.shape[1]}x{image.shape[0]} px)")
-        if not (np.isfinite(self.width_m) and np.isfinite(self.height_m) and self.width_m > 0 and self.height_m > 0):
-            raise UserError(f"{self.name}: the plane size must be positive (got {self.width_m} x {self.height_m} m)")
+        problem = _target_problem(self.image, self.width_m, self.height_m, self.plane_offset_m)
+        if problem:
+            raise UserError(f"{self.name}: {problem}")
 
     @classmethod
     def from_file(cls, path: str | Path, width_m: float, height_m: float, name: str | None = None,
@@ -68,21 +73,19 @@ class PlanarTarget:
         path = Path(path)
         if not path.is_file():
             raise UserError(f"{path}: reference image not found")
+        image = read_rgb(path)
         try:
-            return cls(name or path.stem, read_rgb(path), float(width_m), float(height_m), float(plane_offset_m))
-        except UserError as e:
-            message = str(e).split(": ", 1)[-1]
-            raise UserError(f"{path}: {message}") from None
+            width_m, height_m, plane_offset_m = float(width_m), float(height_m), float(plane_offset_m)
         except (TypeError, ValueError):
-            raise UserError(f"{path}: the plane size must be two positive numbers in metres") from None
+            raise UserError(f"{path}: the plane size and offset must be numbers in metres") from None
+        problem = _target_problem(image, width_m, height_m, plane_offset_m)
+        if problem:
+            raise UserError(f"{path}: {problem}")
+        return cls(name or path.stem, image, width_m, height_m, plane_offset_m)
 
     @classmethod
     def for_object(cls, name: str) -> PlanarTarget:
         """The cover of a shipped book model ("sticker_book", "cartoon_book")."""
-        from drake_grasp.assets.objects import COVER_LIFT
-        from drake_grasp.assets.textures import COVER_SIZES, cover_filename
-        from drake_grasp.paths import sdf_root
-
         if name not in COVER_SIZES:
             raise UserError(f"no planar target for '{name}'; known: {', '.join(sorted(COVER_SIZES))}")
         width, height = COVER_SIZES[name]
@@ -111,20 +114,28 @@ class HomographyConfig:
     min_inliers: int = 12
     ransac_threshold_px: float = 3.0
     ransac_iterations: int = 2000
-    reference_sizes_px: tuple[int, ...] = (400, 200)  # long side of each reference scale
+    reference_sizes_px: tuple[int, ...] = (320, 160)  # long side of each reference scale
     reference_tilts_deg: tuple[float, ...] = (0.0, 45.0, 65.0)  # simulated tilts of the reference
     reference_directions: int = 4  # tilt directions in [0, 180) deg per non-zero tilt
-    max_reference_keypoints: int = 600  # per simulated view
-    max_frame_keypoints: int = 1000
+    max_reference_keypoints: int = 400  # per simulated view
+    max_frame_keypoints: int = 400
     neighbours: int = 5  # searched per frame feature, for the ratio test's distinct rival
-    roi_max_px: int = 288  # crops are scaled down to at most this long side (SIFT upsamples 2x itself)
-    roi_min_px: int = 0  # and up to at least this one (ORB has no upsampled octave: ~400)
+    flann_checks: int = 16  # leaves FLANN visits per search (speed against recall)
+    roi_max_px: int = 176  # crops are scaled down to at most this long side (SIFT upsamples 2x itself)
+    roi_min_px: int = 0  # and up to at least this one (ORB has no upsampled octave: see orb())
     max_candidates: int = 3  # textured blobs tried before the whole frame
-    full_frame_fallback: bool = True
+    contrast_clip: float = 4.0  # CLAHE clip limit of the local contrast equalisation
+    dim_contrast_clip: float = 16.0  # a stronger one, retried on the strongest blob for dim covers (0: none)
+    full_frame_px: int = 320  # the whole frame, scaled to this long side, is the last resort (0: none)
     min_quad_area_px: float = 400.0
     size_tolerance: float = 0.2  # relative error allowed in the cover's sides measured on the depth plane
     min_depth_fraction: float = 0.3  # of the pixels inside the quadrilateral
-    threads: int | None = None  # cv2.setNumThreads during a call; None leaves OpenCV's setting
+    threads: int | None = None  # cv2.setNumThreads during a call (None: OpenCV's, by default all cores)
+
+    @classmethod
+    def orb(cls, **overrides) -> HomographyConfig:
+        """ORB features (binary, LSH matching): crops enlarged to 320 px, as ORB has no upsampled octave."""
+        return cls(**{"feature": "orb", "roi_max_px": 320, "roi_min_px": 320, "full_frame_px": 640, **overrides})
 
 
 @dataclass
@@ -141,32 +152,45 @@ class HomographyPoseEstimator:
             raise UserError(f"unknown feature '{config.feature}'; known: orb, sift")
         self.target = target
         self.config = config
+        # Local contrast equalisation, so a dim cover beside a bright background keeps its keypoints.
+        self._equalise = cv2.createCLAHE(clipLimit=config.contrast_clip, tileGridSize=(4, 4)).apply
+        self._equalise_dim = cv2.createCLAHE(clipLimit=config.dim_contrast_clip, tileGridSize=(4, 4)).apply
         self._reference = self._reference_features()
         if len(self._reference.xy) < config.min_inliers:
             raise UserError(f"{target.name}: the reference image has too little texture "
                             f"({len(self._reference.xy)} features)")
         self._frame_detector = self._detector(config.max_frame_keypoints)
         if config.feature == "sift":
-            self._index = cv2.flann_Index(self._reference.descriptors, dict(algorithm=1, trees=4))
-            self._search = dict(checks=48)
+            self._index = cv2.flann_Index(self._reference.descriptors, {"algorithm": 1, "trees": 4})
+            self._search = {"checks": config.flann_checks}
         else:
-            self._index = cv2.flann_Index(self._reference.descriptors,
-                                          dict(algorithm=6, table_number=8, key_size=16, multi_probe_level=1))
-            self._search = dict(checks=64)
+            lsh = {"algorithm": 6, "table_number": 4, "key_size": 20, "multi_probe_level": 2}
+            self._index = cv2.flann_Index(self._reference.descriptors, lsh)
+            self._search = {"checks": 2 * config.flann_checks}
 
     # ------------------------------------------------------------------------------------ reference
 
     def _detector(self, max_keypoints: int) -> cv2.Feature2D:
         if self.config.feature == "sift":
             return cv2.SIFT_create(nfeatures=max_keypoints, contrastThreshold=0.03)
-        return cv2.ORB_create(nfeatures=max_keypoints, scaleFactor=1.25, nlevels=6, edgeThreshold=19,
+        return cv2.ORB_create(nfeatures=max_keypoints, scaleFactor=_ORB_SCALE, nlevels=6, edgeThreshold=19,
                               patchSize=19, fastThreshold=12)
+
+    def _keypoint_uv(self, keypoints: list[cv2.KeyPoint]) -> np.ndarray:
+        """Keypoint positions (N, 2) in the pixel-centre convention. OpenCV's SIFT detects in a 2x upsampled
+        image and halves the coordinates, which shifts them by +0.25 px; ORB scales a pyramid level's
+        coordinates by its factor f, which shifts them by -0.5 (f - 1) px."""
+        uv = np.array([k.pt for k in keypoints])
+        if self.config.feature == "sift":
+            return uv - 0.25
+        f = _ORB_SCALE ** np.array([k.octave for k in keypoints], dtype=float)
+        return uv + 0.5 * (f - 1.0)[:, None]
 
     def _reference_features(self) -> _Features:
         """Features of every simulated view, their positions mapped back onto the plane."""
         config = self.config
         detector = self._detector(config.max_reference_keypoints)
-        gray = _stretch(cv2.cvtColor(self.target.image, cv2.COLOR_RGB2GRAY))
+        gray = self._equalise(cv2.cvtColor(self.target.image, cv2.COLOR_RGB2GRAY))
         xy, descriptors = [], []
         for long_px in config.reference_sizes_px:
             scale = long_px / max(gray.shape)
@@ -176,7 +200,7 @@ class HomographyPoseEstimator:
                 keypoints, d = detector.detectAndCompute(view, mask)
                 if d is None or not keypoints:
                     continue
-                uv_V = np.array([k.pt for k in keypoints])
+                uv_V = self._keypoint_uv(keypoints)
                 uv_B = cv2.transform(uv_V[None], cv2.invertAffineTransform(A_VB))[0]
                 xy.append(self.target.pixels_to_plane(uv_B, size))
                 descriptors.append(d)
@@ -189,44 +213,54 @@ class HomographyPoseEstimator:
     def estimate(self, rgb: np.ndarray, depth: np.ndarray, camera: CameraModel) -> PoseEstimate:
         """The target's pose X_WO in this frame, or ``valid = False`` with the reason."""
         expected = (camera.height, camera.width)
+        if rgb.dtype != np.uint8 or rgb.ndim != 3 or rgb.shape[2] not in (3, 4):
+            raise UserError(f"the colour image must be HxWx3 uint8 RGB (got {rgb.dtype} {rgb.shape})")
         if rgb.shape[:2] != expected or depth.shape[:2] != expected:
             raise UserError(f"image size {rgb.shape[1]}x{rgb.shape[0]} / depth {depth.shape[1]}x{depth.shape[0]} "
                             f"does not match the camera's {camera.width}x{camera.height}")
-        threads = cv2.getNumThreads()
-        if self.config.threads is not None:
-            cv2.setNumThreads(self.config.threads)
+        if self.config.threads is None:
+            return self._estimate(rgb, depth, camera)
+        previous = cv2.getNumThreads()
+        cv2.setNumThreads(self.config.threads)
         try:
             return self._estimate(rgb, depth, camera)
         finally:
-            cv2.setNumThreads(threads)
+            cv2.setNumThreads(previous)
 
     def _estimate(self, rgb: np.ndarray, depth: np.ndarray, camera: CameraModel) -> PoseEstimate:
         gray = cv2.cvtColor(np.ascontiguousarray(rgb[:, :, :3]), cv2.COLOR_RGB2GRAY)
-        rois = _candidate_rois(gray, self.config.max_candidates)
-        full: Roi = (0, 0, gray.shape[1], gray.shape[0])
-        if self.config.full_frame_fallback and full not in rois and gray.std() > 1.0:
-            rois.append(full)
+        config = self.config
+        rois = _candidate_rois(gray, config.max_candidates)
+        attempts = [(roi, config.roi_max_px, self._equalise) for roi in rois]
+        if rois and config.dim_contrast_clip > 0:
+            attempts.append((rois[0], config.roi_max_px, self._equalise_dim))
+        if config.full_frame_px > 0 and gray.std() > 1.0:  # a blank frame has nothing to find
+            attempts.append(((0, 0, gray.shape[1], gray.shape[0]), config.full_frame_px, self._equalise))
         best = PoseEstimate.invalid("no textured region in view", matches=0, inliers=0)
-        for roi in rois:
-            estimate = self._estimate_in(gray, depth, camera, roi)
+        for roi, max_px, equalise in attempts:
+            estimate = self._estimate_in(gray, depth, camera, roi, max_px, equalise)
             if estimate.valid:
                 return estimate
             if _progress(estimate) > _progress(best):
                 best = estimate
         return best
 
-    def _estimate_in(self, gray: np.ndarray, depth: np.ndarray, camera: CameraModel, roi: Roi) -> PoseEstimate:
-        """Match, fit and check inside one crop of the frame."""
+    def _estimate_in(self, gray: np.ndarray, depth: np.ndarray, camera: CameraModel, roi: Roi, max_px: int,
+                     equalise: Callable[[np.ndarray], np.ndarray]) -> PoseEstimate:
+        """Match, fit and check inside one crop of the frame, scaled down to at most ``max_px``."""
         config = self.config
-        frame = self._frame_features(gray, roi)
+        frame = self._frame_features(gray, roi, max_px, equalise)
         xy, uv = self._match(frame)
-        details = dict(roi=list(roi), matches=len(uv), inliers=0)
+        details = {"roi": list(roi), "matches": len(uv), "inliers": 0}
         if len(uv) < config.min_inliers:
             return PoseEstimate.invalid(f"too few feature matches ({len(uv)} < {config.min_inliers})", **details)
         # USAC rejects minimal samples whose orientation flips; image rows run along -y of the plane.
         flip = np.diag([1.0, -1.0, 1.0])
-        H, mask = cv2.findHomography(xy * np.float32([1, -1]), uv, cv2.USAC_MAGSAC, config.ransac_threshold_px,
-                                     maxIters=config.ransac_iterations, confidence=0.999)
+        try:
+            H, mask = cv2.findHomography(xy * np.float32([1, -1]), uv, cv2.USAC_MAGSAC, config.ransac_threshold_px,
+                                         maxIters=config.ransac_iterations, confidence=0.999)
+        except cv2.error:  # degenerate point sets
+            H = None
         if H is None:
             return PoseEstimate.invalid("no homography fits the matches", **details)
         H = H @ flip
@@ -239,7 +273,7 @@ class HomographyPoseEstimator:
         if problem:
             return PoseEstimate.invalid(f"implausible cover quadrilateral: {problem}", **details)
         details["corners_uv"] = corners_uv.tolist()
-        plane, problem = _depth_plane(depth, camera, corners_uv, config.min_depth_fraction)
+        plane, problem = _depth_plane(depth, camera, corners_uv, uv[inliers], config.min_depth_fraction)
         if problem:
             return PoseEstimate.invalid(problem, **details)
         problem = self._check_size(camera, plane, corners_uv)
@@ -253,20 +287,21 @@ class HomographyPoseEstimator:
         quality = ratio * min(1.0, details["inliers"] / (4.0 * config.min_inliers))
         return PoseEstimate(True, camera.X_WC @ X_CO, float(quality), "", details)
 
-    def _frame_features(self, gray: np.ndarray, roi: Roi) -> _Features:
-        """Features of one crop, rescaled to the configured size band; positions in frame pixels."""
+    def _frame_features(self, gray: np.ndarray, roi: Roi, max_px: int,
+                        equalise: Callable[[np.ndarray], np.ndarray]) -> _Features:
+        """Features of one crop, its long side scaled into [roi_min_px, max_px]; positions in frame pixels."""
         x0, y0, x1, y1 = roi
         crop = gray[y0:y1, x0:x1]
         long_side = max(crop.shape)
-        scale = min(self.config.roi_max_px / long_side, max(1.0, self.config.roi_min_px / long_side))
+        scale = min(max_px / long_side, max(1.0, self.config.roi_min_px / long_side))
         if scale != 1.0:
             size = (max(1, round(crop.shape[1] * scale)), max(1, round(crop.shape[0] * scale)))
             crop = cv2.resize(crop, size, interpolation=cv2.INTER_AREA if scale < 1 else cv2.INTER_LINEAR)
-        keypoints, descriptors = self._frame_detector.detectAndCompute(_stretch(crop), None)
+        keypoints, descriptors = self._frame_detector.detectAndCompute(equalise(crop), None)
         if descriptors is None or not keypoints:
             return _Features(np.zeros((0, 2)), self._reference.descriptors[:0])
         sx, sy = crop.shape[1] / (x1 - x0), crop.shape[0] / (y1 - y0)
-        uv = np.array([k.pt for k in keypoints])
+        uv = self._keypoint_uv(keypoints)
         uv = np.column_stack([(uv[:, 0] + 0.5) / sx - 0.5 + x0, (uv[:, 1] + 0.5) / sy - 0.5 + y0])
         return _Features(uv, descriptors)
 
@@ -318,15 +353,22 @@ def annotate(rgb: np.ndarray, estimate: PoseEstimate, camera: CameraModel) -> np
 # ---------------------------------------------------------------------------------------- helpers
 
 
-def _stretch(gray: np.ndarray) -> np.ndarray:
-    """Intensities stretched so the 1st..99th percentiles span 0..255 (dim frames keep their keypoints)."""
-    low, high = np.percentile(gray[::2, ::2], (1, 99))
-    if high - low < 1.0:
-        return gray
-    return cv2.convertScaleAbs(gray, alpha=255.0 / (high - low), beta=-255.0 * low / (high - low))
+def _target_problem(image: np.ndarray, width_m: float, height_m: float, plane_offset_m: float) -> str:
+    """'' for a usable planar target, else what is wrong with it."""
+    image = np.asarray(image)
+    if image.ndim != 3 or image.shape[2] != 3 or image.dtype != np.uint8:
+        return f"the reference image must be HxWx3 uint8 RGB (got {image.dtype} {image.shape})"
+    if min(image.shape[:2]) < 32:
+        return f"the reference image is too small ({image.shape[1]}x{image.shape[0]} px)"
+    if not (np.isfinite(width_m) and np.isfinite(height_m) and width_m > 0 and height_m > 0):
+        return f"the plane size must be positive (got {width_m} x {height_m} m)"
+    if not np.isfinite(plane_offset_m):
+        return f"the plane offset must be finite (got {plane_offset_m} m)"
+    return ""
 
 
-def _simulated_views(base: np.ndarray, tilts_deg: tuple[float, ...], directions: int):
+def _simulated_views(base: np.ndarray, tilts_deg: tuple[float, ...],
+                     directions: int) -> Iterator[tuple[np.ndarray, np.ndarray, np.ndarray]]:
     """(view, mask, A_VB) per simulated tilt: the image rotated by a direction, then compressed along x by
     1/cos(tilt) after an anti-aliasing blur (ASIFT); A_VB (2x3) maps base pixels to view pixels."""
     h, w = base.shape
@@ -361,22 +403,20 @@ def _candidate_rois(gray: np.ndarray, count: int) -> list[Roi]:
     small = cv2.resize(gray, (w // _ENERGY_SCALE, h // _ENERGY_SCALE), interpolation=cv2.INTER_AREA)
     small = small.astype(np.float32)
     energy = cv2.blur(cv2.cornerMinEigenVal(small, 3, 3), (5, 5)) / (cv2.blur(small, (5, 5)) + 8.0) ** 2
-    peak = float(energy.max())
-    if peak < 0.01:
-        return []
-    mask = (energy > max(0.004, 0.05 * peak)).astype(np.uint8)
+    mask = (energy > _TEXTURE_THRESHOLD).astype(np.uint8)
     mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((5, 5), np.uint8))
     n, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
+    # A blob's score is its textured area: energy clipped, so a few high-contrast corners don't dominate.
+    scores = np.bincount(labels.ravel(), np.minimum(energy, 8 * _TEXTURE_THRESHOLD).ravel(), minlength=n)
     blobs = []
     for i in range(1, n):
         x, y, bw, bh, area = stats[i]
         if area < 12:
             continue
-        score = float(energy[labels == i].sum())
         pad = 2 + 0.1 * max(bw, bh)
         roi = (int(max(0, (x - pad) * _ENERGY_SCALE)), int(max(0, (y - pad) * _ENERGY_SCALE)),
                int(min(w, (x + bw + pad) * _ENERGY_SCALE)), int(min(h, (y + bh + pad) * _ENERGY_SCALE)))
-        blobs.append((score, roi))
+        blobs.append((float(scores[i]), roi))
     return [roi for _, roi in sorted(blobs, reverse=True)[:count]]
 
 
@@ -398,39 +438,59 @@ def _warp_quad(H: np.ndarray, corners_xy: np.ndarray, min_area: float) -> tuple[
     return uv, ""
 
 
-def _depth_plane(depth: np.ndarray, camera: CameraModel, corners_uv: np.ndarray,
+def _depth_plane(depth: np.ndarray, camera: CameraModel, corners_uv: np.ndarray, uv_cover: np.ndarray,
                  min_fraction: float) -> tuple[np.ndarray, str]:
-    """Plane (n, d) with n . p_C = d, |n| = 1, n towards the camera, fitted robustly to the depth inside
-    the quadrilateral shrunk by 15 % (edge pixels mix with the background); or a reason for no plane."""
+    """The cover's plane (n, d) in C, n . p_C = d, |n| = 1, n towards the camera; or why there is none.
+
+    Seeded by the depth at the inlier keypoints ``uv_cover`` (on the visible cover by construction, so an
+    occluder in front of the cover cannot capture the fit), then refitted to the depth pixels inside the
+    quadrilateral shrunk by 15 % (edge pixels mix with the background) that agree with the seed plane.
+    """
     h, w = depth.shape
+    cols, rows = np.clip(np.round(uv_cover).astype(int), 0, [w - 1, h - 1]).T
+    seeds = _valid_points(depth, camera, cols, rows)
+    if len(seeds) < 6:
+        return np.zeros(4), f"no depth at the matched features ({len(seeds)} of {len(uv_cover)})"
+    seed_plane, sigma = _fit_plane(seeds)
     centre = corners_uv.mean(axis=0)
     inner = centre + 0.85 * (corners_uv - centre)
     x0, y0 = np.maximum(np.floor(inner.min(axis=0)).astype(int), 0)
     x1, y1 = np.minimum(np.ceil(inner.max(axis=0)).astype(int) + 1, [w, h])
-    if x1 - x0 < 2 or y1 - y0 < 2:
-        return np.zeros(4), "the cover lies outside the depth image"
-    mask = np.zeros((y1 - y0, x1 - x0), np.uint8)
+    mask = np.zeros((max(1, y1 - y0), max(1, x1 - x0)), np.uint8)
     cv2.fillConvexPoly(mask, np.round((inner - [x0, y0]) * 16).astype(np.int32), 1, cv2.LINE_8, 4)
     rows, cols = np.nonzero(mask)
-    stride = max(1, len(rows) // 3000)
-    rows, cols = rows[::stride] + y0, cols[::stride] + x0
+    stride = max(1, len(rows) // 1200)
+    p_C = _valid_points(depth, camera, cols[::stride] + x0, rows[::stride] + y0)
+    on_plane = p_C[np.abs(p_C @ seed_plane[:3] - seed_plane[3]) < max(4.0 * sigma, 0.002)]
+    needed = max(30, min_fraction * len(rows[::stride]))
+    if len(on_plane) < needed:
+        return np.zeros(4), (f"too little depth on the cover's plane ({len(on_plane)} of {len(rows[::stride])} "
+                             "pixels: missing, occluded or not planar)")
+    return _fit_plane(on_plane)[0], ""
+
+
+def _valid_points(depth: np.ndarray, camera: CameraModel, cols: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """The pixels (cols, rows) that have a depth return, deprojected into C (N, 3)."""
     z = depth[rows, cols].astype(float)
     good = np.isfinite(z) & (z > 0)
-    if good.sum() < max(30, min_fraction * len(z)):
-        return np.zeros(4), f"no depth on the cover ({good.sum()} of {len(z)} pixels)"
-    p_C = camera.deproject_camera(np.column_stack([cols[good], rows[good]]), z[good])
+    return camera.deproject_camera(np.column_stack([cols[good], rows[good]]), z[good])
+
+
+def _fit_plane(p_C: np.ndarray, iterations: int = 4) -> tuple[np.ndarray, float]:
+    """Plane (n, d) through points (N >= 3, 3) with 3-sigma (MAD) outlier rejection, n towards the camera;
+    and the inliers' residual sigma (m)."""
     keep = np.ones(len(p_C), bool)
-    for _ in range(4):
+    for _ in range(iterations):
         centroid = p_C[keep].mean(axis=0)
-        normal = np.linalg.svd(p_C[keep] - centroid, full_matrices=False)[2][2]
+        normal = np.linalg.eigh(np.cov(p_C[keep].T))[1][:, 0]
         residual = np.abs((p_C - centroid) @ normal)
-        sigma = 1.4826 * np.median(residual[keep])
+        sigma = 1.4826 * float(np.median(residual[keep]))
         keep = residual < max(3.0 * sigma, 1e-4)
-    if keep.mean() < 0.5:
-        return np.zeros(4), "the depth inside the cover is not planar"
+        if keep.sum() < 3:
+            break
     if normal @ centroid > 0:
         normal = -normal
-    return np.append(normal, normal @ centroid), ""
+    return np.append(normal, normal @ centroid), sigma
 
 
 def _ray_plane(camera: CameraModel, uv: np.ndarray, plane: np.ndarray) -> np.ndarray:

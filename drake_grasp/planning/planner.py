@@ -132,7 +132,7 @@ class GraspPlanner(LeafSystem):
                 new = Mode.FAILED
         elif status.mode == Mode.PRE_GRASP and elapsed >= plan.to_pregrasp.end_time():
             new = Mode.GRASP
-        elif status.mode == Mode.GRASP and elapsed >= plan.approach.end_time():
+        elif status.mode == Mode.GRASP and elapsed >= plan.approach.end_time() + plan.settle_time:
             new = Mode.CLOSE
         elif status.mode == Mode.CLOSE and elapsed >= plan.close_time:
             new = Mode.RELEASE_HOLD
