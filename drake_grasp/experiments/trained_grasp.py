@@ -249,7 +249,9 @@ def _plan(shared: dict, estimate: PoseEstimate, q_now: np.ndarray) -> GraspPlan 
     to_pregrasp = plan_collision_free(station, context, ROBOT, arm, q_now, ik.q, TrajectoryOptions())
     if not to_pregrasp.success:
         return PlanFailure("planning_failed", to_pregrasp.reason, {"arm": arm})
-    motion = ToolMotionOptions(ik=IkOptions(restarts=0, allow_contact=(object_name,)), tool_speed=0.2)
+    # The last centimetres pass close to the holder (a hand, a clamp): 2 mm of clearance, not 5.
+    motion = ToolMotionOptions(ik=IkOptions(restarts=0, min_distance=0.002, allow_contact=(object_name,)),
+                               tool_speed=0.2)
     approach = straight_line_tool_motion(station, context, ROBOT, arm, ik.q, X_WG, 6, motion)
     if not approach.success:
         return PlanFailure("unreachable", f"approach: {approach.reason}", {"arm": arm})
