@@ -43,7 +43,7 @@ def test_eval_pose_on_a_users_registered_cover(tmp_path):
         colour = tuple(int(c) for c in rng.integers(0, 255, 3))
         cv2.circle(photo, centre, int(rng.integers(4, 40)), colour, -1)
         cv2.rectangle(photo, centre, tuple(int(c) for c in np.add(centre, rng.integers(-30, 30, 2))), colour[::-1], 2)
-    texture = tmp_path / "my_poster.png"
+    texture = tmp_path / "my_poster.jpg"  # a JPEG: VTK renders some as noise unless re-encoded
     cv2.imwrite(str(texture), photo)
     out = tmp_path / "eval"
     assert main(["eval-pose", "--method", "homography", "--texture", str(texture), "--size", "0.18", "0.24",

@@ -57,6 +57,8 @@ from typing import Callable
 
 import numpy as np
 
+from drake_grasp.errors import UserError
+
 from .sdf import IDENTITY, Box, CollisionFilter, Cylinder, Frame, Joint, Link, Mesh, Model, Pose, Rgba, Shape, Sphere
 from .textures import COVER_SIZES, cover_filename
 
@@ -204,10 +206,15 @@ def planar_object(name: str, width: float, height: float, thickness: float, mass
 def write_planar_object(folder: Path, name: str, image: Path, width: float, height: float,
                         thickness: float = 0.005) -> Path:
     """Register a user's photograph as the cover of a planar object: ``folder/<name>.sdf`` with its
-    mesh, material and a copy of the image beside it (cardboard-like density); returns the SDF path."""
+    mesh, material and the image as an 8-bit PNG beside it (cardboard-like density); returns the SDF path."""
+    import cv2
+
     folder.mkdir(parents=True, exist_ok=True)
-    texture = folder / f"{name}_cover{image.suffix.lower()}"
-    texture.write_bytes(image.read_bytes())
+    pixels = cv2.imread(str(image), cv2.IMREAD_COLOR)  # 8-bit colour: VTK renders some JPEGs as noise
+    if pixels is None:
+        raise UserError(f"{image}: not a readable image")
+    texture = folder / f"{name}_cover.png"
+    cv2.imwrite(str(texture), pixels)
     write_cover_mesh(folder, name, width, height, texture.name)
     mass = 700.0 * width * height * thickness
     path = folder / f"{name}.sdf"

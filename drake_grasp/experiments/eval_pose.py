@@ -18,7 +18,7 @@ import numpy as np
 from pydrake.geometry import Box, Cylinder, Sphere
 from pydrake.multibody.parsing import AddModel, ModelDirective
 
-from drake_grasp.assets.objects import write_planar_object
+from drake_grasp.assets.objects import COVER_LIFT, write_planar_object
 from drake_grasp.errors import UserError
 from drake_grasp.experiments.plots import histogram
 from drake_grasp.experiments.pose_scenes import sample_pose
@@ -95,7 +95,7 @@ def _registered_method(out: Path, texture: Path, size: tuple[float, float]) -> t
     if not texture.is_file():
         raise UserError(f"{texture}: texture image not found")
     name = "registered_cover"
-    method = make_method("homography", name, texture, size)
+    method = make_method("homography", name, texture, size, plane_offset_m=COVER_LIFT)  # the rendered quad's lift
     sdf = write_planar_object(out / "registered", name, texture, *size)
     return method, sdf
 

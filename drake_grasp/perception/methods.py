@@ -31,9 +31,9 @@ class PoseMethod:
 
 
 def make_method(method: str, object_name: str | None = None, texture: str | Path | None = None,
-                size: tuple[float, float] | None = None) -> PoseMethod:
+                size: tuple[float, float] | None = None, plane_offset_m: float = 0.0) -> PoseMethod:
     """``method`` for ``object_name`` (a shipped object), or for a user's planar ``texture`` of ``size``
-    (width, height in metres) registered as a cover."""
+    (width, height in metres) registered as a cover ``plane_offset_m`` above the object's frame."""
     if method == "color-markers":
         from drake_grasp.perception.markers import ColorMarkerPoseEstimator, MarkerTool, annotate
 
@@ -47,7 +47,7 @@ def make_method(method: str, object_name: str | None = None, texture: str | Path
         if texture is not None:
             if size is None:
                 raise UserError("--texture needs --size WIDTH HEIGHT (metres)")
-            target = PlanarTarget.from_file(texture, *size, name=object_name)
+            target = PlanarTarget.from_file(texture, *size, name=object_name, plane_offset_m=plane_offset_m)
         else:
             target = PlanarTarget.for_object(object_name or "sticker_book")
         return PoseMethod(method, target.name, HomographyPoseEstimator(target), annotate, "none")
