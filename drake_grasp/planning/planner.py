@@ -21,7 +21,7 @@ from typing import Callable
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, Context, LeafSystem, State
-from pydrake.trajectories import PiecewisePolynomial, Trajectory
+from pydrake.trajectories import Trajectory
 
 from drake_grasp.perception.pose import PoseEstimate
 
@@ -120,15 +120,15 @@ class GraspPlanner(LeafSystem):
             if estimate.valid:
                 start = time.perf_counter()
                 result = self._plan(estimate, self._measured.Eval(context).copy())
-                status = _replace(status, estimate=estimate, pose_time=t, planning_wall_s=time.perf_counter() - start)
+                status = replace(status, estimate=estimate, pose_time=t, planning_wall_s=time.perf_counter() - start)
                 if isinstance(result, PlanFailure):
-                    status = _replace(status, failure=result)
+                    status = replace(status, failure=result)
                     new = Mode.FAILED
                 else:
-                    status = _replace(status, plan=result)
+                    status = replace(status, plan=result)
                     new = Mode.PRE_GRASP
             elif elapsed > self._timeout:
-                status = _replace(status, failure=PlanFailure("no_detection", estimate.reason or "no pose"))
+                status = replace(status, failure=PlanFailure("no_detection", estimate.reason or "no pose"))
                 new = Mode.FAILED
         elif status.mode == Mode.PRE_GRASP and elapsed >= plan.to_pregrasp.end_time():
             new = Mode.GRASP
@@ -141,7 +141,7 @@ class GraspPlanner(LeafSystem):
         elif status.mode == Mode.LIFT and elapsed >= plan.lift.end_time() + plan.settle_time:
             new = Mode.DONE
         if new is not None:
-            status = _replace(status, mode=new, mode_start=t, q_hold=self._command(status, t),
+            status = replace(status, mode=new, mode_start=t, q_hold=self._command(status, t),
                               history=[*status.history, (new.value, t)])
         state.get_mutable_abstract_state(int(self._status)).set_value(status)
 
@@ -169,13 +169,3 @@ class GraspPlanner(LeafSystem):
 
     def _released(self, context: Context) -> bool:
         return self.status(context).mode in (Mode.RELEASE_HOLD, Mode.LIFT, Mode.DONE)
-
-
-def _replace(status: PlannerStatus, **changes) -> PlannerStatus:
-    return replace(status, **changes)
-
-
-def hold_trajectory(q: np.ndarray, duration: float = 0.0) -> PiecewisePolynomial:
-    """A trajectory that stays at ``q``."""
-    q = np.asarray(q, float).reshape(-1, 1)
-    return PiecewisePolynomial.ZeroOrderHold([0.0, max(duration, 1e-3)], np.hstack([q, q]))
