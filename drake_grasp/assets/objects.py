@@ -59,12 +59,16 @@ import numpy as np
 
 from drake_grasp.errors import UserError
 
-from .sdf import IDENTITY, Box, CollisionFilter, Cylinder, Frame, Joint, Link, Mesh, Model, Pose, Rgba, Shape, Sphere
+from .sdf import (IDENTITY, Box, CollisionFilter, Cylinder, Frame, Hydroelastic, Joint, Link, Mesh, Model, Pose, Rgba,
+                  Shape, Sphere)
 from .textures import COVER_SIZES, cover_filename
 
 Vec3 = tuple[float, float, float]
 
 FRICTION = 1.0
+# Graspable objects are rigid hydroelastic: against the grippers' compliant pads a grasp is a contact patch
+# that resists the object twisting about the closing axis. Fixtures keep point contact.
+OBJECT_CONTACT = Hydroelastic(resolution_hint=0.005)
 MARKER_RADIUS = 0.014  # larger than the screwdriver handle's radius, so a marker shows past it
 # Distance from O to each marker centre along x, per marker-carrying tool.
 MARKER_HALF_SPAN = {"screwdriver": 0.116, "wrench": 0.076}
@@ -144,6 +148,7 @@ def _markers(half_span: float) -> list[Shape]:
 
 
 def _object(name: str, mass: float, shapes: list[Shape], frame: str) -> Model:
+    shapes = [replace(s, hydroelastic=OBJECT_CONTACT) if s.collision else s for s in shapes]
     return Model(name, links=[Link("body", mass, shapes)], comment=f"Object frame O = link body: {frame}")
 
 

@@ -19,6 +19,7 @@ from drake_grasp.assets.sdf import (
     CollisionFilter,
     Cylinder,
     Frame,
+    Hydroelastic,
     Joint,
     Link,
     Model,
@@ -34,6 +35,8 @@ DARK = (0.15, 0.15, 0.17, 1.0)
 LIGHT = (0.82, 0.82, 0.85, 1.0)
 ORANGE = (0.95, 0.45, 0.1, 1.0)
 PAD_FRICTION = 1.2
+# Compliant finger pads (rubber-like), so that a grasp is a contact patch, not one point it can pivot about.
+PAD_CONTACT = Hydroelastic(modulus=2e6, dissipation=5.0)
 
 
 def _along_x(name: str, radius: float, x0: float, x1: float, rgba=LIGHT) -> Shape:
@@ -83,7 +86,7 @@ def add_gripper(model: Model, parent: str, palm_pose: Pose, spec: GripperSpec) -
         name = f"{p}_gripper_{side}_finger_link"
         centre = (spec.finger_x0 + length / 2, sign * spec.finger_thickness / 2, 0, 0, 0, 0)
         pad = Shape("pad", Box((length, spec.finger_thickness, spec.finger_height)), centre, ORANGE,
-                    friction=PAD_FRICTION)
+                    friction=PAD_FRICTION, hydroelastic=PAD_CONTACT)
         model.links.append(Link(name, spec.finger_mass, [pad], relative_to=palm))
         model.joints.append(
             Joint(f"{p}_gripper_{side}_finger_joint", "prismatic", palm, name, axis=(0, -1, 0),

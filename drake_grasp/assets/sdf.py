@@ -89,6 +89,26 @@ Geometry = Box | Cylinder | Sphere | Mesh
 
 
 @dataclass(frozen=True)
+class Hydroelastic:
+    """Drake hydroelastic contact for a collision shape: compliant with ``modulus`` (Pa), or rigid when
+    ``modulus`` is None. A contact patch between a compliant pad and a rigid object resists twisting,
+    which point contact (one point per pair) cannot."""
+
+    modulus: float | None = None
+    resolution_hint: float | None = None  # m; needed for curved shapes
+    dissipation: float | None = None  # Hunt-Crossley, s/m
+
+    def xml(self) -> str:
+        out = "<drake:rigid_hydroelastic/>" if self.modulus is None else (
+            f"<drake:compliant_hydroelastic/><drake:hydroelastic_modulus>{self.modulus:.6g}</drake:hydroelastic_modulus>")
+        if self.resolution_hint is not None:
+            out += f"<drake:mesh_resolution_hint>{self.resolution_hint:.6g}</drake:mesh_resolution_hint>"
+        if self.dissipation is not None:
+            out += f"<drake:hunt_crossley_dissipation>{self.dissipation:.6g}</drake:hunt_crossley_dissipation>"
+        return out
+
+
+@dataclass(frozen=True)
 class Shape:
     """One primitive of a link: a visual, a collision, or both, at ``pose`` in the link frame."""
 
@@ -100,6 +120,7 @@ class Shape:
     visual: bool = True
     collision: bool = True
     friction: float | None = None
+    hydroelastic: Hydroelastic | None = None
 
     def xml(self) -> str:
         out = []
@@ -115,14 +136,12 @@ class Shape:
                 f"<geometry>{self.geometry.xml()}</geometry>{material}</visual>"
             )
         if self.collision:
-            props = ""
+            props = self.hydroelastic.xml() if self.hydroelastic is not None else ""
             if self.friction is not None:
-                props = (
-                    "<drake:proximity_properties>"
-                    f"<drake:mu_dynamic>{self.friction:.6g}</drake:mu_dynamic>"
-                    f"<drake:mu_static>{self.friction:.6g}</drake:mu_static>"
-                    "</drake:proximity_properties>"
-                )
+                props += (f"<drake:mu_dynamic>{self.friction:.6g}</drake:mu_dynamic>"
+                          f"<drake:mu_static>{self.friction:.6g}</drake:mu_static>")
+            if props:
+                props = f"<drake:proximity_properties>{props}</drake:proximity_properties>"
             out.append(
                 f'<collision name="{self.name}_collision">{pose_xml(self.pose)}'
                 f"<geometry>{self.geometry.xml()}</geometry>{props}</collision>"

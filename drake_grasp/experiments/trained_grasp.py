@@ -151,10 +151,9 @@ def trial_rig(holder: str, object_name: str, meshcat: Meshcat | None = None) -> 
     return TrialRig(station, diagram, method, planner, object_name, holder, shared)
 
 
-def place_object(station: Station, context: Context, X_WO: RigidTransform) -> None:
-    """Set the holder's joints so that the held object's frame O lands at X_WO, then lock them."""
-    plant, plant_context = station.plant, station.plant_context(context)
-    hold = station.holds[0]
+def pose_holder(station: Station, plant_context: Context, X_WO: RigidTransform) -> None:
+    """Set the holder's joints in ``plant_context`` so that its grip frame holds object frame O at X_WO."""
+    plant, hold = station.plant, station.holds[0]
     X_WH = X_WO @ hold.X_HO.inverse()
     model = hold.holder.model_instance()
     X_WBase = plant.GetFrameByName("base", model).CalcPoseInWorld(plant_context)
@@ -165,22 +164,30 @@ def place_object(station: Station, context: Context, X_WO: RigidTransform) -> No
     offset = X_WBase.rotation().inverse() @ (X_WH.translation() - hold.holder.CalcPoseInWorld(plant_context).translation())
     for name, value in zip(("x", "y", "z"), offset):
         plant.GetJointByName(name, model).set_translation(plant_context, value)
+
+
+def place_object(station: Station, context: Context, X_WO: RigidTransform) -> None:
+    """Put the holder where it holds the object's frame O at X_WO, lock it and weld the object there."""
+    pose_holder(station, station.plant_context(context), X_WO)
     station.initialize(context)
 
 
 def sample_object_pose(rng: np.random.Generator, object_name: str, side: str, X_OG: RigidTransform,
-                       symmetry: Symmetry) -> RigidTransform:
+                       symmetry: Symmetry, X_OH: RigidTransform | None = None) -> RigidTransform:
     """A random pose in front of one side of the PR2 that a person would present for this grasp.
 
     Position uniform in x 0.50-0.65 m, |y| 0.10-0.35 m on the given side, z 0.85-1.05 m. Tools: the tool
-    axis at any heading, pitched up to 25 deg, any roll. Books: held up facing the robot (cover normal within
-    35 deg of the robot's direction), turned within 30 deg of having the grasped edge outwards. As the
+    axis at any heading, pitched up to 25 deg, any roll. Books: held up facing the head camera (cover normal
+    within 35 deg of the direction to it), turned within 30 deg of having the grasped edge outwards. As the
     paper's experimenters did, poses are redrawn until the taught grasp (``X_OG``, or an equivalent under the
     object's symmetry) approaches from the robot's side: its approach axis points away from the robot
-    (x component >= 0.3) and not upwards from below (z component <= 0.3).
+    (x component >= 0.3) and not upwards from below (z component <= 0.3). With a hand's grip ``X_OH``, the
+    person stands in front of the robot: the forearm (the hand's -x) points away from it (x component >= 0.3).
     """
     for _ in range(1000):
         X_WO = _random_object_pose(rng, object_name, side)
+        if X_OH is not None and -(X_WO.rotation() @ X_OH.rotation()).matrix()[0, 0] < 0.3:
+            continue
         for X in symmetric_variants(X_OG, symmetry):
             approach = (X_WO @ X).rotation().matrix()[:, 0].copy()
             if approach[0] >= 0.3 and approach[2] <= 0.3:
@@ -223,12 +230,16 @@ def _approach_score(X_WG: RigidTransform) -> float:
 def _plan(shared: dict, estimate: PoseEstimate, q_now: np.ndarray) -> GraspPlan | PlanFailure:
     """Taught grasp -> wrist target (eq. 4) -> arm by IK (with fallback) -> path -> approach -> lift."""
     station: Station = shared["station"]
-    # The planning scene: the robot as it stands, the object where vision puts it (the holder's geometry is
-    # still read from the simulator: a stand-in for an obstacle map built from depth, not done yet).
+    # The planning scene: the robot as it stands (its joint measurements), the object where vision puts it, and
+    # the holder modelled where it must be to hold the object there (its grip on the object is part of the
+    # experiment's set-up); nothing else is read from the simulator.
     context: Context = shared.setdefault("scene", station.diagram.CreateDefaultContext())
     plant, scene = station.plant, station.plant_context(context)
-    plant.SetPositions(scene, plant.GetPositions(station.plant_context(shared["context"])))
-    plant.SetFreeBodyPose(scene, station.holds[0].object.body(), estimate.X_WO)
+    robot = station.robots[ROBOT].model
+    plant.SetPositions(scene, robot, plant.GetPositions(station.plant_context(shared["context"]), robot))
+    pose_holder(station, scene, estimate.X_WO)
+    plant.SetFreeBodyPose(scene, station.holds[0].object.body(),
+                          estimate.X_WO @ station.holds[0].object.GetFixedPoseInBodyFrame().inverse())
     grasps: dict[str, TaughtGrasp] = shared["grasps"]
     object_name, side, symmetry = shared["object"], shared["side"], shared["symmetry"]
     X_WO = estimate.X_WO
@@ -281,7 +292,8 @@ def run_trial(spec: TrialSpec, seed: int, grasps: dict[tuple[str, str, str], Tau
     root = simulator.get_mutable_context()
     context = diagram.GetMutableSubsystemContext(station.diagram, root)
     side_grasp = arm_grasps.get(spec.side) or next(iter(arm_grasps.values()))
-    X_WO_true0 = sample_object_pose(rng, spec.object, spec.side, side_grasp.X_OG, rig.method.symmetry)
+    X_OH = station.holds[0].X_HO.inverse() if spec.holder == "hand" else None
+    X_WO_true0 = sample_object_pose(rng, spec.object, spec.side, side_grasp.X_OG, rig.method.symmetry, X_OH)
     q_home = look_at(station, context, spec.side)
     place_object(station, context, X_WO_true0)
     planner_context = diagram.GetMutableSubsystemContext(rig.planner, root)

@@ -49,7 +49,8 @@ DEMONSTRATIONS: dict[tuple[str, str], RigidTransform] = {
 
 # Where a holder's grip frame H sits on the object (X_OH): the end away from the demonstrated grasp.
 HOLD_POINTS: dict[str, RigidTransform] = {
-    "wrench": RigidTransform([0.065, 0.0, 0.0]),
+    # Pinched at the green end's jaws, the hand beyond the end, so the bar and both markers stay in view.
+    "wrench": RigidTransform(RotationMatrix.MakeZRotation(np.pi), [0.08, 0.0, 0.0]),
     "screwdriver": RigidTransform(RotationMatrix.MakeYRotation(np.pi / 2), [0.06, 0.0, 0.0]),
     "sticker_book": RigidTransform([-COVER_SIZES["sticker_book"][0] / 2 + 0.03, 0.0, -0.006]),
     "cartoon_book": RigidTransform([-COVER_SIZES["cartoon_book"][0] / 2 + 0.03, 0.0, -0.01]),

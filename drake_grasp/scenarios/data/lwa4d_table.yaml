@@ -49,7 +49,7 @@ cameras:
 plant_config:
   time_step: 0.001
   discrete_contact_approximation: sap
-  contact_model: point
+  contact_model: hydroelastic_with_fallback
 robots:
   lwa4d:
     model: lwa4d

@@ -52,7 +52,7 @@ cameras:
 plant_config:
   time_step: 0.001
   discrete_contact_approximation: sap
-  contact_model: point
+  contact_model: hydroelastic_with_fallback
 robots:
   pr2:
     model: pr2
