@@ -16,6 +16,7 @@ from functools import cache
 from typing import Any
 
 import numpy as np
+from pydrake.common.eigen_geometry import AngleAxis
 from pydrake.common.schema import Rotation, Transform
 from pydrake.geometry import Meshcat
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
@@ -28,7 +29,7 @@ from drake_grasp.grasping.transforms import grasp_pose, pregrasp_pose
 from drake_grasp.perception.methods import PoseMethod, make_method
 from drake_grasp.perception.pose import PoseEstimate
 from drake_grasp.perception.systems import PoseEstimatorSystem
-from drake_grasp.planning.ik import IkOptions, solve_ik_any_arm
+from drake_grasp.planning.ik import IkOptions, solve_arm_ik, solve_ik_any_arm
 from drake_grasp.planning.planner import GraspPlan, GraspPlanner, Mode, PlanFailure
 from drake_grasp.planning.trajectory import (
     ToolMotionOptions,
@@ -46,6 +47,7 @@ ARMS = ("right", "left")
 OBJECT_METHOD = {"wrench": "color-markers", "screwdriver": "color-markers",
                  "sticker_book": "homography", "cartoon_book": "homography"}
 PREGRASP_DISTANCE = 0.10  # m behind the grasp along the approach
+RETREAT = 0.15  # m further back: a via posture for a way in that would cross the object
 LIFT_HEIGHT = 0.10  # m
 OPEN_WIDTH = 0.085  # m
 SUCCESS_TOLERANCE = (0.01, np.radians(10.0))  # achieved vs taught object-to-wrist pose
@@ -173,19 +175,19 @@ def place_object(station: Station, context: Context, X_WO: RigidTransform) -> No
 
 
 def sample_object_pose(rng: np.random.Generator, object_name: str, side: str, X_OG: RigidTransform,
-                       symmetry: Symmetry, X_OH: RigidTransform | None = None) -> RigidTransform:
+                       symmetry: Symmetry, p_WC: np.ndarray, X_OH: RigidTransform | None = None) -> RigidTransform:
     """A random pose in front of one side of the PR2 that a person would present for this grasp.
 
     Position uniform in x 0.50-0.65 m, |y| 0.10-0.35 m on the given side, z 0.85-1.05 m. Tools: the tool
-    axis at any heading, pitched up to 25 deg, any roll. Books: held up facing the head camera (cover normal
-    within 35 deg of the direction to it), turned within 30 deg of having the grasped edge outwards. As the
+    axis at any heading, pitched up to 25 deg, any roll. Books: held up facing the head camera at ``p_WC`` (cover
+    normal within 35 deg of the direction to it), turned within 30 deg of having the grasped edge outwards. As the
     paper's experimenters did, poses are redrawn until the taught grasp (``X_OG``, or an equivalent under the
     object's symmetry) approaches from the robot's side: its approach axis points away from the robot
     (x component >= 0.3) and not upwards from below (z component <= 0.3). With a hand's grip ``X_OH``, the
     person stands in front of the robot: the forearm (the hand's -x) points away from it (x component >= 0.3).
     """
     for _ in range(1000):
-        X_WO = _random_object_pose(rng, object_name, side)
+        X_WO = _random_object_pose(rng, object_name, side, p_WC)
         if X_OH is not None and -(X_WO.rotation() @ X_OH.rotation()).matrix()[0, 0] < 0.3:
             continue
         for X in symmetric_variants(X_OG, symmetry):
@@ -195,13 +197,17 @@ def sample_object_pose(rng: np.random.Generator, object_name: str, side: str, X_
     raise RuntimeError(f"no pose of {object_name} lets its taught grasp approach from the robot")
 
 
-def _random_object_pose(rng: np.random.Generator, object_name: str, side: str) -> RigidTransform:
+def _random_object_pose(rng: np.random.Generator, object_name: str, side: str, p_WC: np.ndarray) -> RigidTransform:
     sign = -1.0 if side == "right" else 1.0
-    p_WO = [rng.uniform(0.50, 0.65), sign * rng.uniform(0.10, 0.35), rng.uniform(0.85, 1.05)]
+    p_WO = np.array([rng.uniform(0.50, 0.65), sign * rng.uniform(0.10, 0.35), rng.uniform(0.85, 1.05)])
     if object_name.endswith("book"):
-        # Cover facing -x (the robot), +x_O (the grasped edge) towards the robot's outer side.
-        R_face = RotationMatrix(np.column_stack([[0, sign, 0], [0, 0, 1], [-1, 0, 0]]))
-        tilt = RotationMatrix(RollPitchYaw(*rng.uniform(-np.radians(35), np.radians(35), 2), 0.0))
+        # Cover (+z_O) towards the camera, +x_O (the grasped edge) towards the robot's outer side.
+        z = (p_WC - p_WO) / np.linalg.norm(p_WC - p_WO)
+        x = np.array([0.0, sign, 0.0]) - sign * z[1] * z
+        x /= np.linalg.norm(x)
+        R_face = RotationMatrix(np.column_stack([x, np.cross(z, x), z]))
+        axis = rng.uniform(0, 2 * np.pi)
+        tilt = RotationMatrix(AngleAxis(rng.uniform(0, np.radians(35)), [np.cos(axis), np.sin(axis), 0.0]))
         turn = RotationMatrix.MakeZRotation(rng.uniform(-np.radians(30), np.radians(30)))
         R_WO = R_face @ tilt @ turn
     else:
@@ -257,7 +263,15 @@ def _plan(shared: dict, estimate: PoseEstimate, q_now: np.ndarray) -> GraspPlan 
     if ik is None or not ik.success:
         return PlanFailure("unreachable", ik.reason if ik else "no taught grasp")
     arm, X_WG = ik.arm, X_WG_by_arm[ik.arm]
-    to_pregrasp = plan_collision_free(station, context, ROBOT, arm, q_now, ik.q, TrajectoryOptions())
+
+    def via() -> list[np.ndarray]:
+        """When the way in is blocked (often by the object itself): pass a posture further back along the
+        approach axis."""
+        back = solve_arm_ik(station, context, (ROBOT, arm), pregrasp_pose(X_WG, PREGRASP_DISTANCE + RETREAT),
+                            IkOptions(restarts=2), q_seed=ik.q)
+        return [back.q] if back.success else []
+
+    to_pregrasp = plan_collision_free(station, context, ROBOT, arm, q_now, ik.q, TrajectoryOptions(), via=via)
     if not to_pregrasp.success:
         return PlanFailure("planning_failed", to_pregrasp.reason, {"arm": arm})
     # The last centimetres pass close to the holder (a hand, a clamp): 2 mm of clearance, not 5.
@@ -292,9 +306,10 @@ def run_trial(spec: TrialSpec, seed: int, grasps: dict[tuple[str, str, str], Tau
     root = simulator.get_mutable_context()
     context = diagram.GetMutableSubsystemContext(station.diagram, root)
     side_grasp = arm_grasps.get(spec.side) or next(iter(arm_grasps.values()))
-    X_OH = station.holds[0].X_HO.inverse() if spec.holder == "hand" else None
-    X_WO_true0 = sample_object_pose(rng, spec.object, spec.side, side_grasp.X_OG, rig.method.symmetry, X_OH)
     q_home = look_at(station, context, spec.side)
+    p_WC = station.camera_model(CAMERA, context).X_WC.translation()
+    X_OH = station.holds[0].X_HO.inverse() if spec.holder == "hand" else None
+    X_WO_true0 = sample_object_pose(rng, spec.object, spec.side, side_grasp.X_OG, rig.method.symmetry, p_WC, X_OH)
     place_object(station, context, X_WO_true0)
     planner_context = diagram.GetMutableSubsystemContext(rig.planner, root)
     rig.planner.reset(planner_context, q_home)

@@ -21,7 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.common.value import AbstractValue, Value
-from pydrake.geometry import CollisionFilterDeclaration, GeometryId, GeometrySet, QueryObject, Role
+from pydrake.geometry import (Box, Capsule, CollisionFilterDeclaration, Cylinder, GeometryId, GeometrySet, QueryObject,
+                              Role, Shape, Sphere)
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.inverse_kinematics import InverseKinematics
 from pydrake.multibody.tree import Body
@@ -90,6 +91,7 @@ class ArmScene:
         self.reach = self._reach(joints)
         self._moving = self._geometries(plant.GetBodiesKinematicallyAffectedBy([j.index() for j in joints]))
         self._hand = self._geometries(plant.GetBodiesKinematicallyAffectedBy([joints[-1].index()]))
+        self.sweep_radii = self._sweep_radii(joints)
 
     def _geometries(self, bodies: list) -> list[GeometryId]:
         plant = self.station.plant
@@ -103,6 +105,25 @@ class ArmScene:
         points = [j.frame_on_child().CalcPoseInWorld(self.plant_context).translation() for j in joints]
         points.append(self.G.CalcPoseInWorld(self.plant_context).translation())
         return float(sum(np.linalg.norm(b - a) for a, b in itertools.pairwise(points)))
+
+    def _sweep_radii(self, joints: list) -> np.ndarray:
+        """For each arm joint, an upper bound on the distance from its origin to any point of the collision
+        geometry it moves, so that a move of dq displaces no arm point by more than ``sweep_radii @ |dq|``:
+        the chain of joint origins down to the body's joint, then a sphere about each of its shapes."""
+        plant, inspector = self.station.plant, self.query_object().inspector()
+        origins = np.array([j.frame_on_child().CalcPoseInWorld(self.plant_context).translation() for j in joints])
+        chain = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(origins, axis=0), axis=1))])
+        radii = np.zeros(len(joints))
+        for i, joint in enumerate(joints):
+            for body_index in plant.GetBodiesKinematicallyAffectedBy([joint.index()]):
+                # The last arm joint whose motion moves this body is the one it hangs from.
+                last = max(k for k in range(i, len(joints))
+                           if body_index in plant.GetBodiesKinematicallyAffectedBy([joints[k].index()]))
+                for geometry in plant.GetCollisionGeometriesForBody(plant.get_body(body_index)):
+                    p_WG = self.query_object().GetPoseInWorld(geometry).translation()
+                    extent = np.linalg.norm(p_WG - origins[last]) + _bounding_radius(inspector.GetShape(geometry))
+                    radii[i] = max(radii[i], chain[last] - chain[i] + extent)
+        return radii
 
     def shoulder_distance(self, q_plant: np.ndarray, p_WT: np.ndarray) -> float:
         """Distance from the arm's first joint to the point ``p_WT`` with the plant at ``q_plant``."""
@@ -185,6 +206,19 @@ class ArmScene:
         closest = min(pairs, key=lambda p: p.distance)
         inspector = query.inspector()
         return closest.distance, f"{inspector.GetName(closest.id_A)} / {inspector.GetName(closest.id_B)}"
+
+
+def _bounding_radius(shape: Shape) -> float:
+    """Radius of a sphere about the shape's origin that contains it."""
+    if isinstance(shape, Box):
+        return float(np.linalg.norm(shape.size()) / 2)
+    if isinstance(shape, Cylinder):
+        return float(np.hypot(shape.radius(), shape.length() / 2))
+    if isinstance(shape, Sphere):
+        return float(shape.radius())
+    if isinstance(shape, Capsule):
+        return float(shape.radius() + shape.length() / 2)
+    raise NotImplementedError(f"no bounding radius for a {type(shape).__name__} on a robot arm")
 
 
 def _cache(station: Station) -> dict:

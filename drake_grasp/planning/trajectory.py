@@ -4,12 +4,13 @@ that plays them.
 
 Like :mod:`drake_grasp.planning.ik`, the planners read the scene from the caller's station context and work
 in the station's planning context; only the chosen arm moves, every other posture joint stays at ``q_start``.
-Every trajectory is checked densely afterwards (every ``CHECK_STEP`` of joint-space path, at least
-``MIN_CHECK_SAMPLES`` samples) with a distance query over the arm's pairs.
+Every trajectory is checked afterwards along its whole path, not only where it was optimised: distance queries
+over the arm's pairs, spaced by conservative advancement on a grid of ``CHECK_STEP`` of joint-space path.
 """
 
 from __future__ import annotations
 
+import itertools
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -92,22 +93,33 @@ def _posture_path(scene: ArmScene, q_start: np.ndarray) -> Callable[[np.ndarray]
     return embed
 
 
-def _dense_check(scene: ArmScene, q_plant: np.ndarray, trajectory: Trajectory) -> tuple[float, str, np.ndarray]:
+def _dense_check(scene: ArmScene, q_plant: np.ndarray, trajectory: Trajectory, keep: float
+                 ) -> tuple[float, str, np.ndarray]:
     """Smallest clearance along a posture trajectory (inside ``scene.collisions``), the pair, and the sample
-    times with their clearances (rows ``[t, distance]``)."""
+    times with their clearances (rows ``[t, distance]``).
+
+    Conservative advancement over a fine grid (every ``CHECK_STEP`` of joint-space path, at least
+    ``MIN_CHECK_SAMPLES`` points): from a sample with clearance d the next one is the farthest grid point that
+    no arm point can reach by moving more than d - ``keep`` (``scene.sweep_radii`` bounds the motion), so a
+    result of at least ``keep`` holds along the whole path, not only at the samples. Below ``keep`` every grid
+    point is checked."""
     times = np.linspace(trajectory.start_time(), trajectory.end_time(), MIN_CHECK_SAMPLES)
-    q_arm = np.column_stack([trajectory.value(t) for t in times])[scene.arm_in_posture]
+    q_arm = trajectory.vector_values(times)[scene.arm_in_posture]
     length = np.linalg.norm(np.diff(q_arm, axis=1), axis=0).sum()
     if length / (len(times) - 1) > CHECK_STEP:
         times = np.linspace(trajectory.start_time(), trajectory.end_time(), int(np.ceil(length / CHECK_STEP)) + 1)
-    closest, closest_pair, samples = np.inf, "", []
-    for t in times:
-        distance, pair = scene.min_distance(scene.with_arm(q_plant, trajectory.value(t)[scene.arm_in_posture, 0]),
-                                            REPORTED_DISTANCE)
-        samples.append((t, distance))
+        q_arm = trajectory.vector_values(times)[scene.arm_in_posture]
+    swept = np.concatenate([[0.0], np.cumsum(scene.sweep_radii @ np.abs(np.diff(q_arm, axis=1)))])
+    closest, closest_pair, samples, k = np.inf, "", [], 0
+    while True:
+        distance, pair = scene.min_distance(scene.with_arm(q_plant, q_arm[:, k]), REPORTED_DISTANCE)
+        samples.append((times[k], distance))
         if distance < closest:
             closest, closest_pair = distance, pair
-    return closest, closest_pair, np.array(samples)
+        if k == len(times) - 1:
+            return closest, closest_pair, np.array(samples)
+        budget = min(distance, REPORTED_DISTANCE) - keep
+        k = max(k + 1, int(np.searchsorted(swept, swept[k] + budget, side="right")) - 1) if budget > 0 else k + 1
 
 
 def _result(start: float, trajectory: Trajectory | None, min_distance: float, method: str,
@@ -118,14 +130,19 @@ def _result(start: float, trajectory: Trajectory | None, min_distance: float, me
 
 
 def plan_collision_free(station: Station, context: Context, robot: str, arm: str, q_start: np.ndarray,
-                        q_goal: np.ndarray, options: TrajectoryOptions | None = None) -> TrajectoryResult:
+                        q_goal: np.ndarray, options: TrajectoryOptions | None = None,
+                        via: Callable[[], list[np.ndarray]] | None = None) -> TrajectoryResult:
     """A collision-free trajectory of ``robot``'s ``arm`` from posture ``q_start`` to ``q_goal``, at rest at both.
 
     The straight joint-space line when it is clear (``method="direct"``); otherwise Drake's two-stage
     KinematicTrajectoryOptimization over the arm's joints (position and velocity limits, duration and
     path-length costs; first without, then with the clearance constrained at ``collision_samples`` path
     parameters, seeded from the first), refined where the dense check finds the clearance short.
-    ``q_goal`` may differ from ``q_start`` only in the arm's joints.
+    ``q_goal`` may differ from ``q_start`` only in the arm's joints. ``via``, called only when the straight
+    line is not clear, gives postures to pass through: first the C2 spline through them (``method="via"``),
+    then the second stage from the polyline through them instead of the first stage's answer (the straight
+    line may run through an obstacle too deep for the clearance gradients to push it out, e.g. the gripper
+    through the object), then as above.
     """
     start = time.perf_counter()
     options = options or TrajectoryOptions()
@@ -146,14 +163,43 @@ def plan_collision_free(station: Station, context: Context, robot: str, arm: str
         duration = max(_MIN_DURATION, 1.5 * float(np.max(np.abs(q1 - q0) / v_max)))
         direct = PiecewisePolynomial.CubicHermite(
             [0.0, duration], np.column_stack([q_start, q_goal]), np.zeros((len(q_start), 2)))
-        distance, pair, _ = _dense_check(scene, q_plant, direct)
+        keep = (options.min_distance or 0.0) - DISTANCE_SLACK
+        distance, pair, _ = _dense_check(scene, q_plant, direct, keep)
         if options.min_distance is None or distance >= options.min_distance - DISTANCE_SLACK:
             return _result(start, direct, distance, "direct")
-        return _optimize(scene, q_plant, q_start, q0, q1, duration, v_max, options, start)
+        waypoints = [np.asarray(q, dtype=float)[scene.arm_in_posture] for q in (via() if via else [])]
+        if waypoints:
+            through = _spline_through(scene, q_start, [q0, *waypoints, q1], v_max)
+            distance_via, pair_via, _ = _dense_check(scene, q_plant, through, keep)
+            if distance_via >= keep:
+                return _result(start, through, distance_via, "via")
+        result = _optimize(scene, q_plant, q_start, q0, q1, duration, v_max, options, start, keep, waypoints)
+        if waypoints and not result.success:
+            result = _optimize(scene, q_plant, q_start, q0, q1, duration, v_max, options, start, keep, [])
+        if not result.success:
+            result.reason += f" (the straight path passes {pair} at {distance * 1e3:.1f} mm)"
+        return result
+
+
+def _spline_through(scene: ArmScene, q_start: np.ndarray, q_arm: list[np.ndarray], v_max: np.ndarray
+                    ) -> PiecewisePolynomial:
+    """The C2 cubic posture spline through arm postures ``q_arm`` (the other joints at ``q_start``), at rest at
+    both ends, timed within ``v_max``."""
+    embed = _posture_path(scene, q_start)
+    samples = np.column_stack([embed(q) for q in q_arm])
+    legs = [max(_MIN_DURATION, 1.5 * float(np.max(np.abs(b - a) / v_max))) for a, b in itertools.pairwise(q_arm)]
+    times = np.concatenate([[0.0], np.cumsum(legs)])
+    zero = np.zeros(samples.shape[0])
+    spline = PiecewisePolynomial.CubicWithContinuousSecondDerivatives(times, samples, zero, zero)
+    speed = max(float(np.max(np.abs(spline.EvalDerivative(t)[scene.arm_in_posture, 0]) / v_max))
+                for t in np.linspace(0.0, times[-1], MIN_CHECK_SAMPLES))
+    return spline if speed <= 1.0 else PiecewisePolynomial.CubicWithContinuousSecondDerivatives(
+        times * speed, samples, zero, zero)
 
 
 def _optimize(scene: ArmScene, q_plant: np.ndarray, q_start: np.ndarray, q0: np.ndarray, q1: np.ndarray,
-              duration: float, v_max: np.ndarray, options: TrajectoryOptions, start: float) -> TrajectoryResult:
+              duration: float, v_max: np.ndarray, options: TrajectoryOptions, start: float, keep: float,
+              via: list[np.ndarray]) -> TrajectoryResult:
     n = len(q0)
     trajopt = KinematicTrajectoryOptimization(n, options.num_control_points, 4, duration)
     prog = trajopt.get_mutable_prog()
@@ -166,31 +212,36 @@ def _optimize(scene: ArmScene, q_plant: np.ndarray, q_start: np.ndarray, q0: np.
     for s, q in [(0.0, q0), (1.0, q1)]:
         trajopt.AddPathPositionConstraint(q, q, s)
         trajopt.AddPathVelocityConstraint(np.zeros(n), np.zeros(n), s)
-    line = np.linspace(q0, q1, options.num_control_points)
+    corners = np.array([q0, *via, q1])
+    along = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(corners, axis=0), axis=1))])
+    line = [np.array([np.interp(s, along, corners[:, j]) for j in range(n)])
+            for s in np.linspace(0.0, along[-1], options.num_control_points)]
     trajopt.SetInitialGuess(BsplineTrajectory(trajopt.basis(), [q[:, np.newaxis] for q in line]))
     solver = SnoptSolver()
-    result = solver.Solve(prog, None, _KTO_OPTIONS)
-    if not result.is_success():
-        return _result(start, None, np.nan, "kto", f"stage 1: SNOPT {result.get_solution_result().name}")
+    if not via:
+        result = solver.Solve(prog, None, _KTO_OPTIONS)
+        if not result.is_success():
+            return _result(start, None, np.nan, "kto", f"stage 1: SNOPT {result.get_solution_result().name}")
+        prog.SetInitialGuessForAllVariables(result.get_x_val())
     clearance = MinimumDistanceLowerBoundConstraint(
         scene.station.plant, options.min_distance + options.margin, scene.plant_context, None, 0.01)
     path_parameters = np.linspace(0.0, 1.0, options.collision_samples)[1:-1]
     embed = _posture_path(scene, q_start)
     for _ in range(options.refinements + 1):
-        control_points = result.GetSolution(trajopt.control_points())
-        prog.SetInitialGuess(prog.decision_variables()[:result.get_x_val().size], result.get_x_val())
+        control_points = prog.GetInitialGuess(trajopt.control_points())
         for s in path_parameters:
             _add_path_clearance(prog, trajopt, clearance, scene, q_plant, s, control_points)
         result = solver.Solve(prog, None, _KTO_OPTIONS)
         if not _usable(prog, result):
             return _result(start, None, np.nan, "kto", f"stage 2: SNOPT {result.get_solution_result().name}")
+        prog.SetInitialGuessForAllVariables(result.get_x_val())
         arm_trajectory = trajopt.ReconstructTrajectory(result)
         trajectory = BsplineTrajectory(arm_trajectory.basis(),
                                        [embed(c)[:, np.newaxis] for c in arm_trajectory.control_points()])
-        distance, pair, samples = _dense_check(scene, q_plant, trajectory)
-        if distance >= options.min_distance - DISTANCE_SLACK:
+        distance, pair, samples = _dense_check(scene, q_plant, trajectory, keep)
+        if distance >= keep:
             return _result(start, trajectory, distance, "kto")
-        path_parameters = _worst_of_each_run(samples, options.min_distance - DISTANCE_SLACK) / trajectory.end_time()
+        path_parameters = _worst_of_each_run(samples, keep) / trajectory.end_time()
     return _result(start, None, distance, "kto",
                    f"clearance short after {options.refinements} refinements: {pair} {distance * 1e3:.1f} mm")
 
@@ -279,9 +330,9 @@ def straight_line_tool_motion(station: Station, context: Context, robot: str, ar
                     for t in times)
         if speed > 1.0:  # the same path, slower: velocities scale as 1 / duration
             trajectory = spline(duration * speed)
-        distance, pair, _ = _dense_check(scene, q_plant, trajectory)
-    min_distance = options.ik.min_distance
-    if min_distance is not None and distance < min_distance - DISTANCE_SLACK:
+        keep = (options.ik.min_distance or 0.0) - DISTANCE_SLACK
+        distance, pair, _ = _dense_check(scene, q_plant, trajectory, keep)
+    if options.ik.min_distance is not None and distance < keep:
         return _result(start, None, distance, "cartesian", f"between steps: {pair} {distance * 1e3:.1f} mm")
     return _result(start, trajectory, distance, "cartesian")
 
