@@ -126,7 +126,7 @@ def trial_rig(holder: str, object_name: str, meshcat: Meshcat | None = None) -> 
         if directive.add_model is not None and directive.add_model.name == held:
             directive.add_model.name = object_name
             directive.add_model.file = f"package://drake_grasp/objects/{object_name}.sdf"
-    X_HO = HOLD_POINTS[object_name].inverse()
+    X_HO = HOLD_POINTS[holder][object_name].inverse()
     scenario.holds = [Hold(holder_frame=f"{holder}::grip", object_frame=f"{object_name}::body",
                            X_HO=Transform(translation=X_HO.translation(), rotation=Rotation(X_HO.rotation())))]
     station = build_station(scenario, meshcat=meshcat, source=f"{holder} holding {object_name}")
