@@ -47,6 +47,7 @@ ARMS = ("right", "left")
 OBJECT_METHOD = {"wrench": "color-markers", "screwdriver": "color-markers",
                  "sticker_book": "homography", "cartoon_book": "homography"}
 PREGRASP_DISTANCE = 0.10  # m behind the grasp along the approach
+MAX_CANDIDATES = 6  # (grasp, arm) candidates tried before the planner gives up
 RETREAT = 0.15  # m further back: a via posture for a way in that would cross the object
 LIFT_HEIGHT = 0.10  # m
 OPEN_WIDTH = 0.085  # m
@@ -253,31 +254,48 @@ def _plan(shared: dict, estimate: PoseEstimate, q_now: np.ndarray) -> GraspPlan 
     variants = {arm: sorted(symmetric_variants(g.X_OG, symmetry), key=lambda X_OG: -_approach_score(X_WO @ X_OG))
                 for arm, g in grasps.items()}
     ik_options = IkOptions(allow_contact=(object_name,))
-    ik = None
+    # Candidates in order: each equivalent grasp, for the arm IK picks (reach, then the side presented), then
+    # the other arm; the first candidate whose whole motion plans is taken.
+    failures: list[PlanFailure] = []
     for k in range(max(len(v) for v in variants.values())):
-        X_WG_by_arm = {arm: grasp_pose(X_WO, v[k]) for arm, v in variants.items() if k < len(v)}
-        pre = {arm: pregrasp_pose(X, PREGRASP_DISTANCE) for arm, X in X_WG_by_arm.items()}
-        ik = solve_ik_any_arm(station, context, ROBOT, pre, ik_options, preferred=side, q_seed=q_now)
-        if ik.success:
-            break
-    if ik is None or not ik.success:
-        return PlanFailure("unreachable", ik.reason if ik else "no taught grasp")
-    arm, X_WG = ik.arm, X_WG_by_arm[ik.arm]
+        pre = {arm: pregrasp_pose(grasp_pose(X_WO, v[k]), PREGRASP_DISTANCE) for arm, v in variants.items()
+               if k < len(v)}
+        while pre and len(failures) < MAX_CANDIDATES:
+            ik = solve_ik_any_arm(station, context, ROBOT, pre, ik_options, preferred=side, q_seed=q_now)
+            if not ik.success:
+                failures.append(PlanFailure("unreachable", ik.reason))
+                break
+            plan = _plan_arm(station, context, ik.arm, ik.q, grasp_pose(X_WO, variants[ik.arm][k]), object_name,
+                             q_now)
+            if isinstance(plan, GraspPlan):
+                return plan
+            failures.append(plan)
+            del pre[ik.arm]
+    if not failures:
+        return PlanFailure("unreachable", "no taught grasp")
+    first = failures[0]
+    more = f" ({len(failures) - 1} other candidates failed too)" if len(failures) > 1 else ""
+    return PlanFailure(first.outcome, first.reason + more, first.info)
+
+
+def _plan_arm(station: Station, context: Context, arm: str, q_pregrasp: np.ndarray, X_WG: RigidTransform,
+              object_name: str, q_now: np.ndarray) -> GraspPlan | PlanFailure:
+    """Path to the pre-grasp posture, straight approach to X_WG and lift, for one arm."""
 
     def via() -> list[np.ndarray]:
         """When the way in is blocked (often by the object itself): pass a posture further back along the
         approach axis."""
         back = solve_arm_ik(station, context, (ROBOT, arm), pregrasp_pose(X_WG, PREGRASP_DISTANCE + RETREAT),
-                            IkOptions(restarts=2), q_seed=ik.q)
+                            IkOptions(restarts=2), q_seed=q_pregrasp)
         return [back.q] if back.success else []
 
-    to_pregrasp = plan_collision_free(station, context, ROBOT, arm, q_now, ik.q, TrajectoryOptions(), via=via)
+    to_pregrasp = plan_collision_free(station, context, ROBOT, arm, q_now, q_pregrasp, TrajectoryOptions(), via=via)
     if not to_pregrasp.success:
         return PlanFailure("planning_failed", to_pregrasp.reason, {"arm": arm})
     # The last centimetres pass close to the holder (a hand, a clamp): 2 mm of clearance, not 5.
     motion = ToolMotionOptions(ik=IkOptions(restarts=0, min_distance=0.002, allow_contact=(object_name,)),
                                tool_speed=0.2)
-    approach = straight_line_tool_motion(station, context, ROBOT, arm, ik.q, X_WG, 6, motion)
+    approach = straight_line_tool_motion(station, context, ROBOT, arm, q_pregrasp, X_WG, 6, motion)
     if not approach.success:
         return PlanFailure("unreachable", f"approach: {approach.reason}", {"arm": arm})
     q_grasp = approach.trajectory.value(approach.trajectory.end_time()).ravel()
