@@ -6,7 +6,7 @@ from pydrake.common.value import Value
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_grasp.planning.ik import IkOptions, IkSystem, solve_arm_ik, solve_ik_any_arm
+from drake_grasp.planning.ik import IkOptions, IkSystem, arm_scene, solve_arm_ik, solve_ik_any_arm
 from drake_grasp.planning.trajectory import (
     ToolMotionOptions,
     TrajectoryOptions,
@@ -128,7 +128,7 @@ def _check_trajectory(station, robot, trajectory, min_distance):
     for t in np.linspace(trajectory.start_time(), trajectory.end_time(), 500):
         q = trajectory.value(t)[:, 0]
         assert np.all(q >= lower - 1e-9) and np.all(q <= upper + 1e-9)
-        assert np.all(np.abs(velocity.value(t)[:, 0]) <= v_max + 1e-6)
+        assert np.all(np.abs(velocity.value(t)[:, 0]) <= v_max + 1e-6), (np.abs(velocity.value(t)[:, 0]) / v_max).max()
         _set_posture(station, context, robot, q)
         query_object = station.diagram.GetOutputPort("query_object").Eval(context)
         pairs = query_object.ComputeSignedDistancePairwiseClosestPoints(0.05)
@@ -165,6 +165,49 @@ def test_optimized_path_around_the_tripod_column(shipped_station):
     assert result.success and result.method == "kto", result.reason
     np.testing.assert_allclose(result.trajectory.value(result.duration)[:, 0], goal.q, atol=1e-5)
     _check_trajectory(station, "pr2", result.trajectory, 0.005)
+
+
+def test_via_posture_routes_over_the_column(shipped_station):
+    station = shipped_station("pr2_tripod")
+    context = _context(station)
+    start = solve_arm_ik(station, context, ("pr2", "right"),
+                         RigidTransform(RotationMatrix.MakeZRotation(0.6), [0.72, -0.1, 0.7]), IkOptions())
+    goal = solve_arm_ik(station, context, ("pr2", "right"),
+                        RigidTransform(RotationMatrix.MakeZRotation(-0.6), [0.72, 0.1, 0.7]), IkOptions(),
+                        q_seed=start.q)
+    # Well above the tripod (its head is near 0.9 m): a way round the column.
+    over = solve_arm_ik(station, context, ("pr2", "right"), RigidTransform(R_FORWARD, [0.6, 0.0, 1.15]), IkOptions(),
+                        q_seed=start.q)
+    assert start.success and goal.success and over.success
+    calls = []
+    result = plan_collision_free(station, context, "pr2", "right", start.q, goal.q, TrajectoryOptions(),
+                                 via=lambda: calls.append(1) or [over.q])
+    assert result.success, result.reason
+    assert calls == [1] and result.method in ("via", "kto")
+    np.testing.assert_allclose(result.trajectory.value(result.duration)[:, 0], goal.q, atol=1e-5)
+    _check_trajectory(station, "pr2", result.trajectory, 0.005)
+
+
+def test_sweep_radii_bound_how_far_the_arm_moves(shipped_station):
+    """The dense check's step rests on this bound: no arm point moves further than sweep_radii @ |dq|."""
+    station = shipped_station("pr2_tripod")
+    context = _context(station)
+    scene = arm_scene(station, "pr2", "right")
+    plant, rng = station.plant, np.random.default_rng(3)
+    q_plant = plant.GetPositions(station.plant_context(context))
+    inspector = scene.query_object().inspector()
+    tool = station.scenario.robots["pr2"].arms["right"].tool_frame
+    tips = [(plant.GetFrameByName(tool), p) for p in ([0.02, 0.05, 0.01], [0.0, -0.05, -0.01])]
+    for _ in range(20):
+        q_a = rng.uniform(np.maximum(scene.lower, -3), np.minimum(scene.upper, 3))
+        dq = rng.normal(0, 0.3, size=q_a.shape)
+        points = []
+        for q_arm in (q_a, q_a + dq):
+            scene.set_positions(scene.with_arm(q_plant, q_arm))
+            points.append([frame.CalcPoseInWorld(scene.plant_context) @ np.array(p) for frame, p in tips])
+        moved = max(np.linalg.norm(b - a) for a, b in zip(*points))
+        assert moved <= scene.sweep_radii @ np.abs(dq) + 1e-9
+    assert inspector is not None and np.all(scene.sweep_radii > 0)
 
 
 def test_goal_inside_an_obstacle_fails_cleanly(shipped_station):

@@ -39,6 +39,7 @@ CHECK_STEP = 0.01  # rad of joint-space path (Euclidean) between two dense-check
 MIN_CHECK_SAMPLES = 200
 REPORTED_DISTANCE = 0.1  # m: a dense check reports clearances up to this (inf beyond)
 _MIN_DURATION = 0.1  # s
+_RETIME_MARGIN = 1.02  # a spline slowed to its sampled peak speed, and a little more for the peak between samples
 # A clear path matters, not the last digit of its cost: at SNOPT's default optimality tolerance (1e-6) the
 # clearance-constrained stage can run for tens of seconds; at 1e-3 it takes a fraction of one.
 _KTO_OPTIONS = SolverOptions()
@@ -194,7 +195,7 @@ def _spline_through(scene: ArmScene, q_start: np.ndarray, q_arm: list[np.ndarray
     speed = max(float(np.max(np.abs(spline.EvalDerivative(t)[scene.arm_in_posture, 0]) / v_max))
                 for t in np.linspace(0.0, times[-1], MIN_CHECK_SAMPLES))
     return spline if speed <= 1.0 else PiecewisePolynomial.CubicWithContinuousSecondDerivatives(
-        times * speed, samples, zero, zero)
+        times * speed * _RETIME_MARGIN, samples, zero, zero)
 
 
 def _optimize(scene: ArmScene, q_plant: np.ndarray, q_start: np.ndarray, q0: np.ndarray, q1: np.ndarray,
@@ -329,7 +330,7 @@ def straight_line_tool_motion(station: Station, context: Context, robot: str, ar
         speed = max(float(np.max(np.abs(trajectory.EvalDerivative(t)[scene.arm_in_posture, 0]) / v_max))
                     for t in times)
         if speed > 1.0:  # the same path, slower: velocities scale as 1 / duration
-            trajectory = spline(duration * speed)
+            trajectory = spline(duration * speed * _RETIME_MARGIN)
         keep = (options.ik.min_distance or 0.0) - DISTANCE_SLACK
         distance, pair, _ = _dense_check(scene, q_plant, trajectory, keep)
     if options.ik.min_distance is not None and distance < keep:
