@@ -116,15 +116,26 @@ def cmd_perceive(args: argparse.Namespace) -> int:
 
 def cmd_teach(args: argparse.Namespace) -> int:
     from drake_grasp.experiments.report import write_report
-    from drake_grasp.experiments.teach import teach
+    from drake_grasp.experiments.teach import InteractiveTeacher, teach
     from drake_grasp.grasping.taught import default_grasp_path, save_taught_grasp
     from drake_grasp.grasping.transforms import homogeneous
 
-    if args.interactive:
-        raise UserError("--interactive (Meshcat jogging) is not implemented yet; teach without it")
+    if args.timeout is not None and not args.interactive:
+        raise UserError("--timeout applies to --interactive only")
+    if args.timeout is not None and args.timeout <= 0:
+        raise UserError(f"--timeout must be positive (got {args.timeout:g})")
     started = time.perf_counter()
     out = _out(args, "teach")
-    grasp = teach(args.object, args.grasp, args.arm)
+    if args.interactive:
+        teacher = InteractiveTeacher(args.object, args.grasp, args.arm, _live_meshcat())
+        print("Jog the wrist with the sliders, then press 'Record grasp' ('Snap to demonstration' goes to the "
+              "demonstrated grasp, 'Quit' leaves without recording).", flush=True)
+        grasp = teacher.run(timeout_s=args.timeout)
+        if grasp is None:
+            print("teach: quit; no grasp recorded, nothing written", file=sys.stderr)
+            return 0
+    else:
+        grasp = teach(args.object, args.grasp, args.arm)
     folder = Path(args.grasps) if args.grasps else out
     path = save_taught_grasp(grasp, default_grasp_path(folder, args.object, args.grasp, args.arm))
     fields = {"object": args.object, "grasp": args.grasp, "arm": args.arm, "file": str(path),
@@ -205,7 +216,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--object", required=True, help="wrench, screwdriver, sticker_book or cartoon_book")
     p.add_argument("--grasp", required=True, choices=["top", "side"])
     p.add_argument("--arm", required=True, choices=["right", "left"])
-    p.add_argument("--interactive", action="store_true", help="jog the wrist in Meshcat (not implemented yet)")
+    p.add_argument("--interactive", action="store_true",
+                   help="jog the wrist with Meshcat sliders and press 'Record grasp' (prints the Meshcat URL)")
+    p.add_argument("--timeout", type=float, metavar="S", help="--interactive: give up after S seconds unrecorded")
     p.add_argument("--grasps", help="folder for the taught-grasp file (default: --out)")
 
     p = command("reproduce", cmd_reproduce, "a paper's experiment, its tables rebuilt from measurement")
