@@ -154,9 +154,9 @@ def trial_rig(holder: str, object_name: str, meshcat: Meshcat | None = None) -> 
     return TrialRig(station, diagram, method, planner, object_name, holder, shared)
 
 
-def pose_holder(station: Station, plant_context: Context, X_WO: RigidTransform) -> None:
-    """Set the holder's joints in ``plant_context`` so that its grip frame holds object frame O at X_WO."""
-    plant, hold = station.plant, station.holds[0]
+def pose_holder(station: Station, plant_context: Context, X_WO: RigidTransform, index: int = 0) -> None:
+    """Set holder ``index``'s joints in ``plant_context`` so that its grip frame holds object frame O at X_WO."""
+    plant, hold = station.plant, station.holds[index]
     X_WH = X_WO @ hold.X_HO.inverse()
     model = hold.holder.model_instance()
     X_WBase = plant.GetFrameByName("base", model).CalcPoseInWorld(plant_context)
@@ -234,22 +234,32 @@ def _approach_score(X_WG: RigidTransform) -> float:
     approach = X_WG.rotation().matrix()[:, 0]
     return float(approach[0] - max(0.0, approach[2]))
 
-def _plan(shared: dict, estimate: PoseEstimate, q_now: np.ndarray) -> GraspPlan | PlanFailure:
-    """Taught grasp -> wrist target (eq. 4) -> arm by IK (with fallback) -> path -> approach -> lift."""
-    station: Station = shared["station"]
-    # The planning scene: the robot as it stands (its joint measurements), the object where vision puts it, and
-    # the holder modelled where it must be to hold the object there (its grip on the object is part of the
-    # experiment's set-up); nothing else is read from the simulator.
-    context: Context = shared.setdefault("scene", station.diagram.CreateDefaultContext())
+def planning_scene(station: Station, context: Context, measured: Context, estimates: list[PoseEstimate]) -> None:
+    """The planning scene in station context ``context``: the robot as it stands (its joint measurements, read
+    from ``measured``), each held object where vision puts it, and each holder modelled where it must be to
+    hold its object there (its grip on the object is part of the experiment's set-up). Nothing else is read
+    from the simulator."""
     plant, scene = station.plant, station.plant_context(context)
     robot = station.robots[ROBOT].model
-    plant.SetPositions(scene, robot, plant.GetPositions(station.plant_context(shared["context"]), robot))
-    pose_holder(station, scene, estimate.X_WO)
-    plant.SetFreeBodyPose(scene, station.holds[0].object.body(),
-                          estimate.X_WO @ station.holds[0].object.GetFixedPoseInBodyFrame().inverse())
-    grasps: dict[str, TaughtGrasp] = shared["grasps"]
-    object_name, side, symmetry = shared["object"], shared["side"], shared["symmetry"]
-    X_WO = estimate.X_WO
+    plant.SetPositions(scene, robot, plant.GetPositions(station.plant_context(measured), robot))
+    for index, (hold, estimate) in enumerate(zip(station.holds, estimates)):
+        pose_holder(station, scene, estimate.X_WO, index)
+        plant.SetFreeBodyPose(scene, hold.object.body(), estimate.X_WO @ hold.object.GetFixedPoseInBodyFrame().inverse())
+
+
+def _plan(shared: dict, estimates: list[PoseEstimate], q_now: np.ndarray) -> GraspPlan | PlanFailure:
+    """Taught grasp -> wrist target (eq. 4) -> arm by IK (with fallback) -> path -> approach -> lift."""
+    station: Station = shared["station"]
+    context: Context = shared.setdefault("scene", station.diagram.CreateDefaultContext())
+    planning_scene(station, context, shared["context"], estimates)
+    return plan_grasp(station, context, estimates[0].X_WO, shared["grasps"], shared["symmetry"], shared["object"],
+                      shared["side"], q_now)
+
+
+def plan_grasp(station: Station, context: Context, X_WO: RigidTransform, grasps: dict[str, TaughtGrasp],
+               symmetry: Symmetry, object_name: str, side: str, q_now: np.ndarray) -> GraspPlan | PlanFailure:
+    """The whole motion for the taught grasps ``grasps`` (arm -> grasp; only those arms are used) of the object
+    at X_WO, in the planning scene ``context``."""
     # Equivalent grasps under the object's symmetry, the ones approaching from the robot's side first.
     variants = {arm: sorted(symmetric_variants(g.X_OG, symmetry), key=lambda X_OG: -_approach_score(X_WO @ X_OG))
                 for arm, g in grasps.items()}
@@ -304,7 +314,7 @@ def _plan_arm(station: Station, context: Context, arm: str, q_pregrasp: np.ndarr
     if not lift.success:
         return PlanFailure("unreachable", f"lift: {lift.reason}", {"arm": arm})
     gripper = station.scenario.robots[ROBOT].arms[arm].gripper
-    return GraspPlan(gripper, to_pregrasp.trajectory, approach.trajectory, lift.trajectory, OPEN_WIDTH,
+    return GraspPlan((gripper,), to_pregrasp.trajectory, approach.trajectory, lift.trajectory, OPEN_WIDTH,
                      info={"arm": arm, "X_WG": X_WG})
 
 

@@ -67,7 +67,91 @@ class IkResult:
     reason: str = ""  # why it failed
 
 
-class ArmScene:
+class MovingScene:
+    """Arm joints that move (``arm_indices`` in the plant's q, ``arm_in_posture`` in the posture vector) and the
+    distance queries their motion needs, in the station's planning context."""
+
+    station: Station
+    context: Context
+    plant_context: Context
+    arm_indices: np.ndarray
+    arm_in_posture: np.ndarray
+    sweep_radii: np.ndarray
+    _moving: list[GeometryId]  # the collision geometries the joints move
+    _hands: list[list[GeometryId]]  # each hand's (its pairs within are not checked)
+
+    def _geometries(self, bodies: list) -> list[GeometryId]:
+        plant = self.station.plant
+        return [g for b in bodies for g in plant.GetCollisionGeometriesForBody(plant.get_body(b))]
+
+    def with_arm(self, q_plant: np.ndarray, q_arm: np.ndarray) -> np.ndarray:
+        q = q_plant.copy()
+        q[self.arm_indices] = q_arm
+        return q
+
+    def set_positions(self, q_plant: np.ndarray) -> None:
+        self.station.plant.SetPositions(self.plant_context, q_plant)
+
+    def query_object(self) -> QueryObject:
+        return self.station.scene_graph.get_query_output_port().Eval(
+            self.station.diagram.GetSubsystemContext(self.station.scene_graph, self.context))
+
+    @contextmanager
+    def collisions(self, allow_contact: tuple[str | Body, ...] = ()) -> Iterator[None]:
+        """Within the block, the planning context's distance queries see only the pairs that this motion
+        changes, less the hands' pairs with ``allow_contact`` and pairs within a hand."""
+        scene_graph = self.station.scene_graph
+        manager = scene_graph.collision_filter_manager(
+            self.station.diagram.GetMutableSubsystemContext(scene_graph, self.context))
+        inspector = self.query_object().inspector()
+        moving = set(self._moving)
+        still = [g for g in inspector.GetAllGeometryIds(Role.kProximity) if g not in moving]
+        declaration = CollisionFilterDeclaration().ExcludeWithin(GeometrySet(still))
+        allowed = self._resolve(allow_contact)
+        for hand in self._hands:
+            declaration.ExcludeWithin(GeometrySet(hand))
+            if allowed:
+                declaration.ExcludeBetween(GeometrySet(hand), GeometrySet(allowed))
+        filter_id = manager.ApplyTransient(declaration)
+        try:
+            yield
+        finally:
+            manager.RemoveDeclaration(filter_id)
+
+    def _resolve(self, items: tuple[str | Body, ...]) -> list[GeometryId]:
+        plant = self.station.plant
+        inspector = self.query_object().inspector()
+        names = {inspector.GetName(g): g for g in inspector.GetAllGeometryIds(Role.kProximity)}
+        geometries: list[GeometryId] = []
+        for item in items:
+            model, _, body = item.rpartition("::") if isinstance(item, str) else ("", "", "")
+            if isinstance(item, Body):
+                geometries += plant.GetCollisionGeometriesForBody(item)
+            elif plant.HasModelInstanceNamed(item):
+                geometries += self._geometries(plant.GetBodyIndices(plant.GetModelInstanceByName(item)))
+            elif item in names:
+                geometries.append(names[item])
+            elif plant.HasModelInstanceNamed(model) and plant.HasBodyNamed(body, plant.GetModelInstanceByName(model)):
+                geometries += plant.GetCollisionGeometriesForBody(
+                    plant.GetBodyByName(body, plant.GetModelInstanceByName(model)))
+            else:
+                raise ValueError(f"allow_contact: no model, body or geometry named '{item}'")
+        return geometries
+
+    def min_distance(self, q_plant: np.ndarray, max_distance: float) -> tuple[float, str]:
+        """Smallest signed distance of the moving pairs (inside :meth:`collisions`) and the pair's names;
+        ``(inf, "")`` when no pair is closer than ``max_distance``."""
+        self.set_positions(q_plant)
+        query = self.query_object()
+        pairs = query.ComputeSignedDistancePairwiseClosestPoints(max_distance)
+        if not pairs:
+            return np.inf, ""
+        closest = min(pairs, key=lambda p: p.distance)
+        inspector = query.inspector()
+        return closest.distance, f"{inspector.GetName(closest.id_A)} / {inspector.GetName(closest.id_B)}"
+
+
+class ArmScene(MovingScene):
     """One arm of a station's robot in the station's planning context."""
 
     def __init__(self, station: Station, robot: str, arm: str):
@@ -90,12 +174,8 @@ class ArmScene:
         self.shoulder = joints[0].frame_on_parent()
         self.reach = self._reach(joints)
         self._moving = self._geometries(plant.GetBodiesKinematicallyAffectedBy([j.index() for j in joints]))
-        self._hand = self._geometries(plant.GetBodiesKinematicallyAffectedBy([joints[-1].index()]))
+        self._hands = [self._geometries(plant.GetBodiesKinematicallyAffectedBy([joints[-1].index()]))]
         self.sweep_radii = self._sweep_radii(joints)
-
-    def _geometries(self, bodies: list) -> list[GeometryId]:
-        plant = self.station.plant
-        return [g for b in bodies for g in plant.GetCollisionGeometriesForBody(plant.get_body(b))]
 
     def _reach(self, joints: list) -> float:
         """An upper bound on the distance from the first joint to the tool frame: the sum of the distances
@@ -130,9 +210,6 @@ class ArmScene:
         self.set_positions(q_plant)
         return float(np.linalg.norm(p_WT - self.shoulder.CalcPoseInWorld(self.plant_context).translation()))
 
-    def set_positions(self, q_plant: np.ndarray) -> None:
-        self.station.plant.SetPositions(self.plant_context, q_plant)
-
     def nearest_equivalent(self, q_arm: np.ndarray, q_reference: np.ndarray) -> np.ndarray:
         """``q_arm`` with each unbounded revolute joint turned by whole turns to within half a turn of
         ``q_reference`` (the same configuration)."""
@@ -141,71 +218,23 @@ class ArmScene:
             q[self._continuous] - q_reference[self._continuous] + np.pi, 2 * np.pi) - np.pi
         return q
 
-    def with_arm(self, q_plant: np.ndarray, q_arm: np.ndarray) -> np.ndarray:
-        q = q_plant.copy()
-        q[self.arm_indices] = q_arm
-        return q
-
     def X_WG(self, q_plant: np.ndarray) -> RigidTransform:
         self.set_positions(q_plant)
         return self.G.CalcPoseInWorld(self.plant_context)
 
-    def query_object(self) -> QueryObject:
-        return self.station.scene_graph.get_query_output_port().Eval(
-            self.station.diagram.GetSubsystemContext(self.station.scene_graph, self.context))
 
-    @contextmanager
-    def collisions(self, allow_contact: tuple[str | Body, ...] = ()) -> Iterator[None]:
-        """Within the block, the planning context's distance queries see only the pairs that this arm's
-        motion changes, less the hand's pairs with ``allow_contact`` and pairs within the hand."""
-        scene_graph = self.station.scene_graph
-        manager = scene_graph.collision_filter_manager(
-            self.station.diagram.GetMutableSubsystemContext(scene_graph, self.context))
-        inspector = self.query_object().inspector()
-        moving = set(self._moving)
-        still = [g for g in inspector.GetAllGeometryIds(Role.kProximity) if g not in moving]
-        declaration = (CollisionFilterDeclaration().ExcludeWithin(GeometrySet(still))
-                       .ExcludeWithin(GeometrySet(self._hand)))
-        allowed = self._resolve(allow_contact)
-        if allowed:
-            declaration.ExcludeBetween(GeometrySet(self._hand), GeometrySet(allowed))
-        filter_id = manager.ApplyTransient(declaration)
-        try:
-            yield
-        finally:
-            manager.RemoveDeclaration(filter_id)
+class ArmsScene(MovingScene):
+    """Several arms of one robot moving together (the PR2's two): their links' pairs with everything else and
+    with each other. ``sweep_radii`` bound the relative motion of any two points as well."""
 
-    def _resolve(self, items: tuple[str | Body, ...]) -> list[GeometryId]:
-        plant = self.station.plant
-        inspector = self.query_object().inspector()
-        names = {inspector.GetName(g): g for g in inspector.GetAllGeometryIds(Role.kProximity)}
-        geometries: list[GeometryId] = []
-        for item in items:
-            model, _, body = item.rpartition("::") if isinstance(item, str) else ("", "", "")
-            if isinstance(item, Body):
-                geometries += plant.GetCollisionGeometriesForBody(item)
-            elif plant.HasModelInstanceNamed(item):
-                geometries += self._geometries(plant.GetBodyIndices(plant.GetModelInstanceByName(item)))
-            elif item in names:
-                geometries.append(names[item])
-            elif plant.HasModelInstanceNamed(model) and plant.HasBodyNamed(body, plant.GetModelInstanceByName(model)):
-                geometries += plant.GetCollisionGeometriesForBody(
-                    plant.GetBodyByName(body, plant.GetModelInstanceByName(model)))
-            else:
-                raise ValueError(f"allow_contact: no model, body or geometry named '{item}'")
-        return geometries
-
-    def min_distance(self, q_plant: np.ndarray, max_distance: float) -> tuple[float, str]:
-        """Smallest signed distance of the arm's pairs (inside :meth:`collisions`) and the pair's names;
-        ``(inf, "")`` when no pair is closer than ``max_distance``."""
-        self.set_positions(q_plant)
-        query = self.query_object()
-        pairs = query.ComputeSignedDistancePairwiseClosestPoints(max_distance)
-        if not pairs:
-            return np.inf, ""
-        closest = min(pairs, key=lambda p: p.distance)
-        inspector = query.inspector()
-        return closest.distance, f"{inspector.GetName(closest.id_A)} / {inspector.GetName(closest.id_B)}"
+    def __init__(self, scenes: list[ArmScene]):
+        first = scenes[0]
+        self.station, self.context, self.plant_context = first.station, first.context, first.plant_context
+        self.arm_indices = np.concatenate([s.arm_indices for s in scenes])
+        self.arm_in_posture = np.concatenate([s.arm_in_posture for s in scenes])
+        self.sweep_radii = np.concatenate([s.sweep_radii for s in scenes])
+        self._moving = [g for s in scenes for g in s._moving]
+        self._hands = [hand for s in scenes for hand in s._hands]
 
 
 def _bounding_radius(shape: Shape) -> float:

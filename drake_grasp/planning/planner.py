@@ -6,7 +6,8 @@ outcome. In GET_POSE it waits for a valid pose estimate, then asks the pipeline'
 plays the plan's joint trajectories and gripper commands. RELEASE_HOLD raises the ``release_hold`` output,
 on which the trial runner turns the holder's weld off (a plant parameter the planner cannot write).
 
-Inputs: ``estimate`` (abstract :class:`PoseEstimate`), ``position_measured`` (the robot's posture vector).
+Inputs: ``estimate`` (abstract :class:`PoseEstimate`; ``estimate_0`` ... ``estimate_<n-1>`` for a planner of n
+objects, e.g. one per arm), ``position_measured`` (the robot's posture vector).
 Outputs: ``position_command``, ``<gripper>_opening_command``, ``mode`` (abstract :class:`PlannerStatus`),
 ``release_hold`` (1-vector).
 """
@@ -21,9 +22,13 @@ from typing import Callable
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, Context, LeafSystem, State
-from pydrake.trajectories import Trajectory
+from pydrake.trajectories import PiecewisePolynomial, Trajectory
 
 from drake_grasp.perception.pose import PoseEstimate
+
+
+_MERGE_SAMPLES = 30  # knots of a merged phase, at least
+_MERGE_RATE = 40.0  # knots a second
 
 
 class Mode(enum.Enum):
@@ -40,9 +45,10 @@ class Mode(enum.Enum):
 
 @dataclass
 class GraspPlan:
-    """Joint trajectories (posture vectors over time from 0) for each moving phase, and the arm's gripper."""
+    """Joint trajectories (posture vectors over time from 0) for each moving phase, and the grippers that close
+    (one per arm taking part)."""
 
-    gripper: str
+    grippers: tuple[str, ...]
     to_pregrasp: Trajectory
     approach: Trajectory
     lift: Trajectory
@@ -60,7 +66,7 @@ class PlanFailure:
     info: dict = field(default_factory=dict)
 
 
-PlanFunction = Callable[[PoseEstimate, np.ndarray], "GraspPlan | PlanFailure"]
+PlanFunction = Callable[[list[PoseEstimate], np.ndarray], "GraspPlan | PlanFailure"]
 
 
 @dataclass
@@ -69,7 +75,8 @@ class PlannerStatus:
     mode_start: float = 0.0
     plan: GraspPlan | None = None
     failure: PlanFailure | None = None
-    estimate: PoseEstimate | None = None
+    estimate: PoseEstimate | None = None  # the (first) object's estimate the plan used, or the last invalid one
+    estimates: list[PoseEstimate] = field(default_factory=list)  # every object's
     pose_time: float | None = None  # simulated time of the estimate used
     planning_wall_s: float | None = None
     q_hold: np.ndarray | None = None
@@ -78,8 +85,9 @@ class PlannerStatus:
 
 class GraspPlanner(LeafSystem):
     def __init__(self, plan: PlanFunction, q_home: np.ndarray, grippers: dict[str, float], period: float = 0.01,
-                 home_time: float = 0.2, timeout: float = 10.0):
-        """``grippers``: name -> opening commanded outside a grasp (open)."""
+                 home_time: float = 0.2, timeout: float = 10.0, objects: int = 1):
+        """``grippers``: name -> opening commanded outside a grasp (open); ``plan`` gets the ``objects`` pose
+        estimates (all valid) and the measured posture."""
         super().__init__()
         self._plan = plan
         self._q_home = np.asarray(q_home, float)
@@ -87,7 +95,9 @@ class GraspPlanner(LeafSystem):
         self._home_time = home_time
         self._timeout = timeout
         n = len(self._q_home)
-        self._estimate = self.DeclareAbstractInputPort("estimate", AbstractValue.Make(PoseEstimate.invalid("none")))
+        names = ["estimate"] if objects == 1 else [f"estimate_{i}" for i in range(objects)]
+        self._estimates = [self.DeclareAbstractInputPort(name, AbstractValue.Make(PoseEstimate.invalid("none")))
+                           for name in names]
         self._measured = self.DeclareVectorInputPort("position_measured", n)
         self._status = self.DeclareAbstractState(AbstractValue.Make(PlannerStatus(q_hold=self._q_home.copy())))
         self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._update)
@@ -116,11 +126,13 @@ class GraspPlanner(LeafSystem):
         if status.mode == Mode.HOME and elapsed >= self._home_time:
             new = Mode.GET_POSE
         elif status.mode == Mode.GET_POSE:
-            estimate: PoseEstimate = self._estimate.Eval(context)
-            if estimate.valid:
+            estimates: list[PoseEstimate] = [port.Eval(context) for port in self._estimates]
+            missing = [e for e in estimates if not e.valid]
+            if not missing:
                 start = time.perf_counter()
-                result = self._plan(estimate, self._measured.Eval(context).copy())
-                status = replace(status, estimate=estimate, pose_time=t, planning_wall_s=time.perf_counter() - start)
+                result = self._plan(estimates, self._measured.Eval(context).copy())
+                status = replace(status, estimate=estimates[0], estimates=estimates, pose_time=t,
+                                 planning_wall_s=time.perf_counter() - start)
                 if isinstance(result, PlanFailure):
                     status = replace(status, failure=result)
                     new = Mode.FAILED
@@ -128,7 +140,8 @@ class GraspPlanner(LeafSystem):
                     status = replace(status, plan=result)
                     new = Mode.PRE_GRASP
             elif elapsed > self._timeout:
-                status = replace(status, failure=PlanFailure("no_detection", estimate.reason or "no pose"))
+                status = replace(status, estimate=missing[0], estimates=estimates,
+                                 failure=PlanFailure("no_detection", missing[0].reason or "no pose"))
                 new = Mode.FAILED
         elif status.mode == Mode.PRE_GRASP and elapsed >= plan.to_pregrasp.end_time():
             new = Mode.GRASP
@@ -162,10 +175,29 @@ class GraspPlanner(LeafSystem):
     def _opening(self, context: Context, gripper: str) -> float:
         status = self.status(context)
         open_width = self._grippers[gripper]
-        if status.plan is None or status.plan.gripper != gripper:
+        if status.plan is None or gripper not in status.plan.grippers:
             return open_width
         closed = status.mode in (Mode.CLOSE, Mode.RELEASE_HOLD, Mode.LIFT, Mode.DONE)
         return status.plan.close_width if closed else status.plan.open_width
 
     def _released(self, context: Context) -> bool:
         return self.status(context).mode in (Mode.RELEASE_HOLD, Mode.LIFT, Mode.DONE)
+
+
+def merge_plans(plans: list[GraspPlan], rows: list[np.ndarray]) -> GraspPlan:
+    """One plan that runs ``plans`` together, plan i moving only posture entries ``rows[i]`` (its arm): each
+    phase lasts as long as the slowest plan's, the others slowed to fit (the same paths at lower speeds)."""
+
+    def together(phases: list[Trajectory]) -> Trajectory:
+        duration = max(p.end_time() for p in phases)
+        times = np.linspace(0.0, duration, max(_MERGE_SAMPLES, int(duration * _MERGE_RATE)))
+        samples = np.column_stack([phases[0].value(t * phases[0].end_time() / duration).ravel() for t in times])
+        for phase, own in zip(phases[1:], rows[1:]):
+            samples[own] = np.column_stack([phase.value(t * phase.end_time() / duration).ravel() for t in times])[own]
+        zero = np.zeros(samples.shape[0])
+        return PiecewisePolynomial.CubicWithContinuousSecondDerivatives(times, samples, zero, zero)
+
+    return GraspPlan(tuple(g for p in plans for g in p.grippers), together([p.to_pregrasp for p in plans]),
+                     together([p.approach for p in plans]), together([p.lift for p in plans]),
+                     plans[0].open_width, plans[0].close_width, max(p.close_time for p in plans),
+                     max(p.settle_time for p in plans), info={"plans": plans})

@@ -28,10 +28,13 @@ from drake_grasp.planning.ik import (
     DISTANCE_SLACK,
     ArmIk,
     ArmScene,
+    ArmsScene,
     CollisionOptions,
     IkOptions,
+    MovingScene,
     arm_scene,
     plant_positions,
+    posture_indices,
 )
 from drake_grasp.scenarios.station import Station
 
@@ -94,7 +97,7 @@ def _posture_path(scene: ArmScene, q_start: np.ndarray) -> Callable[[np.ndarray]
     return embed
 
 
-def _dense_check(scene: ArmScene, q_plant: np.ndarray, trajectory: Trajectory, keep: float
+def _dense_check(scene: MovingScene, q_plant: np.ndarray, trajectory: Trajectory, keep: float
                  ) -> tuple[float, str, np.ndarray]:
     """Smallest clearance along a posture trajectory (inside ``scene.collisions``), the pair, and the sample
     times with their clearances (rows ``[t, distance]``).
@@ -336,6 +339,18 @@ def straight_line_tool_motion(station: Station, context: Context, robot: str, ar
     if options.ik.min_distance is not None and distance < keep:
         return _result(start, None, distance, "cartesian", f"between steps: {pair} {distance * 1e3:.1f} mm")
     return _result(start, trajectory, distance, "cartesian")
+
+
+def check_arms_trajectory(station: Station, context: Context, robot: str, arms: list[str], trajectory: Trajectory,
+                          min_distance: float, allow_contact: tuple[str, ...] = ()) -> tuple[float, str]:
+    """Smallest clearance of ``robot``'s ``arms`` moving together along posture ``trajectory`` (their links
+    against everything else and against each other), checked along the whole path, and the closest pair."""
+    scene = ArmsScene([arm_scene(station, robot, arm) for arm in arms])
+    q_plant = plant_positions(station, context)
+    q_plant[posture_indices(station, robot)] = trajectory.value(trajectory.start_time()).ravel()
+    with scene.collisions(allow_contact):
+        distance, pair, _ = _dense_check(scene, q_plant, trajectory, min_distance - DISTANCE_SLACK)
+    return distance, pair
 
 
 class TrajectorySource(LeafSystem):
