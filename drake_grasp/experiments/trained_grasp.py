@@ -30,7 +30,7 @@ from drake_grasp.perception.methods import PoseMethod, make_method
 from drake_grasp.perception.pose import PoseEstimate
 from drake_grasp.perception.systems import PoseEstimatorSystem
 from drake_grasp.planning.ik import IkOptions, solve_arm_ik, solve_ik_any_arm
-from drake_grasp.planning.planner import GraspPlan, GraspPlanner, Mode, PlanFailure
+from drake_grasp.planning.planner import GraspPlan, GraspPlanner, Mode, PlanFailure, PlannerStatus
 from drake_grasp.planning.trajectory import (
     ToolMotionOptions,
     TrajectoryOptions,
@@ -38,7 +38,7 @@ from drake_grasp.planning.trajectory import (
     straight_line_tool_motion,
 )
 from drake_grasp.poses import Symmetry, pose_error
-from drake_grasp.scenarios.scenario import Hold, load_scenario
+from drake_grasp.scenarios.scenario import load_scenario
 from drake_grasp.scenarios.station import Station, build_station
 
 ROBOT = "pr2"
@@ -54,6 +54,7 @@ OPEN_WIDTH = 0.085  # m
 SUCCESS_TOLERANCE = (0.01, np.radians(10.0))  # achieved vs taught object-to-wrist pose
 MAX_SIM_TIME = 14.0  # s per trial
 CHUNK = 0.05  # s between the trial runner's checks (release, contacts, end)
+LATERAL = (0.10, 0.35)  # m: how far to the side of the robot's centre a single object is presented
 
 
 @dataclass(frozen=True)
@@ -63,8 +64,13 @@ class TrialSpec:
     trial: int
     object: str
     grasp: str  # "top" | "side"
-    holder: str  # "tripod" | "hand"
-    side: str  # "right" | "left"
+    holder: str  # "tripod" | "hand" ("tripod+hand": a dual-arm trial, see experiments.dual_arm)
+    side: str  # "right" | "left" ("both")
+
+    @property
+    def scenario(self) -> str:
+        """The paper's name for the trial's setting."""
+        return {"tripod": "general", "hand": "human"}.get(self.holder, "dual-arm")
 
 
 @dataclass
@@ -85,7 +91,7 @@ class TrialResult:
 
     def record(self) -> dict[str, Any]:
         return {"trial": self.spec.trial, "seed": self.seed, "object": self.spec.object, "grasp": self.spec.grasp,
-                "scenario": {"tripod": "general", "hand": "human"}[self.spec.holder], "holder": self.spec.holder,
+                "scenario": self.spec.scenario, "holder": self.spec.holder,
                 "side": self.spec.side, "arm": self.arm, "outcome": self.outcome, "reason": self.reason,
                 "perception_s": _round(self.perception_s), "planning_s": _round(self.planning_s),
                 "grasp_done_after_pose_s": _round(self.grasp_done_after_pose_s),
@@ -108,50 +114,68 @@ def symmetric_variants(X_OG: RigidTransform, symmetry: Symmetry, steps: int = 8)
 # ------------------------------------------------------------------------------------------- the station
 @dataclass
 class TrialRig:
-    """A station with one held object, its perception and planner, built once and reused across trials."""
+    """A station with held objects, their perception and a planner, built once and reused across trials."""
 
     station: Station
     diagram: Diagram
-    method: PoseMethod
+    methods: list[PoseMethod]  # per hold
     planner: GraspPlanner
-    object_name: str
-    holder: str
+    instances: list[str]  # the held objects' model instance names, per hold
+    holders: list[str]
     plan_context: dict  # filled per trial: the plan function's view of the world
+
+    @property
+    def method(self) -> PoseMethod:
+        return self.methods[0]
+
+
+def trial_rig(holder: str, object_name: str, meshcat: Meshcat | None = None) -> TrialRig:
+    """The rig of one object held by ``holder`` ("tripod" or "hand") in front of the PR2."""
+    return held_objects_rig((holder,), (object_name,), "pr2_tripod" if holder == "tripod" else "pr2_hand", meshcat)
 
 
 @cache
-def trial_rig(holder: str, object_name: str, meshcat: Meshcat | None = None) -> TrialRig:
-    scenario = load_scenario("pr2_tripod" if holder == "tripod" else "pr2_hand")
-    held = scenario.holds[0].object_frame.split("::")[0]
-    for directive in scenario.directives:
-        if directive.add_model is not None and directive.add_model.name == held:
-            directive.add_model.name = object_name
-            directive.add_model.file = f"package://drake_grasp/objects/{object_name}.sdf"
-    X_HO = HOLD_POINTS[holder][object_name].inverse()
-    scenario.holds = [Hold(holder_frame=f"{holder}::grip", object_frame=f"{object_name}::body",
-                           X_HO=Transform(translation=X_HO.translation(), rotation=Rotation(X_HO.rotation())))]
-    station = build_station(scenario, meshcat=meshcat, source=f"{holder} holding {object_name}")
-    method = make_method(OBJECT_METHOD[object_name], object_name)
+def held_objects_rig(holders: tuple[str, ...], objects: tuple[str, ...], scenario_name: str,
+                     meshcat: Meshcat | None = None) -> TrialRig:
+    """A rig from a shipped scenario whose holds (in order) are by ``holders``: hold i takes ``objects[i]``
+    (at its hold point) in place of the scenario's object, and the planner plans with every estimate."""
+    scenario = load_scenario(scenario_name)
+    instances = []
+    for hold, holder, object_name in zip(scenario.holds, holders, objects, strict=True):
+        placeholder = hold.object_frame.split("::")[0]
+        instance = object_name if len(objects) == 1 else f"{placeholder}_{object_name}"
+        for directive in scenario.directives:
+            if directive.add_model is not None and directive.add_model.name == placeholder:
+                directive.add_model.name = instance
+                directive.add_model.file = f"package://drake_grasp/objects/{object_name}.sdf"
+        X_HO = HOLD_POINTS[holder][object_name].inverse()
+        hold.object_frame = f"{instance}::body"
+        hold.X_HO = Transform(translation=X_HO.translation(), rotation=Rotation(X_HO.rotation()))
+        instances.append(instance)
+    station = build_station(scenario, meshcat=meshcat, source=f"{scenario_name} holding {', '.join(objects)}")
+    methods = [make_method(OBJECT_METHOD[o], o) for o in objects]
     builder = DiagramBuilder()
     builder.AddSystem(station.diagram)
     context0 = station.diagram.CreateDefaultContext()
-    estimator = builder.AddNamedSystem("perception", PoseEstimatorSystem(method.estimator,
-                                                                         station.camera_model(CAMERA, context0)))
-    for port, name in ((f"{CAMERA}.rgb_image", "color_image"), (f"{CAMERA}.depth_image", "depth_image"),
-                       (f"{CAMERA}.X_WC", "X_WC")):
-        builder.Connect(station.diagram.GetOutputPort(port), estimator.GetInputPort(name))
     layout = station.robots[ROBOT]
     shared: dict = {}
-    planner = builder.AddNamedSystem("planner", GraspPlanner(lambda e, q: _plan(shared, e, q), layout.home,
-                                                             {g: OPEN_WIDTH for g in layout.grippers}, timeout=2.0))
-    builder.Connect(estimator.GetOutputPort("estimate"), planner.GetInputPort("estimate"))
+    planner = builder.AddNamedSystem("planner", GraspPlanner(
+        lambda e, q: shared["plan"](shared, e, q), layout.home, {g: OPEN_WIDTH for g in layout.grippers},
+        timeout=2.0, objects=len(objects)))
+    for i, method in enumerate(methods):
+        estimator = builder.AddNamedSystem(f"perception_{i}", PoseEstimatorSystem(
+            method.estimator, station.camera_model(CAMERA, context0)))
+        for port, name in ((f"{CAMERA}.rgb_image", "color_image"), (f"{CAMERA}.depth_image", "depth_image"),
+                           (f"{CAMERA}.X_WC", "X_WC")):
+            builder.Connect(station.diagram.GetOutputPort(port), estimator.GetInputPort(name))
+        builder.Connect(estimator.GetOutputPort("estimate"),
+                        planner.GetInputPort("estimate" if len(methods) == 1 else f"estimate_{i}"))
     builder.Connect(station.diagram.GetOutputPort(f"{ROBOT}.position_measured"), planner.GetInputPort("position_measured"))
     builder.Connect(planner.GetOutputPort("position_command"), station.diagram.GetInputPort(f"{ROBOT}.position_command"))
     for gripper in layout.grippers:
         builder.Connect(planner.GetOutputPort(f"{gripper}_opening_command"),
                         station.diagram.GetInputPort(f"{ROBOT}.{gripper}_opening_command"))
-    diagram = builder.Build()
-    return TrialRig(station, diagram, method, planner, object_name, holder, shared)
+    return TrialRig(station, builder.Build(), methods, planner, instances, list(holders), shared)
 
 
 def pose_holder(station: Station, plant_context: Context, X_WO: RigidTransform, index: int = 0) -> None:
@@ -176,10 +200,11 @@ def place_object(station: Station, context: Context, X_WO: RigidTransform) -> No
 
 
 def sample_object_pose(rng: np.random.Generator, object_name: str, side: str, X_OG: RigidTransform,
-                       symmetry: Symmetry, p_WC: np.ndarray, X_OH: RigidTransform | None = None) -> RigidTransform:
+                       symmetry: Symmetry, p_WC: np.ndarray, X_OH: RigidTransform | None = None,
+                       lateral: tuple[float, float] = LATERAL) -> RigidTransform:
     """A random pose in front of one side of the PR2 that a person would present for this grasp.
 
-    Position uniform in x 0.50-0.65 m, |y| 0.10-0.35 m on the given side, z 0.85-1.05 m. Tools: the tool
+    Position uniform in x 0.50-0.65 m, |y| in ``lateral`` on the given side, z 0.85-1.05 m. Tools: the tool
     axis at any heading, pitched up to 25 deg, any roll. Books: held up facing the head camera at ``p_WC`` (cover
     normal within 35 deg of the direction to it), turned within 30 deg of having the grasped edge outwards. As the
     paper's experimenters did, poses are redrawn until the taught grasp (``X_OG``, or an equivalent under the
@@ -188,7 +213,7 @@ def sample_object_pose(rng: np.random.Generator, object_name: str, side: str, X_
     person stands in front of the robot: the forearm (the hand's -x) points away from it (x component >= 0.3).
     """
     for _ in range(1000):
-        X_WO = _random_object_pose(rng, object_name, side, p_WC)
+        X_WO = _random_object_pose(rng, object_name, side, p_WC, lateral)
         if X_OH is not None and -(X_WO.rotation() @ X_OH.rotation()).matrix()[0, 0] < 0.3:
             continue
         for X in symmetric_variants(X_OG, symmetry):
@@ -198,9 +223,10 @@ def sample_object_pose(rng: np.random.Generator, object_name: str, side: str, X_
     raise RuntimeError(f"no pose of {object_name} lets its taught grasp approach from the robot")
 
 
-def _random_object_pose(rng: np.random.Generator, object_name: str, side: str, p_WC: np.ndarray) -> RigidTransform:
+def _random_object_pose(rng: np.random.Generator, object_name: str, side: str, p_WC: np.ndarray,
+                        lateral: tuple[float, float]) -> RigidTransform:
     sign = -1.0 if side == "right" else 1.0
-    p_WO = np.array([rng.uniform(0.50, 0.65), sign * rng.uniform(0.10, 0.35), rng.uniform(0.85, 1.05)])
+    p_WO = np.array([rng.uniform(0.50, 0.65), sign * rng.uniform(*lateral), rng.uniform(0.85, 1.05)])
     if object_name.endswith("book"):
         # Cover (+z_O) towards the camera, +x_O (the grasped edge) towards the robot's outer side.
         z = (p_WC - p_WO) / np.linalg.norm(p_WC - p_WO)
@@ -218,10 +244,11 @@ def _random_object_pose(rng: np.random.Generator, object_name: str, side: str, p
 
 
 def look_at(station: Station, context: Context, side: str) -> np.ndarray:
-    """Point the head at the centre of the side's workspace; returns the robot's posture command."""
+    """Point the head at the centre of the side's workspace ("right", "left", or "both": straight ahead);
+    returns the robot's posture command."""
     layout = station.robots[ROBOT]
     q = layout.home.copy()
-    pan = np.arctan2((-1.0 if side == "right" else 1.0) * 0.22, 0.58)
+    pan = np.arctan2({"right": -0.22, "left": 0.22, "both": 0.0}[side], 0.58)
     q[layout.posture_joints.index("head_pan_joint")] = pan
     plant_context = station.plant_context(context)
     station.plant.GetJointByName("head_pan_joint").set_angle(plant_context, pan)
@@ -252,14 +279,14 @@ def _plan(shared: dict, estimates: list[PoseEstimate], q_now: np.ndarray) -> Gra
     station: Station = shared["station"]
     context: Context = shared.setdefault("scene", station.diagram.CreateDefaultContext())
     planning_scene(station, context, shared["context"], estimates)
-    return plan_grasp(station, context, estimates[0].X_WO, shared["grasps"], shared["symmetry"], shared["object"],
-                      shared["side"], q_now)
+    return plan_grasp(station, context, estimates[0].X_WO, shared["grasps"], shared["symmetry"],
+                      shared["instance"], shared["side"], q_now)
 
 
 def plan_grasp(station: Station, context: Context, X_WO: RigidTransform, grasps: dict[str, TaughtGrasp],
                symmetry: Symmetry, object_name: str, side: str, q_now: np.ndarray) -> GraspPlan | PlanFailure:
     """The whole motion for the taught grasps ``grasps`` (arm -> grasp; only those arms are used) of the object
-    at X_WO, in the planning scene ``context``."""
+    (model instance ``object_name``) at X_WO, in the planning scene ``context``."""
     # Equivalent grasps under the object's symmetry, the ones approaching from the robot's side first.
     variants = {arm: sorted(symmetric_variants(g.X_OG, symmetry), key=lambda X_OG: -_approach_score(X_WO @ X_OG))
                 for arm, g in grasps.items()}
@@ -325,103 +352,143 @@ def run_trial(spec: TrialSpec, seed: int, grasps: dict[tuple[str, str, str], Tau
     the trial is drawn there and recorded (publish the recording afterwards)."""
     start = time.perf_counter()
     rig = trial_rig(spec.holder, spec.object, meshcat)
-    station, diagram = rig.station, rig.diagram
+    station = rig.station
     rng = np.random.default_rng([seed, spec.trial])
     arm_grasps = {arm: grasps[(spec.object, spec.grasp, arm)] for arm in ARMS if (spec.object, spec.grasp, arm) in grasps}
     if not arm_grasps:
         return TrialResult(spec, seed, "no_taught_grasp", reason=f"no taught {spec.grasp} grasp for {spec.object}")
-    simulator = Simulator(diagram)
-    root = simulator.get_mutable_context()
-    context = diagram.GetMutableSubsystemContext(station.diagram, root)
+    trial = TrialRun(rig)
+    q_home = look_at(station, trial.context, spec.side)
     side_grasp = arm_grasps.get(spec.side) or next(iter(arm_grasps.values()))
-    q_home = look_at(station, context, spec.side)
-    p_WC = station.camera_model(CAMERA, context).X_WC.translation()
-    X_OH = station.holds[0].X_HO.inverse() if spec.holder == "hand" else None
-    X_WO_true0 = sample_object_pose(rng, spec.object, spec.side, side_grasp.X_OG, rig.method.symmetry, p_WC, X_OH)
-    place_object(station, context, X_WO_true0)
-    planner_context = diagram.GetMutableSubsystemContext(rig.planner, root)
-    rig.planner.reset(planner_context, q_home)
-    rig.plan_context.update(station=station, context=context, grasps=arm_grasps, object=spec.object, side=spec.side,
-                            symmetry=rig.method.symmetry)
-    simulator.Initialize()
-    if station.visualizer is not None:
-        station.visualizer.StartRecording()
-    plant = station.plant
-    released, touched_holder = False, False
-    holder_bodies = {int(plant.get_body(i).index()) for i in plant.GetBodyIndices(station.holds[0].holder.model_instance())}
-    frames = {}
-    while root.get_time() < MAX_SIM_TIME:
-        simulator.AdvanceTo(root.get_time() + CHUNK)
-        status = rig.planner.status(planner_context)
-        if keep_frames and "perceived" not in frames and status.estimate is not None:
-            frames["perceived"] = rig.method.annotate(station.render(CAMERA, context)["rgb"], status.estimate,
-                                                      station.camera_model(CAMERA, context))
-        if status.mode in (Mode.RELEASE_HOLD, Mode.LIFT, Mode.DONE) and not released:
-            station.release(context)
-            released = True
-        if status.mode in (Mode.PRE_GRASP, Mode.GRASP, Mode.CLOSE, Mode.RELEASE_HOLD, Mode.LIFT):
-            touched_holder |= _gripper_touches(station, context, holder_bodies)
-        if status.mode in (Mode.DONE, Mode.FAILED):
-            break
-    if station.visualizer is not None:
-        station.visualizer.StopRecording()
-        station.visualizer.PublishRecording()
-    result = _score(spec, seed, rig, status, context, X_WO_true0, arm_grasps, touched_holder)
+    X_WO_true0 = trial.present(0, rng, spec.object, spec.side, side_grasp.X_OG)
+    rig.plan_context.update(plan=_plan, station=station, context=trial.context, grasps=arm_grasps,
+                            instance=rig.instances[0], side=spec.side, symmetry=rig.method.symmetry)
+    status, touched, frames = trial.run(q_home, keep_frames)
+    result = TrialResult(spec, seed, "planning_failed")
+    _fill_common(result, status, [X_WO_true0])
+    if status.mode == Mode.DONE:
+        result.arm = status.plan.info["arm"]
+        result.outcome, result.reason, result.translation_error_mm, result.rotation_error_deg = score_hold(
+            station, trial.context, 0, result.arm, X_WO_true0, arm_grasps[result.arm].X_OG, rig.method.symmetry,
+            touched[0], spec.holder)
     if keep_frames:
-        frames["final"] = station.render(CAMERA, context)["rgb"]
         result.frames = frames
     result.wall_time_s = time.perf_counter() - start
     return result
 
 
-def _gripper_touches(station: Station, context: Context, bodies: set[int]) -> bool:
+class TrialRun:
+    """One trial's simulation on a rig: place the held objects, then run until the planner ends."""
+
+    def __init__(self, rig: TrialRig):
+        self.rig = rig
+        self.simulator = Simulator(rig.diagram)
+        self.root = self.simulator.get_mutable_context()
+        self.context = rig.diagram.GetMutableSubsystemContext(rig.station.diagram, self.root)
+
+    def present(self, index: int, rng: np.random.Generator, object_name: str, side: str, X_OG: RigidTransform,
+                lateral: tuple[float, float] = LATERAL) -> RigidTransform:
+        """Draw a pose for held object ``index`` (see :func:`sample_object_pose`), put its holder there and
+        return the object's pose X_WO (ground truth, for scoring only)."""
+        station = self.rig.station
+        p_WC = station.camera_model(CAMERA, self.context).X_WC.translation()
+        hold = station.holds[index]
+        X_OH = hold.X_HO.inverse() if self.rig.holders[index] == "hand" else None
+        X_WO = sample_object_pose(rng, object_name, side, X_OG, self.rig.methods[index].symmetry, p_WC, X_OH,
+                                  lateral)
+        pose_holder(station, station.plant_context(self.context), X_WO, index)
+        return X_WO
+
+    def run(self, q_home: np.ndarray, keep_frames: bool) -> tuple[PlannerStatus, list[bool], dict[str, np.ndarray]]:
+        """Simulate until the planner is done or failed (at most MAX_SIM_TIME s): the holders let go when the
+        planner releases, and a gripper touching a holder is noted (per hold). Returns the planner's status,
+        the touches, and with ``keep_frames`` the annotated camera frames."""
+        rig, station, context = self.rig, self.rig.station, self.context
+        station.initialize(context)
+        planner_context = rig.diagram.GetMutableSubsystemContext(rig.planner, self.root)
+        rig.planner.reset(planner_context, q_home)
+        self.simulator.Initialize()
+        if station.visualizer is not None:
+            station.visualizer.StartRecording()
+        plant = station.plant
+        holders = [{int(i) for i in plant.GetBodyIndices(h.holder.model_instance())} for h in station.holds]
+        released, touched, frames = False, [False] * len(holders), {}
+        while self.root.get_time() < MAX_SIM_TIME:
+            self.simulator.AdvanceTo(self.root.get_time() + CHUNK)
+            status = rig.planner.status(planner_context)
+            if keep_frames and "perceived" not in frames and status.estimates:
+                image, camera = station.render(CAMERA, context)["rgb"], station.camera_model(CAMERA, context)
+                for method, estimate in zip(rig.methods, status.estimates):
+                    image = method.annotate(image, estimate, camera)
+                frames["perceived"] = image
+            if status.mode in (Mode.RELEASE_HOLD, Mode.LIFT, Mode.DONE) and not released:
+                for index in range(len(station.holds)):
+                    station.release(context, index)
+                released = True
+            if status.mode in (Mode.PRE_GRASP, Mode.GRASP, Mode.CLOSE, Mode.RELEASE_HOLD, Mode.LIFT):
+                touches = _gripper_touches(station, context)
+                touched = [t or bool(bodies & touches) for t, bodies in zip(touched, holders)]
+            if status.mode in (Mode.DONE, Mode.FAILED):
+                break
+        if station.visualizer is not None:
+            station.visualizer.StopRecording()
+            station.visualizer.PublishRecording()
+        if keep_frames:
+            frames["final"] = station.render(CAMERA, context)["rgb"]
+        return status, touched, frames
+
+
+def _gripper_touches(station: Station, context: Context) -> set[int]:
+    """Indices of the bodies a gripper of the robot touches now."""
     contacts = station.diagram.GetOutputPort("contact_results").Eval(context)
     plant = station.plant
     robot = station.robots[ROBOT].model
+    touched = set()
     for i in range(contacts.num_point_pair_contacts()):
         info = contacts.point_pair_contact_info(i)
         a, b = plant.get_body(info.bodyA_index()), plant.get_body(info.bodyB_index())
         for mine, other in ((a, b), (b, a)):
-            if mine.model_instance() == robot and "gripper" in mine.name() and int(other.index()) in bodies:
-                return True
-    return False
+            if mine.model_instance() == robot and "gripper" in mine.name():
+                touched.add(int(other.index()))
+    return touched
 
 
-def _score(spec: TrialSpec, seed: int, rig: TrialRig, status, context: Context, X_WO_true0: RigidTransform,
-           grasps: dict[str, TaughtGrasp], touched_holder: bool) -> TrialResult:
-    result = TrialResult(spec, seed, "planning_failed")
+def _fill_common(result: TrialResult, status: PlannerStatus, X_WO_true0: list[RigidTransform]) -> None:
+    """Perception and planning figures, and the planner's own failure, into ``result``."""
     if status.estimate is not None:
         result.perception_s = status.estimate.details.get("latency_s")
-        if status.estimate.valid:
-            result.estimate_error_mm = pose_error(status.estimate.X_WO, X_WO_true0)[0] * 1000.0
+    errors = [pose_error(e.X_WO, X)[0] * 1000.0 for e, X in zip(status.estimates, X_WO_true0) if e.valid]
+    if errors:
+        result.estimate_error_mm = max(errors)
     result.planning_s = status.planning_wall_s
     if status.mode == Mode.FAILED:
         result.outcome, result.reason = status.failure.outcome, status.failure.reason
         result.arm = status.failure.info.get("arm")
-        return result
-    if status.mode != Mode.DONE:
+    elif status.mode != Mode.DONE:
         result.outcome, result.reason = "timeout", f"planner still in {status.mode.value}"
-        return result
-    station = rig.station
-    arm = status.plan.info["arm"]
-    result.arm = arm
-    done_time = next(t for mode, t in status.history if mode == Mode.DONE.value)
-    result.grasp_done_after_pose_s = done_time - status.pose_time
+    else:
+        done_time = next(t for mode, t in status.history if mode == Mode.DONE.value)
+        result.grasp_done_after_pose_s = done_time - status.pose_time
+
+
+def score_hold(station: Station, context: Context, index: int, arm: str, X_WO_true0: RigidTransform,
+               X_OG_taught: RigidTransform, symmetry: Symmetry, touched_holder: bool, holder: str
+               ) -> tuple[str, str, float, float]:
+    """Outcome, reason and achieved-vs-taught error (mm, deg) of ``arm``'s grasp of held object ``index``
+    after the lift: success when still held and within SUCCESS_TOLERANCE of the taught X_OG (or an equivalent
+    under the object's symmetry)."""
     plant_context = station.plant_context(context)
-    X_WO = station.holds[0].object.CalcPoseInWorld(plant_context)
+    X_WO = station.holds[index].object.CalcPoseInWorld(plant_context)
     tool = station.scenario.robots[ROBOT].arms[arm].tool_frame
-    X_WG = station.plant.GetFrameByName(tool).CalcPoseInWorld(plant_context)
-    X_OG = X_WO.inverse() @ X_WG
-    errors = [pose_error(X_OG, X) for X in symmetric_variants(grasps[arm].X_OG, rig.method.symmetry, steps=360)]
+    X_OG = X_WO.inverse() @ station.plant.GetFrameByName(tool).CalcPoseInWorld(plant_context)
+    errors = [pose_error(X_OG, X) for X in symmetric_variants(X_OG_taught, symmetry, steps=360)]
     translation, rotation = min(errors, key=lambda e: e[0] / SUCCESS_TOLERANCE[0] + e[1] / SUCCESS_TOLERANCE[1])
-    result.translation_error_mm, result.rotation_error_deg = translation * 1000.0, float(np.degrees(rotation))
+    figures = (translation * 1000.0, float(np.degrees(rotation)))
     lifted = X_WO.translation()[2] - X_WO_true0.translation()[2]
     if touched_holder:
-        result.outcome, result.reason = "collision", f"the gripper touched the {spec.holder}"
-    elif lifted < 0.5 * LIFT_HEIGHT or np.linalg.norm(X_OG.translation()) > 0.15:
-        result.outcome, result.reason = "dropped", f"object rose {lifted * 100:.1f} cm"
-    elif translation > SUCCESS_TOLERANCE[0] or rotation > SUCCESS_TOLERANCE[1]:
-        result.outcome, result.reason = "misaligned", f"{translation * 1000:.1f} mm, {np.degrees(rotation):.1f} deg off"
-    else:
-        result.outcome = "success"
-    return result
+        return "collision", f"the gripper touched the {holder}", *figures
+    if lifted < 0.5 * LIFT_HEIGHT or np.linalg.norm(X_OG.translation()) > 0.15:
+        return "dropped", f"object rose {lifted * 100:.1f} cm", *figures
+    if translation > SUCCESS_TOLERANCE[0] or rotation > SUCCESS_TOLERANCE[1]:
+        return "misaligned", f"{figures[0]:.1f} mm, {figures[1]:.1f} deg off", *figures
+    return "success", "", *figures

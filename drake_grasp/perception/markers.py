@@ -19,6 +19,8 @@ Roll about x is not seen by two points. It is resolved per tool:
 
 from __future__ import annotations
 
+import itertools
+
 from dataclasses import dataclass
 
 import cv2
@@ -31,6 +33,8 @@ from drake_grasp.perception.camera import CameraModel
 from drake_grasp.perception.draw import draw_frame, draw_text
 from drake_grasp.perception.pose import PoseEstimate
 from drake_grasp.poses import Symmetry
+
+MARKER_CANDIDATES = 3  # blobs of each colour considered (other tools in view may carry the same colours)
 
 
 @dataclass(frozen=True)
@@ -78,16 +82,13 @@ class _Marker:
     residual: float  # RMS of the sphere fit (m)
 
 
-def _largest_blob(mask: np.ndarray, min_pixels: int) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-    """The largest connected blob of ``mask`` if it has ``min_pixels``: its own mask, its
-    (x, y, w, h, area) stats and its centroid (u, v)."""
-    count, labels, stats, centroids = cv2.connectedComponentsWithStats(mask, connectivity=8)
-    if count < 2:
-        return None
-    best = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
-    if stats[best, cv2.CC_STAT_AREA] < min_pixels:
-        return None
-    return (labels == best).astype(np.uint8), stats[best], centroids[best]
+def _blobs(mask: np.ndarray, min_pixels: int, count: int = 1) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """The ``count`` largest connected blobs of ``mask`` with ``min_pixels`` each, largest first: each blob's
+    own mask, its (x, y, w, h, area) stats and its centroid (u, v)."""
+    found, labels, stats, centroids = cv2.connectedComponentsWithStats(mask, connectivity=8)
+    order = 1 + np.argsort(-stats[1:, cv2.CC_STAT_AREA], kind="stable")[:count]
+    return [((labels == i).astype(np.uint8), stats[i], centroids[i]) for i in order
+            if stats[i, cv2.CC_STAT_AREA] >= min_pixels]
 
 
 def _ransac_line(points: np.ndarray, tolerance: float, trials: int = 64) -> tuple[np.ndarray, np.ndarray]:
@@ -147,16 +148,17 @@ class ColorMarkerPoseEstimator:
 
     def estimate(self, rgb: np.ndarray, depth: np.ndarray, camera: CameraModel) -> PoseEstimate:
         hsv = cv2.cvtColor(np.ascontiguousarray(rgb[:, :, :3]), cv2.COLOR_RGB2HSV)
-        markers = {}
+        candidates = {}
         for colour in ("yellow", "green"):
-            marker = self._find_marker(hsv, depth, camera, getattr(self.config, colour))
-            if marker is None:
+            candidates[colour] = self._find_markers(hsv, depth, camera, getattr(self.config, colour))
+            if not candidates[colour]:
                 return PoseEstimate.invalid(f"no {colour} marker")
-            markers[colour] = marker
-        yellow, green = markers["yellow"], markers["green"]
+        # Other tools with the same colours may be in view: the pair of blobs as far apart as this tool's.
+        expected = 2.0 * self.tool.half_span
+        yellow, green = min(itertools.product(candidates["yellow"], candidates["green"]),
+                            key=lambda pair: abs(np.linalg.norm(pair[1].p_CM - pair[0].p_CM) - expected))
         u_C = green.p_CM - yellow.p_CM
         span = float(np.linalg.norm(u_C))
-        expected = 2.0 * self.tool.half_span
         details = {"yellow_uv": yellow.centroid_uv.tolist(), "green_uv": green.centroid_uv.tolist(),
                    "marker_pixels": [yellow.pixels, green.pixels], "span_m": span}
         if abs(span - expected) > self.config.span_tolerance * expected:
@@ -181,21 +183,29 @@ class ColorMarkerPoseEstimator:
         details |= {"direction_cosines_deg": np.degrees(direction_cosines(u_W)).tolist(), "fit_residual_m": residual}
         return PoseEstimate(True, X_WO, quality, "", details)
 
-    def _find_marker(self, hsv: np.ndarray, depth: np.ndarray, camera: CameraModel, hsv_range: HsvRange
-                     ) -> _Marker | None:
+    def _find_markers(self, hsv: np.ndarray, depth: np.ndarray, camera: CameraModel, hsv_range: HsvRange
+                      ) -> list[_Marker]:
+        """Marker candidates of one colour, from the largest blobs (up to ``MARKER_CANDIDATES``)."""
         mask = cv2.inRange(hsv, hsv_range.lower, hsv_range.upper)
-        # The blob is found on a 2x2 max-pooled mask (no small blob lost), then cut out at full resolution.
+        # Blobs are found on a 2x2 max-pooled mask (no small blob lost), then cut out at full resolution.
         pooled = cv2.resize(cv2.dilate(mask, self._pool), (mask.shape[1] // 2, mask.shape[0] // 2),
                             interpolation=cv2.INTER_NEAREST)
-        coarse = _largest_blob(pooled, max(2, self.config.min_pixels // 4))
-        if coarse is None:
-            return None
-        bx, by, bw, bh = (int(v) for v in coarse[1][:4])
+        markers = []
+        for _, coarse, _ in _blobs(pooled, max(2, self.config.min_pixels // 4), MARKER_CANDIDATES):
+            marker = self._refine(mask, depth, camera, coarse)
+            if marker is not None:
+                markers.append(marker)
+        return markers
+
+    def _refine(self, mask: np.ndarray, depth: np.ndarray, camera: CameraModel, coarse: np.ndarray
+                ) -> _Marker | None:
+        """The marker in a coarse blob's box: its largest full-resolution blob, its sphere centre from depth."""
+        bx, by, bw, bh = (int(v) for v in coarse[:4])
         x, y = max(0, 2 * bx - 2), max(0, 2 * by - 2)
-        found = _largest_blob(np.ascontiguousarray(mask[y:2 * (by + bh) + 2, x:2 * (bx + bw) + 2]), self.config.min_pixels)
-        if found is None:
+        found = _blobs(np.ascontiguousarray(mask[y:2 * (by + bh) + 2, x:2 * (bx + bw) + 2]), self.config.min_pixels)
+        if not found:
             return None
-        blob, stats, centroid = found
+        blob, stats, centroid = found[0]
         inner = cv2.erode(blob, self._kernel) if min(blob.shape) > 6 else blob
         rows, cols = np.nonzero(inner)
         z = depth[y + rows, x + cols]

@@ -1,0 +1,92 @@
+# PR2-like humanoid facing two held objects at once (trained-grasp, dual-arm): a tripod in front of the right
+# arm, a human hand in front of the left. Trials swap in their own objects for the two placeholders.
+# World frame: on the floor under the robot's base, x forward, z up.
+directives:
+- add_model:
+    name: floor
+    file: package://drake_grasp/objects/floor.sdf
+- add_weld: {parent: world, child: floor::base}
+- add_model:
+    name: pr2
+    file: package://drake_grasp/robots/pr2.sdf
+    default_joint_positions:
+      torso_lift_joint: [0.2]
+      head_tilt_joint: [0.6]
+      r_shoulder_pan_joint: [-1.3]
+      r_shoulder_lift_joint: [0.9]
+      r_upper_arm_roll_joint: [-1.0]
+      r_elbow_flex_joint: [-2.0]
+      r_wrist_flex_joint: [-1.2]
+      r_gripper_l_finger_joint: [-0.04]
+      r_gripper_r_finger_joint: [0.04]
+      l_shoulder_pan_joint: [1.3]
+      l_shoulder_lift_joint: [0.9]
+      l_upper_arm_roll_joint: [1.0]
+      l_elbow_flex_joint: [-2.0]
+      l_wrist_flex_joint: [-1.2]
+      l_gripper_l_finger_joint: [-0.04]
+      l_gripper_r_finger_joint: [0.04]
+- add_weld: {parent: world, child: pr2::base_footprint}
+- add_model:
+    name: tripod
+    file: package://drake_grasp/objects/tripod.sdf
+    default_joint_positions: {x: [0.0], y: [0.0], z: [0.95], ball: [0.0, 0.0, 1.5708]}
+- add_weld:
+    parent: world
+    child: tripod::base
+    X_PC: {translation: [0.75, -0.2, 0.0]}
+- add_model:
+    name: hand
+    file: package://drake_grasp/objects/hand.sdf
+    default_joint_positions: {x: [0.0], y: [0.0], z: [0.9], ball: [0.0, 0.0, 3.1416]}
+- add_weld:
+    parent: world
+    child: hand::base
+    X_PC: {translation: [0.7, 0.2, 0.0]}
+- add_model:
+    name: right_object
+    file: package://drake_grasp/objects/wrench.sdf
+- add_model:
+    name: left_object
+    file: package://drake_grasp/objects/screwdriver.sdf
+cameras:
+  head:
+    width: 640
+    height: 480
+    focal: !FocalLength {x: 577.3, y: 577.3}  # about 58 deg horizontal field of view
+    z_near: 0.4
+    z_far: 4.0
+    fps: 10.0
+    rgb: true
+    depth: true
+    label: true
+    X_PB: {base_frame: pr2::head_camera_optical_frame}
+plant_config:
+  time_step: 0.001
+  discrete_contact_approximation: sap
+  contact_model: hydroelastic_with_fallback
+robots:
+  pr2:
+    model: pr2
+    kp: 600.0
+    kd: 60.0
+    gains: {torso_lift_joint: [200000.0, 20000.0]}
+    arms:
+      right:
+        joints: [r_shoulder_pan_joint, r_shoulder_lift_joint, r_upper_arm_roll_joint, r_elbow_flex_joint,
+                 r_forearm_roll_joint, r_wrist_flex_joint, r_wrist_roll_joint]
+        tool_frame: r_gripper_tool_frame
+        gripper: right
+      left:
+        joints: [l_shoulder_pan_joint, l_shoulder_lift_joint, l_upper_arm_roll_joint, l_elbow_flex_joint,
+                 l_forearm_roll_joint, l_wrist_flex_joint, l_wrist_roll_joint]
+        tool_frame: l_gripper_tool_frame
+        gripper: left
+    grippers:
+      right: {joints: [r_gripper_l_finger_joint, r_gripper_r_finger_joint]}
+      left: {joints: [l_gripper_l_finger_joint, l_gripper_r_finger_joint]}
+holds:
+- {holder_frame: tripod::grip, object_frame: right_object::body, X_HO: {translation: [0.065, 0.0, 0.0]}}
+- holder_frame: hand::grip
+  object_frame: left_object::body
+  X_HO: {translation: [0.0, 0.0, 0.07], rotation: !Rpy {deg: [0.0, -90.0, 0.0]}}
