@@ -53,7 +53,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     out = _out(args, "demo")
     meshcat = _live_meshcat() if args.meshcat else None
-    fields, body = run_demo(args.pipeline, out, args.trials, args.seed, meshcat=meshcat)
+    fields, body = run_demo(args.pipeline, out, args.trials, args.seed, meshcat=meshcat, workers=args.workers,
+                            backend=args.backend, resume=args.resume)
     write_report(out, "demo", args.seed, started, fields, body)
     print(out / "report.md")
     return 0
@@ -65,7 +66,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
     started = time.perf_counter()
     out = _out(args, "bench")
-    fields, body = run_bench(duration=args.duration)
+    fields, body = run_bench(args.suite, duration=args.duration, campaign_trials=args.campaign_trials,
+                             campaign_workers=args.campaign_workers, out=out)
     write_report(out, "bench", None, started, fields, body)
     print(body)
     return 0
@@ -147,12 +149,13 @@ def cmd_teach(args: argparse.Namespace) -> int:
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
-    from drake_grasp.experiments.reproduce import run_reproduce
     from drake_grasp.experiments.report import write_report
+    from drake_grasp.experiments.reproduce import run_reproduce
 
     started = time.perf_counter()
     out = _out(args, f"reproduce-{args.pipeline}")
-    fields, body = run_reproduce(args.pipeline, out, args.trials, args.seed, args.resume)
+    fields, body = run_reproduce(args.pipeline, out, args.trials, args.seed, args.resume, args.workers, args.backend,
+                                 args.report_only)
     write_report(out, "reproduce", args.seed, started, fields, body)
     print(body)
     return 0
@@ -184,11 +187,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--duration", type=float, default=0.5, help="simulated seconds (default 0.5)")
     p.add_argument("--meshcat", action="store_true", help="also serve live Meshcat and print its URL")
 
+    def campaign_options(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--workers", type=int, default=1,
+                       help="trials run at once: processes (local) or actors (ray); default 1, in this process")
+        p.add_argument("--backend", choices=["local", "ray"], default="local",
+                       help="local processes, or a Ray cluster (RAY_ADDRESS, else a local one); default local")
+        p.add_argument("--resume", action="store_true", help="keep the records in OUT/trials.jsonl, run the rest")
+
     p = command("demo", cmd_demo, "the main job on the embedded defaults")
     p.add_argument("--pipeline", choices=["trained-grasp", "pose-class", "grasp-rectangle"], default="trained-grasp")
     p.add_argument("--trials", type=int, default=3, help="grasp trials (trained-grasp; default 3)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--meshcat", action="store_true", help="also serve live Meshcat and print its URL")
+    campaign_options(p)
 
     def pose_method_options(p: argparse.ArgumentParser) -> None:
         p.add_argument("--method", required=True, choices=["color-markers", "homography"])
@@ -225,10 +236,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("pipeline", choices=["trained-grasp"])
     p.add_argument("--trials", type=int, default=None, help="run the first N trials of the design (default: all)")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--resume", action="store_true", help="keep the records in OUT/trials.jsonl, run the rest")
+    campaign_options(p)
+    p.add_argument("--report-only", action="store_true",
+                   help="run nothing: rebuild the report from the records in OUT/trials.jsonl")
 
-    p = command("bench", cmd_bench, "performance benchmarks (real-time factor of each station, cameras on vs off)")
+    p = command("bench", cmd_bench, "performance benchmarks: real-time factor of each station (cameras on vs off), "
+                "campaign trials a minute against worker count")
+    p.add_argument("--suite", choices=["all", "stations", "campaign"], default="all", help="which (default all)")
     p.add_argument("--duration", type=float, default=2.0, help="simulated seconds per station (default 2)")
+    p.add_argument("--campaign-trials", type=int, default=4,
+                   help="trials of `reproduce trained-grasp` per worker count (default 4)")
+    p.add_argument("--campaign-workers", type=int, nargs="+", default=[1, 2], metavar="K",
+                   help="worker counts to compare, the first the baseline (default 1 2)")
     return parser
 
 

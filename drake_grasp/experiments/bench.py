@@ -1,11 +1,17 @@
-"""``drake-grasp bench``: performance figures, each beside a baseline run in the same process."""
+"""``drake-grasp bench``: performance figures, each beside a baseline run in the same process: the stations'
+real-time factor with cameras on against off, and campaign throughput against worker count."""
 
 from __future__ import annotations
 
+import os
 import time
+from pathlib import Path
 from typing import Any
 
+from drake_grasp.errors import UserError
+from drake_grasp.experiments.campaign import RECORDS, load_records
 from drake_grasp.experiments.report import markdown_table
+from drake_grasp.experiments.reproduce import TIMING_FIELDS, paper_design, run_reproduce
 from drake_grasp.progress import progress
 from drake_grasp.scenarios.scenario import Scenario, load_scenario, shipped_scenarios
 from drake_grasp.scenarios.station import build_station
@@ -19,7 +25,8 @@ def realtime_factor(scenario: Scenario, duration: float) -> float:
     return duration / (time.perf_counter() - start)
 
 
-def run_bench(duration: float = 2.0) -> tuple[dict[str, Any], str]:
+def station_rows(duration: float) -> list[dict[str, Any]]:
+    """Real-time factor of every shipped station with its cameras on and off."""
     rows = []
     for name, path in progress(shipped_scenarios().items(), desc="stations", unit="station"):
         with_cameras = realtime_factor(load_scenario(path), duration)
@@ -30,9 +37,50 @@ def run_bench(duration: float = 2.0) -> tuple[dict[str, Any], str]:
         rows.append({"scenario": name, "cameras": cameras, "realtime_factor_cameras_on": round(with_cameras, 3),
                      "realtime_factor_cameras_off": round(without, 3),
                      "ratio_on_to_off": round(with_cameras / without, 3)})
-    body = (f"Real-time factor of each shipped station over {duration} s of simulation "
-            "(MultibodyPlant SAP, 1 ms step, point contact), cameras rendering at their fps vs. none:\n\n"
-            + markdown_table(["scenario", "RTF cameras on", "RTF cameras off", "ratio"],
-                             [[r["scenario"], r["realtime_factor_cameras_on"], r["realtime_factor_cameras_off"],
-                               r["ratio_on_to_off"]] for r in rows]))
-    return {"duration_s": duration, "stations": rows}, body
+    return rows
+
+
+def campaign_rows(trials: int, workers: list[int], out: Path) -> list[dict[str, Any]]:
+    """``reproduce trained-grasp --trials N --workers K`` for each K (cold: processes and diagrams built
+    inside the measurement): trials a minute, the speed-up over the first K, and whether the records match
+    the first K's apart from timings."""
+    if trials < 1:
+        raise UserError(f"--campaign-trials must be at least 1 (got {trials})")
+    design = paper_design()[:trials]
+    rows, baseline = [], None
+    for k in workers:
+        folder = out / f"campaign_workers_{k}"
+        start = time.perf_counter()
+        run_reproduce("trained-grasp", folder, trials, seed=0, resume=False, workers=k)
+        wall = time.perf_counter() - start
+        done = load_records(folder / RECORDS, design)
+        records = [{key: v for key, v in done[spec.trial].items() if key not in TIMING_FIELDS} for spec in design]
+        baseline = baseline or (wall, records)
+        rows.append({"workers": k, "trials": trials, "wall_s": round(wall, 2),
+                     "trials_per_minute": round(60.0 * trials / wall, 2), "speedup": round(baseline[0] / wall, 3),
+                     "records_match": records == baseline[1]})
+    return rows
+
+
+def run_bench(suite: str = "all", duration: float = 2.0, campaign_trials: int = 4,
+              campaign_workers: list[int] | None = None, out: Path = Path("out/bench")) -> tuple[dict[str, Any], str]:
+    """The benchmarks of ``suite`` (all, stations, campaign); returns report fields and markdown."""
+    fields: dict[str, Any] = {}
+    body = ""
+    if suite in ("all", "stations"):
+        rows = station_rows(duration)
+        fields |= {"duration_s": duration, "stations": rows}
+        body += (f"Real-time factor of each shipped station over {duration} s of simulation "
+                 "(MultibodyPlant SAP, 1 ms step, point contact), cameras rendering at their fps vs. none:\n\n"
+                 + markdown_table(["scenario", "RTF cameras on", "RTF cameras off", "ratio"],
+                                  [[r["scenario"], r["realtime_factor_cameras_on"], r["realtime_factor_cameras_off"],
+                                    r["ratio_on_to_off"]] for r in rows]))
+    if suite in ("all", "campaign"):
+        rows = campaign_rows(campaign_trials, campaign_workers or [1, 2], out)
+        fields["campaign"] = rows
+        body += (("\n" if body else "") + f"`reproduce trained-grasp --trials {campaign_trials} --workers K` "
+                 f"({os.cpu_count()} CPUs), from start-up to report:\n\n"
+                 + markdown_table(["workers", "wall (s)", "trials a minute", "speed-up", "same records"],
+                                  [[r["workers"], r["wall_s"], r["trials_per_minute"], r["speedup"],
+                                    r["records_match"]] for r in rows]))
+    return fields, body

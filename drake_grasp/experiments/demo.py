@@ -7,21 +7,21 @@ camera rendered, the simulation recorded, what was measured reported.
 
 from __future__ import annotations
 
+from dataclasses import replace
+from functools import partial
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from pydrake.geometry import Meshcat
 
-import json
-from dataclasses import replace
-
 from drake_grasp.errors import UserError
+from drake_grasp.experiments.campaign import Output, run_campaign
 from drake_grasp.experiments.report import markdown_table
-from drake_grasp.experiments.reproduce import summarise
+from drake_grasp.experiments.reproduce import failed_trial, summarise
 from drake_grasp.experiments.scene import run_scene
 from drake_grasp.experiments.trained_grasp import TrialSpec, run_trial
-from drake_grasp.grasping.taught import load_taught_grasps
-from drake_grasp.io import atomic_write_text, write_png
+from drake_grasp.grasping.taught import TaughtGrasp, load_taught_grasps
 from drake_grasp.paths import models_root
 from drake_grasp.progress import progress
 
@@ -35,33 +35,37 @@ DEMO_TRIALS = [TrialSpec(0, "wrench", "side", "tripod", "right"), TrialSpec(1, "
                TrialSpec(2, "sticker_book", "side", "tripod", "left")]
 
 
-def run_demo(pipeline: str, out: Path, trials: int = 3, seed: int = 0, meshcat: Meshcat | None = None
-             ) -> tuple[dict[str, Any], str]:
+def run_demo(pipeline: str, out: Path, trials: int = 3, seed: int = 0, meshcat: Meshcat | None = None,
+             workers: int = 1, backend: str = "local", resume: bool = False) -> tuple[dict[str, Any], str]:
     """Run the pipeline's demo; returns report fields and the report's markdown body."""
     if pipeline == "trained-grasp":
-        return _trained_grasp_demo(out, trials, seed, meshcat)
+        return _trained_grasp_demo(out, trials, seed, meshcat, workers, backend, resume)
     return _station_tour(pipeline, out, meshcat=meshcat)
 
 
-def _trained_grasp_demo(out: Path, trials: int, seed: int, live: Meshcat | None) -> tuple[dict[str, Any], str]:
+def demo_trial(spec: TrialSpec, seed: int, grasps: dict[tuple[str, str, str], TaughtGrasp],
+               live: Meshcat | None = None) -> Output:
+    """The campaign task of one demo trial: its record, Meshcat recording and frames."""
+    meshcat = live or Meshcat()
+    result = run_trial(spec, seed, grasps, keep_frames=True, meshcat=meshcat)
+    files: dict[str, str | np.ndarray] = {
+        "recording.html" if spec.trial == 0 else f"recording_{spec.trial}.html": meshcat.StaticHtml()}
+    for name, image in result.frames.items():
+        files[f"frames/trial{spec.trial}_{spec.object}_{name}.png"] = image
+    return Output(result.record(), files)
+
+
+def _trained_grasp_demo(out: Path, trials: int, seed: int, live: Meshcat | None, workers: int, backend: str,
+                        resume: bool) -> tuple[dict[str, Any], str]:
     if trials < 1:
         raise UserError(f"--trials must be at least 1 (got {trials})")
+    if live is not None and (workers > 1 or backend != "local"):
+        raise UserError("--meshcat shows the trials of this process: use it with --workers 1 --backend local")
     grasps = load_taught_grasps(models_root() / "grasps")
     specs = [replace(DEMO_TRIALS[i % len(DEMO_TRIALS)], trial=i) for i in range(trials)]
-    records = []
-    out.mkdir(parents=True, exist_ok=True)
-    with (out / "trials.jsonl").open("w") as log:
-        for spec in progress(specs, desc="trials", unit="trial"):
-            meshcat = live or Meshcat()
-            result = run_trial(spec, seed, grasps, keep_frames=True, meshcat=meshcat)
-            atomic_write_text(out / ("recording.html" if spec.trial == 0 else f"recording_{spec.trial}.html"),
-                              meshcat.StaticHtml())
-            for name, image in result.frames.items():
-                write_png(out / "frames" / f"trial{spec.trial}_{spec.object}_{name}.png", image)
-            record = result.record()
-            log.write(json.dumps(record) + "\n")
-            log.flush()
-            records.append(record)
+    records = run_campaign(partial(demo_trial, seed=seed, grasps=grasps, live=live), specs, out,
+                           partial(failed_trial, seed=seed), workers=workers, backend=backend, resume=resume,
+                           expect={"seed": seed})
     return summarise(records, out)
 
 

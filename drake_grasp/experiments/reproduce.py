@@ -3,26 +3,30 @@
 The design (shared/DATA.md): general validation on the tripod, 45 trials (wrench top 12, wrench side 24,
 screwdriver top 6, books side 5; 30 presented to the right arm, 15 to the left) and human validation from
 a hand, 30 trials (wrench top 9, wrench side 7, screwdriver top 9, books side 5; 24 right, 6 left). Books
-alternate between the sticker book and the cartoon book. Each trial's record is appended to
-``trials.jsonl`` as it ends; ``--resume`` keeps the records there and runs only the missing trials.
+alternate between the sticker book and the cartoon book. The trials run through the campaign runner
+(``campaign.py``: workers, Ray, records in ``trials.jsonl``, ``--resume``); the report comes from the records
+alone (``summarise``), so ``--report-only`` rebuilds it from a finished or interrupted run.
 """
 
 from __future__ import annotations
 
-import json
 from collections import Counter
+from functools import partial
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from drake_grasp.errors import UserError
+from drake_grasp.experiments.campaign import RECORDS, Output, load_records, run_campaign
 from drake_grasp.experiments.plots import bar_chart
 from drake_grasp.experiments.report import markdown_table
-from drake_grasp.experiments.trained_grasp import TrialSpec, run_trial
-from drake_grasp.grasping.taught import load_taught_grasps
+from drake_grasp.experiments.trained_grasp import TrialResult, TrialSpec, run_trial
+from drake_grasp.grasping.taught import TaughtGrasp, load_taught_grasps
 from drake_grasp.paths import models_root
-from drake_grasp.progress import progress
+
+# The record fields that measure the computer, not the trial: they differ between runs of the same trial.
+TIMING_FIELDS = ("wall_time_s", "perception_s", "planning_s")
 
 # (holder, object, grasp, trials), then how many of the holder's trials go to the right arm.
 _DESIGN = {
@@ -46,21 +50,20 @@ def paper_design() -> list[TrialSpec]:
     return specs
 
 
-def _read_records(path: Path) -> dict[int, dict[str, Any]]:
-    records = {}
-    if path.is_file():
-        for number, line in enumerate(path.read_text().splitlines(), start=1):
-            if line.strip():
-                try:
-                    record = json.loads(line)
-                except json.JSONDecodeError:
-                    raise UserError(f"{path}: line {number} is not JSON (delete it or run without --resume)") from None
-                records[int(record["trial"])] = record
-    return records
+def grasp_trial(spec: TrialSpec, seed: int, grasps: dict[tuple[str, str, str], TaughtGrasp]) -> Output:
+    """The campaign task of one trained-grasp trial."""
+    return Output(run_trial(spec, seed, grasps).record())
 
 
-def run_reproduce(pipeline: str, out: Path, trials: int | None, seed: int, resume: bool
-                  ) -> tuple[dict[str, Any], str]:
+def failed_trial(spec: TrialSpec, reason: str, seed: int) -> dict[str, Any]:
+    """The record of a trial that raised."""
+    return TrialResult(spec, seed, "error", reason=reason).record()
+
+
+def run_reproduce(pipeline: str, out: Path, trials: int | None, seed: int, resume: bool, workers: int = 1,
+                  backend: str = "local", report_only: bool = False) -> tuple[dict[str, Any], str]:
+    """Run the design's missing trials (all of them without ``resume``; none with ``report_only``), then
+    build the report from the records."""
     if pipeline != "trained-grasp":
         raise UserError(f"reproduce {pipeline}: not implemented yet")
     design = paper_design()
@@ -68,20 +71,15 @@ def run_reproduce(pipeline: str, out: Path, trials: int | None, seed: int, resum
         if trials < 1:
             raise UserError(f"--trials must be at least 1 (got {trials})")
         design = design[:trials]
+    if report_only:
+        done = load_records(out / RECORDS, design, {"seed": seed})
+        if not done:
+            raise UserError(f"{out / RECORDS}: no records of this design with seed {seed} to report")
+        return summarise([done[spec.trial] for spec in design if spec.trial in done], out)
     grasps = load_taught_grasps(models_root() / "grasps")
-    out.mkdir(parents=True, exist_ok=True)
-    log = out / "trials.jsonl"
-    done = _read_records(log) if resume else {}
-    if not resume:
-        log.write_text("")
-    todo = [spec for spec in design if spec.trial not in done]
-    with log.open("a") as stream:
-        for spec in progress(todo, desc="trials", unit="trial"):
-            record = run_trial(spec, seed, grasps).record()
-            stream.write(json.dumps(record) + "\n")
-            stream.flush()
-            done[spec.trial] = record
-    records = [done[spec.trial] for spec in design]
+    records = run_campaign(partial(grasp_trial, seed=seed, grasps=grasps), design, out,
+                           partial(failed_trial, seed=seed), workers=workers, backend=backend, resume=resume,
+                           expect={"seed": seed})
     return summarise(records, out)
 
 
