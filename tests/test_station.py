@@ -15,7 +15,8 @@ def test_exported_ports(shipped_station):
     station = shipped_station("pr2_tripod")
     inputs = {station.diagram.get_input_port(i).get_name() for i in range(station.diagram.num_input_ports())}
     outputs = {station.diagram.get_output_port(i).get_name() for i in range(station.diagram.num_output_ports())}
-    assert inputs == {"pr2.position_command", "pr2.right_opening_command", "pr2.left_opening_command"}
+    assert inputs == {"pr2.position_command", "pr2.velocity_command", "pr2.right_opening_command",
+                      "pr2.left_opening_command"}
     assert {"head.rgb_image", "head.depth_image", "head.label_image", "head.X_WC", "pr2.position_measured",
             "pr2.right_opening_measured", "body_poses", "query_object"} <= outputs
     layout = station.robots["pr2"]

@@ -47,3 +47,29 @@ def test_a_tripod_trial_grasps_the_wrench_from_vision(wrench_side_grasps):
     assert record["translation_error_mm"] < 10 and record["rotation_error_deg"] < 10
     assert record["grasp_done_after_pose_s"] < 5.0
     assert set(record) >= {"trial", "seed", "object", "grasp", "scenario", "arm", "outcome", "wall_time_s"}
+
+
+@pytest.mark.parametrize("roll", [0.0, np.pi])
+def test_planning_scene_puts_the_holder_where_the_camera_sees_it(roll):
+    """A wrench turned half over looks the same to the markers; the depth image tells where its clamp is."""
+    from pydrake.math import RigidTransform, RollPitchYaw
+    from pydrake.systems.analysis import Simulator
+
+    from drake_grasp.experiments.trained_grasp import look_at, planning_scene
+
+    rig = trial_rig("tripod", "wrench")
+    station = rig.station
+    context = station.diagram.CreateDefaultContext()
+    station.diagram.GetInputPort("pr2.position_command").FixValue(context, look_at(station, context, "right"))
+    X_WO = RigidTransform(RollPitchYaw(roll + 0.4, 0.1, 1.4), [0.58, -0.2, 0.95])
+    place_object(station, context, X_WO)
+    Simulator(station.diagram, context).AdvanceTo(0.15)  # the camera delivers its frames
+    images = station.render("head", context)
+    estimate = rig.method.estimator.estimate(images["rgb"], images["depth"], station.camera_model("head", context))
+    assert estimate.valid, estimate.reason
+    scene = station.diagram.CreateDefaultContext()
+    planning_scene(station, scene, context, [estimate], [rig.method.symmetry])
+    head = station.plant.GetBodyByName("head", station.holds[0].holder.model_instance())
+    p_true = head.EvalPoseInWorld(station.plant_context(context)).translation()
+    p_model = head.EvalPoseInWorld(station.plant_context(scene)).translation()
+    assert np.linalg.norm(p_model - p_true) < 0.005

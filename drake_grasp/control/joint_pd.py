@@ -80,8 +80,10 @@ def configure_robot(plant: MultibodyPlant, name: str, driver: RobotDriver, sourc
 class JointCommandMux(LeafSystem):
     """Posture command (``position``) and gripper openings (``<gripper>_opening``) -> desired state.
 
-    The desired state is ordered as the plant's actuators of the model instance, positions then zero
-    velocities; a finger pair at opening w is commanded to q0 = -w/2, q1 = +w/2.
+    The desired state is ordered as the plant's actuators of the model instance, positions then velocities:
+    the posture's from the optional ``velocity`` input (a trajectory's derivative, so that the PD does not lag
+    behind a moving command), zero when it is not connected and for the fingers; a finger pair at opening w
+    is commanded to q0 = -w/2, q1 = +w/2.
     """
 
     def __init__(self, layout: RobotLayout):
@@ -90,6 +92,7 @@ class JointCommandMux(LeafSystem):
         self._posture = layout.posture_indices()
         n = len(layout.actuated_joints)
         self._position = self.DeclareVectorInputPort("position", len(self._posture))
+        self._velocity = self.DeclareVectorInputPort("velocity", len(self._posture))
         self._openings = {
             g: self.DeclareVectorInputPort(f"{g}_opening", 1) for g in layout.grippers
         }
@@ -104,7 +107,10 @@ class JointCommandMux(LeafSystem):
             port = self._openings[gripper]
             width = port.Eval(context)[0] if port.HasValue(context) else layout.home_openings[gripper]
             q[left], q[right] = -width / 2, width / 2
-        output.SetFromVector(np.concatenate([q, np.zeros_like(q)]))
+        v = np.zeros_like(q)
+        if self._velocity.HasValue(context):
+            v[self._posture] = self._velocity.Eval(context)
+        output.SetFromVector(np.concatenate([q, v]))
 
 
 class RobotStateDemux(LeafSystem):

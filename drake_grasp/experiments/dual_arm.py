@@ -108,7 +108,7 @@ def _plan_both(shared: dict, estimates: list[PoseEstimate], q_now: np.ndarray) -
 def _plan_in_order(station: Station, context: Context, shared: dict, estimates: list[PoseEstimate],
                    q_now: np.ndarray, order: tuple[str, ...]) -> GraspPlan | PlanFailure:
     plans: dict[str, GraspPlan] = {}
-    planning_scene(station, context, shared["context"], estimates)
+    planning_scene(station, context, shared["context"], estimates, shared["symmetries"])
     q_start = q_now.copy()
     for arm in order:
         i = ARMS.index(arm)

@@ -20,12 +20,14 @@ from pydrake.common.eigen_geometry import AngleAxis
 from pydrake.common.schema import Rotation, Transform
 from pydrake.geometry import Meshcat
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
+from pydrake.multibody.tree import BodyIndex
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Context, Diagram, DiagramBuilder
 
 from drake_grasp.grasping.demonstrations import HOLD_POINTS
 from drake_grasp.grasping.taught import TaughtGrasp
 from drake_grasp.grasping.transforms import grasp_pose, pregrasp_pose
+from drake_grasp.perception.camera import CameraModel
 from drake_grasp.perception.methods import PoseMethod, make_method
 from drake_grasp.perception.pose import PoseEstimate
 from drake_grasp.perception.systems import PoseEstimatorSystem
@@ -54,6 +56,9 @@ OPEN_WIDTH = 0.085  # m
 SUCCESS_TOLERANCE = (0.01, np.radians(10.0))  # achieved vs taught object-to-wrist pose
 MAX_SIM_TIME = 14.0  # s per trial
 CHUNK = 0.05  # s between the trial runner's checks (release, contacts, end)
+HOLDER_ROLL_STEPS = 12  # holder placements tried about a symmetric tool's axis
+HOLDER_ROI_M = 0.03  # m of margin about the holder's gripping link and the object, in the depth comparison
+HOLDER_DEPTH_CLIP = 0.05  # m: a pixel's depth difference counts at most this much
 LATERAL = (0.10, 0.35)  # m: how far to the side of the robot's centre a single object is presented
 
 
@@ -171,7 +176,8 @@ def held_objects_rig(holders: tuple[str, ...], objects: tuple[str, ...], scenari
         builder.Connect(estimator.GetOutputPort("estimate"),
                         planner.GetInputPort("estimate" if len(methods) == 1 else f"estimate_{i}"))
     builder.Connect(station.diagram.GetOutputPort(f"{ROBOT}.position_measured"), planner.GetInputPort("position_measured"))
-    builder.Connect(planner.GetOutputPort("position_command"), station.diagram.GetInputPort(f"{ROBOT}.position_command"))
+    for command in ("position_command", "velocity_command"):
+        builder.Connect(planner.GetOutputPort(command), station.diagram.GetInputPort(f"{ROBOT}.{command}"))
     for gripper in layout.grippers:
         builder.Connect(planner.GetOutputPort(f"{gripper}_opening_command"),
                         station.diagram.GetInputPort(f"{ROBOT}.{gripper}_opening_command"))
@@ -261,24 +267,55 @@ def _approach_score(X_WG: RigidTransform) -> float:
     approach = X_WG.rotation().matrix()[:, 0]
     return float(approach[0] - max(0.0, approach[2]))
 
-def planning_scene(station: Station, context: Context, measured: Context, estimates: list[PoseEstimate]) -> None:
+def planning_scene(station: Station, context: Context, measured: Context, estimates: list[PoseEstimate],
+                   symmetries: list[Symmetry]) -> None:
     """The planning scene in station context ``context``: the robot as it stands (its joint measurements, read
     from ``measured``), each held object where vision puts it, and each holder modelled where it must be to
-    hold its object there (its grip on the object is part of the experiment's set-up). Nothing else is read
-    from the simulator."""
+    hold its object there (its grip on the object is part of the experiment's set-up). A symmetric object's
+    estimate leaves the holder's side open (a wrench turned half over is the same wrench, but its clamp is on
+    the other side): the camera's depth image, read from ``measured``, picks the holder placement it sees.
+    Nothing else is read from the simulator."""
     plant, scene = station.plant, station.plant_context(context)
     robot = station.robots[ROBOT].model
     plant.SetPositions(scene, robot, plant.GetPositions(station.plant_context(measured), robot))
-    for index, (hold, estimate) in enumerate(zip(station.holds, estimates)):
-        pose_holder(station, scene, estimate.X_WO, index)
+    depth = station.diagram.GetOutputPort(f"{CAMERA}.depth_image").Eval(measured).data[:, :, 0]
+    camera = station.camera_model(CAMERA, measured)
+    for index, (hold, estimate, symmetry) in enumerate(zip(station.holds, estimates, symmetries)):
         plant.SetFreeBodyPose(scene, hold.object.body(), estimate.X_WO @ hold.object.GetFixedPoseInBodyFrame().inverse())
+        candidates = [estimate.X_WO @ X for X in symmetric_variants(RigidTransform(), symmetry, HOLDER_ROLL_STEPS)]
+        X_WO = (candidates[0] if len(candidates) == 1 else
+                min(candidates, key=lambda X: _holder_mismatch(station, context, index, X, depth, camera)))
+        pose_holder(station, scene, X_WO, index)
+
+
+def _holder_mismatch(station: Station, context: Context, index: int, X_WO: RigidTransform, depth: np.ndarray,
+                     camera: CameraModel) -> float:
+    """How far the camera's depth image is from the depth the planning scene predicts with holder ``index``
+    holding its object at X_WO: the mean difference (clipped at HOLDER_DEPTH_CLIP) over the pixels around the
+    holder's gripping link (a clamp, a hand) and the object."""
+    pose_holder(station, station.plant_context(context), X_WO, index)
+    query = station.diagram.GetOutputPort("query_object").Eval(context)
+    hold = station.holds[index]
+    points = [query.GetPoseInWorld(g).translation()
+              for body in (hold.holder.body(), hold.object.body())
+              for g in station.plant.GetCollisionGeometriesForBody(body)]
+    uv, z = camera.project(np.array(points))
+    margin = HOLDER_ROI_M * camera.fx / max(float(np.min(z)), 0.1)
+    lo = np.clip(np.floor(uv.min(axis=0) - margin), 0, [camera.width - 1, camera.height - 1]).astype(int)
+    hi = np.clip(np.ceil(uv.max(axis=0) + margin), 0, [camera.width - 1, camera.height - 1]).astype(int)
+    predicted = station.render(CAMERA, context, ("depth",))["depth"][lo[1]:hi[1] + 1, lo[0]:hi[0] + 1]
+    seen = depth[lo[1]:hi[1] + 1, lo[0]:hi[0] + 1]
+    both = np.isfinite(predicted) & np.isfinite(seen) & (predicted > 0) & (seen > 0)
+    if not both.any():
+        return np.inf
+    return float(np.mean(np.minimum(np.abs(predicted[both] - seen[both]), HOLDER_DEPTH_CLIP)))
 
 
 def _plan(shared: dict, estimates: list[PoseEstimate], q_now: np.ndarray) -> GraspPlan | PlanFailure:
     """Taught grasp -> wrist target (eq. 4) -> arm by IK (with fallback) -> path -> approach -> lift."""
     station: Station = shared["station"]
     context: Context = shared.setdefault("scene", station.diagram.CreateDefaultContext())
-    planning_scene(station, context, shared["context"], estimates)
+    planning_scene(station, context, shared["context"], estimates, [shared["symmetry"]])
     return plan_grasp(station, context, estimates[0].X_WO, shared["grasps"], shared["symmetry"],
                       shared["instance"], shared["side"], q_now)
 
@@ -399,10 +436,11 @@ class TrialRun:
         pose_holder(station, station.plant_context(self.context), X_WO, index)
         return X_WO
 
-    def run(self, q_home: np.ndarray, keep_frames: bool) -> tuple[PlannerStatus, list[bool], dict[str, np.ndarray]]:
+    def run(self, q_home: np.ndarray, keep_frames: bool) -> tuple[PlannerStatus, list[str], dict[str, np.ndarray]]:
         """Simulate until the planner is done or failed (at most MAX_SIM_TIME s): the holders let go when the
-        planner releases, and a gripper touching a holder is noted (per hold). Returns the planner's status,
-        the touches, and with ``keep_frames`` the annotated camera frames."""
+        planner releases, and a gripper touching a holder is noted (per hold: the first holder body touched and
+        when, "" for none). Returns the planner's status, the touches, and with ``keep_frames`` the annotated
+        camera frames."""
         rig, station, context = self.rig, self.rig.station, self.context
         station.initialize(context)
         planner_context = rig.diagram.GetMutableSubsystemContext(rig.planner, self.root)
@@ -412,7 +450,7 @@ class TrialRun:
             station.visualizer.StartRecording()
         plant = station.plant
         holders = [{int(i) for i in plant.GetBodyIndices(h.holder.model_instance())} for h in station.holds]
-        released, touched, frames = False, [False] * len(holders), {}
+        released, touched, frames = False, [""] * len(holders), {}
         while self.root.get_time() < MAX_SIM_TIME:
             self.simulator.AdvanceTo(self.root.get_time() + CHUNK)
             status = rig.planner.status(planner_context)
@@ -427,7 +465,9 @@ class TrialRun:
                 released = True
             if status.mode in (Mode.PRE_GRASP, Mode.GRASP, Mode.CLOSE, Mode.RELEASE_HOLD, Mode.LIFT):
                 touches = _gripper_touches(station, context)
-                touched = [t or bool(bodies & touches) for t, bodies in zip(touched, holders)]
+                touched = [t or (f"{plant.get_body(BodyIndex(min(bodies & touches))).name()} in {status.mode.value} "
+                                 f"at {self.root.get_time():.2f} s" if bodies & touches else "")
+                           for t, bodies in zip(touched, holders)]
             if status.mode in (Mode.DONE, Mode.FAILED):
                 break
         if station.visualizer is not None:
@@ -472,7 +512,7 @@ def _fill_common(result: TrialResult, status: PlannerStatus, X_WO_true0: list[Ri
 
 
 def score_hold(station: Station, context: Context, index: int, arm: str, X_WO_true0: RigidTransform,
-               X_OG_taught: RigidTransform, symmetry: Symmetry, touched_holder: bool, holder: str
+               X_OG_taught: RigidTransform, symmetry: Symmetry, touched_holder: str, holder: str
                ) -> tuple[str, str, float, float]:
     """Outcome, reason and achieved-vs-taught error (mm, deg) of ``arm``'s grasp of held object ``index``
     after the lift: success when still held and within SUCCESS_TOLERANCE of the taught X_OG (or an equivalent
@@ -486,7 +526,7 @@ def score_hold(station: Station, context: Context, index: int, arm: str, X_WO_tr
     figures = (translation * 1000.0, float(np.degrees(rotation)))
     lifted = X_WO.translation()[2] - X_WO_true0.translation()[2]
     if touched_holder:
-        return "collision", f"the gripper touched the {holder}", *figures
+        return "collision", f"the gripper touched the {holder}'s {touched_holder}", *figures
     if lifted < 0.5 * LIFT_HEIGHT or np.linalg.norm(X_OG.translation()) > 0.15:
         return "dropped", f"object rose {lifted * 100:.1f} cm", *figures
     if translation > SUCCESS_TOLERANCE[0] or rotation > SUCCESS_TOLERANCE[1]:

@@ -55,8 +55,8 @@ _ENDS: dict[str, RigidTransform] = {
     "cartoon_book": RigidTransform([-COVER_SIZES["cartoon_book"][0] / 2 + 0.03, 0.0, -0.01]),
 }
 HOLD_POINTS: dict[str, dict[str, RigidTransform]] = {
-    # The tripod's clamp under the bar, inside the green end.
-    "tripod": {**_ENDS, "wrench": RigidTransform([0.065, 0.0, 0.0])},
+    # The tripod's clamp under the bar between the grasps and the green marker, clear of both.
+    "tripod": {**_ENDS, "wrench": RigidTransform([0.04, 0.0, 0.0])},
     # Pinched at the green end's jaws, the hand beyond the end, so the bar and both markers stay in view.
     "hand": {**_ENDS, "wrench": RigidTransform(RotationMatrix.MakeZRotation(np.pi), [0.08, 0.0, 0.0])},
 }

@@ -8,7 +8,8 @@ on which the trial runner turns the holder's weld off (a plant parameter the pla
 
 Inputs: ``estimate`` (abstract :class:`PoseEstimate`; ``estimate_0`` ... ``estimate_<n-1>`` for a planner of n
 objects, e.g. one per arm), ``position_measured`` (the robot's posture vector).
-Outputs: ``position_command``, ``<gripper>_opening_command``, ``mode`` (abstract :class:`PlannerStatus`),
+Outputs: ``position_command``, ``velocity_command`` (the playing trajectory's derivative, zero at rest),
+``<gripper>_opening_command``, ``mode`` (abstract :class:`PlannerStatus`),
 ``release_hold`` (1-vector).
 """
 
@@ -102,6 +103,7 @@ class GraspPlanner(LeafSystem):
         self._status = self.DeclareAbstractState(AbstractValue.Make(PlannerStatus(q_hold=self._q_home.copy())))
         self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._update)
         self.DeclareVectorOutputPort("position_command", n, self._calc_position)
+        self.DeclareVectorOutputPort("velocity_command", n, self._calc_velocity)
         for name in self._grippers:
             self.DeclareVectorOutputPort(f"{name}_opening_command", 1,
                                          lambda c, o, name=name: o.SetAtIndex(0, self._opening(c, name)))
@@ -159,18 +161,28 @@ class GraspPlanner(LeafSystem):
         state.get_mutable_abstract_state(int(self._status)).set_value(status)
 
     # ------------------------------------------------------------------ outputs
+    @staticmethod
+    def _playing(status: PlannerStatus) -> Trajectory | None:
+        plan = status.plan
+        return {Mode.PRE_GRASP: plan.to_pregrasp, Mode.GRASP: plan.approach, Mode.LIFT: plan.lift}.get(
+            status.mode) if plan is not None else None
+
     def _command(self, status: PlannerStatus, t: float) -> np.ndarray:
-        plan, elapsed = status.plan, t - status.mode_start
-        if status.mode == Mode.PRE_GRASP:
-            return plan.to_pregrasp.value(min(elapsed, plan.to_pregrasp.end_time())).ravel()
-        if status.mode == Mode.GRASP:
-            return plan.approach.value(min(elapsed, plan.approach.end_time())).ravel()
-        if status.mode == Mode.LIFT:
-            return plan.lift.value(min(elapsed, plan.lift.end_time())).ravel()
+        trajectory = self._playing(status)
+        if trajectory is not None:
+            return trajectory.value(min(t - status.mode_start, trajectory.end_time())).ravel()
         return status.q_hold if status.q_hold is not None else self._q_home
 
     def _calc_position(self, context: Context, output: BasicVector) -> None:
         output.SetFromVector(self._command(self.status(context), context.get_time()))
+
+    def _calc_velocity(self, context: Context, output: BasicVector) -> None:
+        status = self.status(context)
+        trajectory, elapsed = self._playing(status), context.get_time() - status.mode_start
+        if trajectory is None or elapsed >= trajectory.end_time():
+            output.SetFromVector(np.zeros(len(self._q_home)))
+        else:
+            output.SetFromVector(trajectory.EvalDerivative(max(elapsed, 0.0), 1).ravel())
 
     def _opening(self, context: Context, gripper: str) -> float:
         status = self.status(context)

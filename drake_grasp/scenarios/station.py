@@ -4,7 +4,7 @@ optional Meshcat). Every command, experiment, notebook and test builds its diagr
 Exported ports (``name`` is a robot, gripper or camera name from the scenario):
 
 * ``<camera>.rgb_image``, ``<camera>.depth_image`` (32F, metres), ``<camera>.label_image``, ``<camera>.X_WC``
-* ``<robot>.position_command`` (in), ``<robot>.<gripper>_opening_command`` (in, metres),
+* ``<robot>.position_command`` (in), ``<robot>.velocity_command`` (in, optional feedforward), ``<robot>.<gripper>_opening_command`` (in, metres),
   ``<robot>.position_measured``, ``<robot>.velocity_estimated``, ``<robot>.<gripper>_opening_measured``,
   ``<robot>.state``
 * ``body_poses``, ``query_object``, ``contact_results``
@@ -94,18 +94,19 @@ class Station:
         X_WC = self.diagram.GetOutputPort(f"{name}.X_WC").Eval(context)
         return CameraModel.from_camera_info(color.core().intrinsics(), X_WC)
 
-    def render(self, name: str, context: Context) -> dict[str, np.ndarray]:
+    def render(self, name: str, context: Context, kinds: tuple[str, ...] = ("rgb", "depth", "label")
+               ) -> dict[str, np.ndarray]:
         """Render camera ``name`` now, at ``context``'s poses (no frame-rate hold): ``{"rgb": HxWx3 uint8,
-        "depth": HxW float32 metres, "label": HxW int16}`` for the images the camera makes."""
+        "depth": HxW float32 metres, "label": HxW int16}`` for the images the camera makes, of ``kinds``."""
         sensor: RgbdSensor = self.diagram.GetSubsystemByName(f"rgbd_sensor_{name}")
         sensor_context = self.diagram.GetSubsystemContext(sensor, context)
         config = self.cameras[name]
         images = {}
-        if config.rgb:
+        if config.rgb and "rgb" in kinds:
             images["rgb"] = sensor.color_image_output_port().Eval(sensor_context).data[:, :, :3].copy()
-        if config.depth:
+        if config.depth and "depth" in kinds:
             images["depth"] = sensor.depth_image_32F_output_port().Eval(sensor_context).data[:, :, 0].copy()
-        if config.label:
+        if config.label and "label" in kinds:
             images["label"] = sensor.label_image_output_port().Eval(sensor_context).data[:, :, 0].copy()
         return images
 
@@ -157,6 +158,7 @@ def build_station(scenario: Scenario, *, meshcat: Meshcat | None = None, source:
         mux = builder.AddNamedSystem(f"{name}_command", JointCommandMux(layout))
         builder.Connect(mux.get_output_port(), plant.get_desired_state_input_port(layout.model))
         builder.ExportInput(mux.GetInputPort("position"), f"{name}.position_command")
+        builder.ExportInput(mux.GetInputPort("velocity"), f"{name}.velocity_command")
         for gripper in layout.grippers:
             builder.ExportInput(mux.GetInputPort(f"{gripper}_opening"), f"{name}.{gripper}_opening_command")
         demux = builder.AddNamedSystem(

@@ -68,8 +68,8 @@ plant_config:
 robots:
   pr2:
     model: pr2
-    kp: 600.0
-    kd: 60.0
+    kp: 3000.0
+    kd: 150.0
     gains: {torso_lift_joint: [200000.0, 20000.0]}
     arms:
       right:
@@ -86,7 +86,7 @@ robots:
       right: {joints: [r_gripper_l_finger_joint, r_gripper_r_finger_joint]}
       left: {joints: [l_gripper_l_finger_joint, l_gripper_r_finger_joint]}
 holds:
-- {holder_frame: tripod::grip, object_frame: right_object::body, X_HO: {translation: [0.065, 0.0, 0.0]}}
+- {holder_frame: tripod::grip, object_frame: right_object::body, X_HO: {translation: [0.04, 0.0, 0.0]}}
 - holder_frame: hand::grip
   object_frame: left_object::body
   X_HO: {translation: [0.0, 0.0, 0.07], rotation: !Rpy {deg: [0.0, -90.0, 0.0]}}

@@ -56,8 +56,8 @@ plant_config:
 robots:
   pr2:
     model: pr2
-    kp: 600.0
-    kd: 60.0
+    kp: 3000.0
+    kd: 150.0
     gains: {torso_lift_joint: [200000.0, 20000.0]}
     arms:
       right:
