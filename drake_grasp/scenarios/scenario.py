@@ -33,8 +33,8 @@ class GripperDriver:
     """A parallel gripper: two prismatic finger joints (opening = q1 - q0), position-controlled."""
 
     joints: list[str] = dc.field(default_factory=list)
-    kp: float = 8000.0  # N/m: closed on a 1 cm part, each finger squeezes with about 40 N
-    kd: float = 80.0
+    kp: float = 2000.0
+    kd: float = 40.0
 
 
 @dc.dataclass

@@ -71,8 +71,9 @@ robots:
         tool_frame: l_gripper_tool_frame
         gripper: left
     grippers:
-      right: {joints: [r_gripper_l_finger_joint, r_gripper_r_finger_joint]}
-      left: {joints: [l_gripper_l_finger_joint, l_gripper_r_finger_joint]}
+      # Closed on a 1 cm part each finger squeezes with about 40 N, so heavy books do not swing.
+      right: {joints: [r_gripper_l_finger_joint, r_gripper_r_finger_joint], kp: 8000.0, kd: 80.0}
+      left: {joints: [l_gripper_l_finger_joint, l_gripper_r_finger_joint], kp: 8000.0, kd: 80.0}
 holds:
 # The tripod's clamp holds the wrench 6 cm from its centre, by the yellow end.
 - {holder_frame: tripod::grip, object_frame: wrench::body, X_HO: {translation: [0.06, 0.0, 0.0]}}
