@@ -155,7 +155,8 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     out = _out(args, f"reproduce-{args.pipeline}")
     fields, body = run_reproduce(args.pipeline, out, args.trials, args.seed, args.resume, args.workers, args.backend,
-                                 args.report_only)
+                                 args.report_only,
+                                 args.dual_arm if args.dual_arm is not None else 5 if args.trials is None else 0)
     write_report(out, "reproduce", args.seed, started, fields, body)
     print(body)
     return 0
@@ -235,6 +236,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = command("reproduce", cmd_reproduce, "a paper's experiment, its tables rebuilt from measurement")
     p.add_argument("pipeline", choices=["trained-grasp"])
     p.add_argument("--trials", type=int, default=None, help="run the first N trials of the design (default: all)")
+    p.add_argument("--dual-arm", type=int, default=None, metavar="N",
+                   help="dual-arm trials after the design, reported apart (default: 5 with the whole design, "
+                        "0 with --trials)")
     p.add_argument("--seed", type=int, default=0)
     campaign_options(p)
     p.add_argument("--report-only", action="store_true",

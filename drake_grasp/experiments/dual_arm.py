@@ -26,6 +26,7 @@ from drake_grasp.experiments.trained_grasp import (
     plan_grasp,
     planning_scene,
     score_hold,
+    search_looks,
 )
 from drake_grasp.grasping.taught import TaughtGrasp
 from drake_grasp.perception.pose import PoseEstimate
@@ -70,7 +71,7 @@ def run_dual_trial(spec: TrialSpec, seed: int, grasps: dict[tuple[str, str, str]
     X_WO_true0 = [trial.present(i, rng, objects[i], ARMS[i], taught[i].X_OG, LATERAL) for i in range(2)]
     rig.plan_context.update(plan=_plan_both, station=rig.station, context=trial.context, taught=taught,
                             instances=rig.instances, symmetries=[m.symmetry for m in rig.methods])
-    status, touched, frames = trial.run(q_home, keep_frames)
+    status, touched, frames = trial.run(q_home, search_looks(rig.station, "both"), keep_frames)
     result = TrialResult(spec, seed, "planning_failed")
     _fill_common(result, status, X_WO_true0)
     if status.mode.value == "done":

@@ -6,6 +6,9 @@ a hand, 30 trials (wrench top 9, wrench side 7, screwdriver top 9, books side 5;
 alternate between the sticker book and the cartoon book. The trials run through the campaign runner
 (``campaign.py``: workers, Ray, records in ``trials.jsonl``, ``--resume``); the report comes from the records
 alone (``summarise``), so ``--report-only`` rebuilds it from a finished or interrupted run.
+
+Beyond the paper (its future work), ``--dual-arm N`` adds N dual-arm trials after the design
+(:mod:`drake_grasp.experiments.dual_arm`: two objects, both arms planned together), reported apart.
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ from drake_grasp.errors import UserError
 from drake_grasp.experiments.campaign import RECORDS, Output, load_records, run_campaign
 from drake_grasp.experiments.plots import bar_chart
 from drake_grasp.experiments.report import markdown_table
+from drake_grasp.experiments.dual_arm import dual_design, run_dual_trial
 from drake_grasp.experiments.trained_grasp import TrialResult, TrialSpec, run_trial
 from drake_grasp.grasping.taught import TaughtGrasp, load_taught_grasps
 from drake_grasp.paths import models_root
@@ -51,8 +55,9 @@ def paper_design() -> list[TrialSpec]:
 
 
 def grasp_trial(spec: TrialSpec, seed: int, grasps: dict[tuple[str, str, str], TaughtGrasp]) -> Output:
-    """The campaign task of one trained-grasp trial."""
-    return Output(run_trial(spec, seed, grasps).record())
+    """The campaign task of one trained-grasp trial (single- or dual-arm)."""
+    run = run_dual_trial if spec.scenario == "dual-arm" else run_trial
+    return Output(run(spec, seed, grasps).record())
 
 
 def failed_trial(spec: TrialSpec, reason: str, seed: int) -> dict[str, Any]:
@@ -61,9 +66,9 @@ def failed_trial(spec: TrialSpec, reason: str, seed: int) -> dict[str, Any]:
 
 
 def run_reproduce(pipeline: str, out: Path, trials: int | None, seed: int, resume: bool, workers: int = 1,
-                  backend: str = "local", report_only: bool = False) -> tuple[dict[str, Any], str]:
+                  backend: str = "local", report_only: bool = False, dual_arm: int = 0) -> tuple[dict[str, Any], str]:
     """Run the design's missing trials (all of them without ``resume``; none with ``report_only``), then
-    build the report from the records."""
+    build the report from the records; ``dual_arm`` dual-arm trials follow the design."""
     if pipeline != "trained-grasp":
         raise UserError(f"reproduce {pipeline}: not implemented yet")
     design = paper_design()
@@ -71,6 +76,9 @@ def run_reproduce(pipeline: str, out: Path, trials: int | None, seed: int, resum
         if trials < 1:
             raise UserError(f"--trials must be at least 1 (got {trials})")
         design = design[:trials]
+    if dual_arm < 0:
+        raise UserError(f"--dual-arm must be at least 0 (got {dual_arm})")
+    design += dual_design(dual_arm, first_index=len(paper_design()))
     if report_only:
         done = load_records(out / RECORDS, design, {"seed": seed})
         if not done:
@@ -89,7 +97,9 @@ def _median(values: list[float | None]) -> float | None:
 
 
 def summarise(records: list[dict[str, Any]], out: Path) -> tuple[dict[str, Any], str]:
-    """The report from the records alone."""
+    """The report from the records alone: the paper's design, and the dual-arm trials apart."""
+    dual = [r for r in records if r["scenario"] == "dual-arm"]
+    records = [r for r in records if r["scenario"] != "dual-arm"]
     keys = sorted({(r["object"], r["grasp"], r["scenario"], r["arm"]) for r in records},
                   key=lambda k: (k[2], k[0], k[1], str(k[3])))
     rows = [{"object": o, "grasp": g, "scenario": s, "arm": a,
@@ -110,6 +120,10 @@ def summarise(records: list[dict[str, Any]], out: Path) -> tuple[dict[str, Any],
                      "grasp_done_after_pose_median": _median([r["grasp_done_after_pose_s"] for r in records])},
         "grasp_pose_error": {"translation_mm_median": _median([r["translation_error_mm"] for r in successes]),
                              "rotation_deg_median": _median([r["rotation_error_deg"] for r in successes])},
+        "grasp_done_after_pose_max_s": max((r["grasp_done_after_pose_s"] for r in successes), default=None),
+        "dual_arm": {"trials": len(dual), "successes": sum(r["outcome"] == "success" for r in dual),
+                     "outcomes": dict(Counter(r["outcome"] for r in dual)),
+                     "planning_median_s": _median([r["planning_s"] for r in dual])},
     }
     labels = [f"{r['scenario']}: {r['object']} {r['grasp']} ({r['arm']})" for r in rows]
     bar_chart(out / "successes.png", labels, [r["trials"] for r in rows], [r["successes"] for r in rows])
@@ -126,5 +140,9 @@ def summarise(records: list[dict[str, Any]], out: Path) -> tuple[dict[str, Any],
               f"{timing['planning_median']} s, grasp done {timing['grasp_done_after_pose_median']} s (simulated) "
               f"after the pose estimate (paper: about 5 s), trial wall time median {timing['trial_wall_median']} s.\n\n"
             + ("Failures:\n\n" + "\n".join(f"- {f}" for f in failures) + "\n" if failures else "No failures.\n")
+            + (f"\nDual-arm (beyond the paper: two objects, both arms planned together): "
+               f"**{fields['dual_arm']['successes']}/{len(dual)}**, outcomes {fields['dual_arm']['outcomes']}.\n"
+               + "".join(f"- trial {r['trial']} ({r['object']} {r['grasp']}): {r['outcome']} {r['reason']}\n"
+                         for r in dual if r["outcome"] != "success") if dual else "")
             + "\nRecords: `trials.jsonl`; chart: `successes.png`.\n")
     return fields, body

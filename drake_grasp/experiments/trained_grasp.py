@@ -59,6 +59,9 @@ CHUNK = 0.05  # s between the trial runner's checks (release, contacts, end)
 HOLDER_ROLL_STEPS = 12  # holder placements tried about a symmetric tool's axis
 HOLDER_ROI_M = 0.03  # m of margin about the holder's gripping link and the object, in the depth comparison
 HOLDER_DEPTH_CLIP = 0.05  # m: a pixel's depth difference counts at most this much
+LOOK_TIMEOUT = 1.0  # s of simulated time a look may take to find every object
+LOOK_OFFSETS = ((0.25, 0.0), (-0.25, 0.0), (0.0, 0.2))  # rad (pan, tilt) of the search looks
+HOLDER_SIDE = 0.01  # m: how far towards the gripper the holder's gripping link may sit
 LATERAL = (0.10, 0.35)  # m: how far to the side of the robot's centre a single object is presented
 
 
@@ -166,12 +169,12 @@ def held_objects_rig(holders: tuple[str, ...], objects: tuple[str, ...], scenari
     shared: dict = {}
     planner = builder.AddNamedSystem("planner", GraspPlanner(
         lambda e, q: shared["plan"](shared, e, q), layout.home, {g: OPEN_WIDTH for g in layout.grippers},
-        timeout=2.0, objects=len(objects)))
+        timeout=LOOK_TIMEOUT, objects=len(objects)))
     for i, method in enumerate(methods):
         estimator = builder.AddNamedSystem(f"perception_{i}", PoseEstimatorSystem(
             method.estimator, station.camera_model(CAMERA, context0)))
         for port, name in ((f"{CAMERA}.rgb_image", "color_image"), (f"{CAMERA}.depth_image", "depth_image"),
-                           (f"{CAMERA}.X_WC", "X_WC")):
+                           (f"{CAMERA}.X_WC_frame", "X_WC")):
             builder.Connect(station.diagram.GetOutputPort(port), estimator.GetInputPort(name))
         builder.Connect(estimator.GetOutputPort("estimate"),
                         planner.GetInputPort("estimate" if len(methods) == 1 else f"estimate_{i}"))
@@ -206,8 +209,8 @@ def place_object(station: Station, context: Context, X_WO: RigidTransform) -> No
 
 
 def sample_object_pose(rng: np.random.Generator, object_name: str, side: str, X_OG: RigidTransform,
-                       symmetry: Symmetry, p_WC: np.ndarray, X_OH: RigidTransform | None = None,
-                       lateral: tuple[float, float] = LATERAL) -> RigidTransform:
+                       symmetry: Symmetry, p_WC: np.ndarray, X_OH: RigidTransform, p_OB: np.ndarray,
+                       holder: str, lateral: tuple[float, float] = LATERAL) -> RigidTransform:
     """A random pose in front of one side of the PR2 that a person would present for this grasp.
 
     Position uniform in x 0.50-0.65 m, |y| in ``lateral`` on the given side, z 0.85-1.05 m. Tools: the tool
@@ -215,16 +218,22 @@ def sample_object_pose(rng: np.random.Generator, object_name: str, side: str, X_
     normal within 35 deg of the direction to it), turned within 30 deg of having the grasped edge outwards. As the
     paper's experimenters did, poses are redrawn until the taught grasp (``X_OG``, or an equivalent under the
     object's symmetry) approaches from the robot's side: its approach axis points away from the robot
-    (x component >= 0.3) and not upwards from below (z component <= 0.3). With a hand's grip ``X_OH``, the
-    person stands in front of the robot: the forearm (the hand's -x) points away from it (x component >= 0.3).
+    (x component >= 0.3) and not upwards from below (z component <= 0.3), from the side the holder leaves
+    free: the holder's gripping link (its origin ``p_OB`` in O) is not between the gripper and the object.
+    The holder grips at ``X_OH``. A "tripod"'s ball head tilts at most 60 deg (its +z, from the ball to the
+    object, at least half up); a "hand"'s person stands in front of the robot: the forearm (the hand's -x)
+    points away from it (x component >= 0.3).
     """
     for _ in range(1000):
         X_WO = _random_object_pose(rng, object_name, side, p_WC, lateral)
-        if X_OH is not None and -(X_WO.rotation() @ X_OH.rotation()).matrix()[0, 0] < 0.3:
+        R_WH = (X_WO.rotation() @ X_OH.rotation()).matrix()
+        if (holder == "hand" and -R_WH[0, 0] < 0.3) or (holder == "tripod" and R_WH[2, 2] < 0.5):
             continue
+        p_WB = X_WO @ p_OB
         for X in symmetric_variants(X_OG, symmetry):
-            approach = (X_WO @ X).rotation().matrix()[:, 0].copy()
-            if approach[0] >= 0.3 and approach[2] <= 0.3:
+            X_WG = X_WO @ X
+            approach = X_WG.rotation().matrix()[:, 0].copy()
+            if approach[0] >= 0.3 and approach[2] <= 0.3 and (p_WB - X_WG.translation()) @ approach >= -HOLDER_SIDE:
                 return X_WO
     raise RuntimeError(f"no pose of {object_name} lets its taught grasp approach from the robot")
 
@@ -252,13 +261,28 @@ def _random_object_pose(rng: np.random.Generator, object_name: str, side: str, p
 def look_at(station: Station, context: Context, side: str) -> np.ndarray:
     """Point the head at the centre of the side's workspace ("right", "left", or "both": straight ahead);
     returns the robot's posture command."""
+    q = head_posture(station, side)
+    pan = q[station.robots[ROBOT].posture_joints.index("head_pan_joint")]
+    station.plant.GetJointByName("head_pan_joint").set_angle(station.plant_context(context), pan)
+    return q
+
+
+def head_posture(station: Station, side: str, pan_offset: float = 0.0, tilt_offset: float = 0.0) -> np.ndarray:
+    """The home posture with the head towards ``side`` (see :func:`look_at`), turned by the offsets (rad)."""
     layout = station.robots[ROBOT]
     q = layout.home.copy()
-    pan = np.arctan2({"right": -0.22, "left": 0.22, "both": 0.0}[side], 0.58)
-    q[layout.posture_joints.index("head_pan_joint")] = pan
-    plant_context = station.plant_context(context)
-    station.plant.GetJointByName("head_pan_joint").set_angle(plant_context, pan)
+    q[layout.posture_joints.index("head_pan_joint")] = np.arctan2(
+        {"right": -0.22, "left": 0.22, "both": 0.0}[side], 0.58) + pan_offset
+    q[layout.posture_joints.index("head_tilt_joint")] += tilt_offset
     return q
+
+
+def search_looks(station: Station, side: str) -> list[np.ndarray]:
+    """Where the head looks next while an object is not found from :func:`look_at`: for one side, turned out
+    and in, then down; for both sides, at each side."""
+    if side == "both":
+        return [head_posture(station, s) for s in ARMS]
+    return [head_posture(station, side, pan, tilt) for pan, tilt in LOOK_OFFSETS]
 
 
 # ------------------------------------------------------------------------------------------- planning
@@ -279,7 +303,7 @@ def planning_scene(station: Station, context: Context, measured: Context, estima
     robot = station.robots[ROBOT].model
     plant.SetPositions(scene, robot, plant.GetPositions(station.plant_context(measured), robot))
     depth = station.diagram.GetOutputPort(f"{CAMERA}.depth_image").Eval(measured).data[:, :, 0]
-    camera = station.camera_model(CAMERA, measured)
+    camera = station.camera_model(CAMERA, measured, held=True)
     for index, (hold, estimate, symmetry) in enumerate(zip(station.holds, estimates, symmetries)):
         plant.SetFreeBodyPose(scene, hold.object.body(), estimate.X_WO @ hold.object.GetFixedPoseInBodyFrame().inverse())
         candidates = [estimate.X_WO @ X for X in symmetric_variants(RigidTransform(), symmetry, HOLDER_ROLL_STEPS)]
@@ -400,7 +424,7 @@ def run_trial(spec: TrialSpec, seed: int, grasps: dict[tuple[str, str, str], Tau
     X_WO_true0 = trial.present(0, rng, spec.object, spec.side, side_grasp.X_OG)
     rig.plan_context.update(plan=_plan, station=station, context=trial.context, grasps=arm_grasps,
                             instance=rig.instances[0], side=spec.side, symmetry=rig.method.symmetry)
-    status, touched, frames = trial.run(q_home, keep_frames)
+    status, touched, frames = trial.run(q_home, search_looks(station, spec.side), keep_frames)
     result = TrialResult(spec, seed, "planning_failed")
     _fill_common(result, status, [X_WO_true0])
     if status.mode == Mode.DONE:
@@ -430,21 +454,24 @@ class TrialRun:
         station = self.rig.station
         p_WC = station.camera_model(CAMERA, self.context).X_WC.translation()
         hold = station.holds[index]
-        X_OH = hold.X_HO.inverse() if self.rig.holders[index] == "hand" else None
-        X_WO = sample_object_pose(rng, object_name, side, X_OG, self.rig.methods[index].symmetry, p_WC, X_OH,
-                                  lateral)
+        X_OH = hold.X_HO.inverse()
+        p_OB = (X_OH @ hold.holder.GetFixedPoseInBodyFrame().inverse()).translation()
+        X_WO = sample_object_pose(rng, object_name, side, X_OG, self.rig.methods[index].symmetry, p_WC, X_OH, p_OB,
+                                  self.rig.holders[index], lateral)
         pose_holder(station, station.plant_context(self.context), X_WO, index)
         return X_WO
 
-    def run(self, q_home: np.ndarray, keep_frames: bool) -> tuple[PlannerStatus, list[str], dict[str, np.ndarray]]:
+    def run(self, q_home: np.ndarray, looks: list[np.ndarray], keep_frames: bool
+            ) -> tuple[PlannerStatus, list[str], dict[str, np.ndarray]]:
         """Simulate until the planner is done or failed (at most MAX_SIM_TIME s): the holders let go when the
-        planner releases, and a gripper touching a holder is noted (per hold: the first holder body touched and
+        planner releases (having looked from ``looks`` in turn while an object was not found), and a gripper
+        touching a holder is noted (per hold: the first holder body touched and
         when, "" for none). Returns the planner's status, the touches, and with ``keep_frames`` the annotated
         camera frames."""
         rig, station, context = self.rig, self.rig.station, self.context
         station.initialize(context)
         planner_context = rig.diagram.GetMutableSubsystemContext(rig.planner, self.root)
-        rig.planner.reset(planner_context, q_home)
+        rig.planner.reset(planner_context, q_home, looks)
         self.simulator.Initialize()
         if station.visualizer is not None:
             station.visualizer.StartRecording()

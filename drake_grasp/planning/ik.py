@@ -26,7 +26,7 @@ from pydrake.geometry import (Box, Capsule, CollisionFilterDeclaration, Cylinder
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.inverse_kinematics import InverseKinematics
 from pydrake.multibody.tree import Body
-from pydrake.solvers import SnoptSolver, SolverOptions
+from pydrake.solvers import SnoptSolver, SolutionResult, SolverOptions
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
 from drake_grasp.poses import angle_between
@@ -388,7 +388,12 @@ class ArmIk:
 
     def _run(self, ik: InverseKinematics, guess: np.ndarray) -> np.ndarray | None:
         result = SnoptSolver().Solve(ik.prog(), guess, _SNOPT_OPTIONS)
-        if not result.is_success():
+        # An iterate cut short by the iteration limit may still be an answer: within the joint bounds, it is
+        # judged below by forward kinematics and a distance query like any other.
+        usable = result.is_success() or (
+            result.get_solution_result() == SolutionResult.kIterationLimit
+            and ik.prog().CheckSatisfied(ik.prog().bounding_box_constraints(), result.get_x_val(), 1e-9))
+        if not usable:
             self.last_failure = f"SNOPT: {result.get_solution_result().name}"
             return None
         q_plant = result.GetSolution(ik.q())

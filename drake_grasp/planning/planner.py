@@ -1,9 +1,11 @@
 """The grasp planner: a LeafSystem state machine shared by the pipelines.
 
 HOME -> GET_POSE -> PRE_GRASP -> GRASP -> CLOSE -> RELEASE_HOLD -> LIFT -> DONE, or FAILED with an
-outcome. In GET_POSE it waits for a valid pose estimate, then asks the pipeline's ``plan`` function for a
-:class:`GraspPlan` (IK, trajectory optimisation: the pipeline decides where to grasp); from then on it
-plays the plan's joint trajectories and gripper commands. RELEASE_HOLD raises the ``release_hold`` output,
+outcome. In GET_POSE it waits for a valid pose estimate of every object (an object's first valid estimate is
+kept: the objects wait to be grasped); when one is still missing after ``timeout`` it looks again from the next
+of ``looks`` (postures, e.g. the head turned), and fails with ``no_detection`` when none is left. Then it asks
+the pipeline's ``plan`` function for a :class:`GraspPlan` (IK, trajectory optimisation: the pipeline decides
+where to grasp); from then on it plays the plan's joint trajectories and gripper commands. RELEASE_HOLD raises the ``release_hold`` output,
 on which the trial runner turns the holder's weld off (a plant parameter the planner cannot write).
 
 Inputs: ``estimate`` (abstract :class:`PoseEstimate`; ``estimate_0`` ... ``estimate_<n-1>`` for a planner of n
@@ -81,6 +83,7 @@ class PlannerStatus:
     pose_time: float | None = None  # simulated time of the estimate used
     planning_wall_s: float | None = None
     q_hold: np.ndarray | None = None
+    looks: list[np.ndarray] = field(default_factory=list)  # postures still to look from
     history: list[tuple[str, float]] = field(default_factory=list)
 
 
@@ -88,7 +91,7 @@ class GraspPlanner(LeafSystem):
     def __init__(self, plan: PlanFunction, q_home: np.ndarray, grippers: dict[str, float], period: float = 0.01,
                  home_time: float = 0.2, timeout: float = 10.0, objects: int = 1):
         """``grippers``: name -> opening commanded outside a grasp (open); ``plan`` gets the ``objects`` pose
-        estimates (all valid) and the measured posture."""
+        estimates (all valid) and the measured posture. Looks are given per run to :meth:`reset`."""
         super().__init__()
         self._plan = plan
         self._q_home = np.asarray(q_home, float)
@@ -111,9 +114,11 @@ class GraspPlanner(LeafSystem):
                                        lambda c, o: o.set_value(self.status(c)))
         self.DeclareVectorOutputPort("release_hold", 1, lambda c, o: o.SetAtIndex(0, float(self._released(c))))
 
-    def reset(self, context: Context, q_home: np.ndarray) -> None:
-        """Start over in HOME, holding ``q_home`` (e.g. with the head turned for this trial)."""
-        context.SetAbstractState(int(self._status), PlannerStatus(q_hold=np.asarray(q_home, float).copy()))
+    def reset(self, context: Context, q_home: np.ndarray, looks: list[np.ndarray] | None = None) -> None:
+        """Start over in HOME, holding ``q_home`` (e.g. with the head turned for this trial); ``looks``: the
+        postures to look from in turn while an object is not found."""
+        context.SetAbstractState(int(self._status), PlannerStatus(
+            q_hold=np.asarray(q_home, float).copy(), looks=[np.asarray(q, float) for q in looks or []]))
 
     def status(self, context: Context) -> PlannerStatus:
         return context.get_abstract_state(int(self._status)).get_value()
@@ -128,12 +133,15 @@ class GraspPlanner(LeafSystem):
         if status.mode == Mode.HOME and elapsed >= self._home_time:
             new = Mode.GET_POSE
         elif status.mode == Mode.GET_POSE:
-            estimates: list[PoseEstimate] = [port.Eval(context) for port in self._estimates]
+            seen = [port.Eval(context) for port in self._estimates]
+            kept = status.estimates or seen
+            estimates = [old if old.valid else now for old, now in zip(kept, seen)]
+            status = replace(status, estimates=estimates)
             missing = [e for e in estimates if not e.valid]
             if not missing:
                 start = time.perf_counter()
                 result = self._plan(estimates, self._measured.Eval(context).copy())
-                status = replace(status, estimate=estimates[0], estimates=estimates, pose_time=t,
+                status = replace(status, estimate=estimates[0], pose_time=t,
                                  planning_wall_s=time.perf_counter() - start)
                 if isinstance(result, PlanFailure):
                     status = replace(status, failure=result)
@@ -141,8 +149,14 @@ class GraspPlanner(LeafSystem):
                 else:
                     status = replace(status, plan=result)
                     new = Mode.PRE_GRASP
+            elif elapsed > self._timeout and status.looks:
+                # Look again from elsewhere: restart GET_POSE holding the next look posture.
+                state.get_mutable_abstract_state(int(self._status)).set_value(replace(
+                    status, mode_start=t, q_hold=status.looks[0], looks=status.looks[1:],
+                    history=[*status.history, ("look", t)]))
+                return
             elif elapsed > self._timeout:
-                status = replace(status, estimate=missing[0], estimates=estimates,
+                status = replace(status, estimate=missing[0],
                                  failure=PlanFailure("no_detection", missing[0].reason or "no pose"))
                 new = Mode.FAILED
         elif status.mode == Mode.PRE_GRASP and elapsed >= plan.to_pregrasp.end_time():

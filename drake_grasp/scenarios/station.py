@@ -3,7 +3,8 @@ optional Meshcat). Every command, experiment, notebook and test builds its diagr
 
 Exported ports (``name`` is a robot, gripper or camera name from the scenario):
 
-* ``<camera>.rgb_image``, ``<camera>.depth_image`` (32F, metres), ``<camera>.label_image``, ``<camera>.X_WC``
+* ``<camera>.rgb_image``, ``<camera>.depth_image`` (32F, metres), ``<camera>.label_image`` (held frames),
+  ``<camera>.X_WC`` (live), ``<camera>.X_WC_frame`` (where the held frames were taken)
 * ``<robot>.position_command`` (in), ``<robot>.velocity_command`` (in, optional feedforward), ``<robot>.<gripper>_opening_command`` (in, metres),
   ``<robot>.position_measured``, ``<robot>.velocity_estimated``, ``<robot>.<gripper>_opening_measured``,
   ``<robot>.state``
@@ -88,10 +89,11 @@ class Station:
         """Let go of held object ``index`` (the holder stops holding; contact and friction remain)."""
         self.plant.SetConstraintActiveStatus(self.plant_context(context), self.holds[index].constraint, False)
 
-    def camera_model(self, name: str, context: Context) -> CameraModel:
-        """Intrinsics and the current pose X_WC of camera ``name``."""
+    def camera_model(self, name: str, context: Context, held: bool = False) -> CameraModel:
+        """Intrinsics and the current pose X_WC of camera ``name`` (``held``: the pose its held frames were
+        taken from)."""
         color, _ = self.cameras[name].MakeCameras()
-        X_WC = self.diagram.GetOutputPort(f"{name}.X_WC").Eval(context)
+        X_WC = self.diagram.GetOutputPort(f"{name}.X_WC_frame" if held else f"{name}.X_WC").Eval(context)
         return CameraModel.from_camera_info(color.core().intrinsics(), X_WC)
 
     def render(self, name: str, context: Context, kinds: tuple[str, ...] = ("rgb", "depth", "label")
@@ -195,7 +197,8 @@ def _add_camera(builder: DiagramBuilder, plant: MultibodyPlant, scene_graph: Sce
                 config: CameraConfig, source: str) -> None:
     """An RgbdSensor for ``config`` (rendered by RenderEngineVtk) whose images are sampled and held at
     ``config.fps``, as a real camera's frames are (ApplyCameraConfig would also publish them over LCM);
-    exported as ``<name>.rgb_image`` / ``.depth_image`` / ``.label_image``, its pose as ``<name>.X_WC``."""
+    exported as ``<name>.rgb_image`` / ``.depth_image`` / ``.label_image``, its pose as ``<name>.X_WC`` (live)
+    and ``<name>.X_WC_frame`` (held with the frames)."""
     key = f"cameras.{name}"
     if not config.fps > 0:
         raise UserError(f"{source}: '{key}.fps' must be positive (got {config.fps})")
@@ -233,6 +236,12 @@ def _add_camera(builder: DiagramBuilder, plant: MultibodyPlant, scene_graph: Sce
     pose = builder.AddNamedSystem(f"{name}_pose", _CameraPose(config.X_BC.GetDeterministicValue()))
     builder.Connect(sensor.body_pose_in_world_output_port(), pose.get_input_port())
     builder.ExportOutput(pose.get_output_port(), f"{name}.X_WC")
+    # The pose the held frames were taken from (a moving camera's frames lag its live pose).
+    held_pose = builder.AddNamedSystem(f"{name}_X_WC_hold", ZeroOrderHold(
+        period_sec=1.0 / config.fps, abstract_model_value=pose.get_output_port().Allocate(),
+        offset_sec=config.capture_offset))
+    builder.Connect(pose.get_output_port(), held_pose.get_input_port())
+    builder.ExportOutput(held_pose.get_output_port(), f"{name}.X_WC_frame")
 
 
 def _has_frame(plant: MultibodyPlant, scoped_name: str) -> bool:
