@@ -5,6 +5,7 @@ import pytest
 from pydrake.common.value import Value
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import DiagramBuilder
+from pydrake.trajectories import PiecewisePolynomial
 
 from drake_grasp.planning.ik import IkOptions, IkSystem, arm_scene, solve_arm_ik, solve_ik_any_arm
 from drake_grasp.planning.trajectory import (
@@ -288,3 +289,26 @@ def test_ik_system_solves_when_the_target_changes(shipped_station):
     assert diagram.GetOutputPort("status").Eval(context) is status  # cached: time alone does not re-solve
     diagram.GetInputPort("X_WG").FixValue(context, Value(RigidTransform(R_FORWARD, [0.45, 0.6, 1.0])))
     assert diagram.GetOutputPort("status").Eval(context).arm == "left"
+
+
+def test_arms_moving_together_are_checked_against_each_other(shipped_station):
+    from drake_grasp.planning.trajectory import check_arms_trajectory
+
+    station = shipped_station("pr2_tripod")
+    context = _context(station)
+    home = station.robots["pr2"].home
+
+    def both_to(y_right, y_left):
+        q = home.copy()
+        for arm, y in (("right", y_right), ("left", y_left)):
+            ik = solve_arm_ik(station, context, ("pr2", arm), RigidTransform(R_FORWARD, [0.45, y, 1.15]),
+                              IkOptions(min_distance=None))
+            assert ik.success, ik.reason
+            rows = _arm_entries(station, "pr2", arm)
+            q[rows] = ik.q[rows]
+        return PiecewisePolynomial.FirstOrderHold([0.0, 2.0], np.column_stack([home, q]))
+
+    apart, _ = check_arms_trajectory(station, context, "pr2", ["right", "left"], both_to(-0.3, 0.3), 0.005)
+    assert apart >= 0.005
+    meeting, pair = check_arms_trajectory(station, context, "pr2", ["right", "left"], both_to(-0.01, 0.01), 0.005)
+    assert meeting < 0.0 and pair.count("pr2::") == 2

@@ -73,3 +73,28 @@ def test_planning_scene_puts_the_holder_where_the_camera_sees_it(roll):
     p_true = head.EvalPoseInWorld(station.plant_context(context)).translation()
     p_model = head.EvalPoseInWorld(station.plant_context(scene)).translation()
     assert np.linalg.norm(p_model - p_true) < 0.005
+
+
+@pytest.mark.parametrize("holder", ["tripod", "hand"])
+def test_presentations_follow_the_experimenters_rules(holder, wrench_side_grasps):
+    """The taught grasp approaches from the robot's side and the holder's free side; tripod heads tilt at
+    most 60 deg; a person's forearm points away from the robot."""
+    from drake_grasp.experiments.trained_grasp import TrialRun, look_at
+
+    rig = trial_rig(holder, "wrench")
+    hold = rig.station.holds[0]
+    X_OG = wrench_side_grasps[("wrench", "side", "right")].X_OG
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        trial = TrialRun(rig)
+        look_at(rig.station, trial.context, "right")
+        X_WO = trial.present(0, rng, "wrench", "right", X_OG)
+        R_WH = (X_WO @ hold.X_HO.inverse()).rotation().matrix()
+        if holder == "tripod":
+            assert R_WH[2, 2] >= 0.5
+        else:
+            assert -R_WH[0, 0] >= 0.3
+        p_WB = X_WO @ (hold.X_HO.inverse() @ hold.holder.GetFixedPoseInBodyFrame().inverse()).translation()
+        assert any(X.rotation().matrix()[0, 0] >= 0.3 and X.rotation().matrix()[2, 0] <= 0.3
+                   and (p_WB - X.translation()) @ X.rotation().matrix()[:, 0] >= -0.01
+                   for X in (X_WO @ V for V in symmetric_variants(X_OG, "x_half_turn")))
