@@ -109,11 +109,11 @@ def _plan_both(shared: dict, estimates: list[PoseEstimate], q_now: np.ndarray) -
 def _plan_in_order(station: Station, context: Context, shared: dict, estimates: list[PoseEstimate],
                    q_now: np.ndarray, order: tuple[str, ...]) -> GraspPlan | PlanFailure:
     plans: dict[str, GraspPlan] = {}
-    planning_scene(station, context, shared["context"], estimates, shared["symmetries"])
+    poses = planning_scene(station, context, shared["context"], estimates, shared["symmetries"])
     q_start = q_now.copy()
     for arm in order:
         i = ARMS.index(arm)
-        plan = plan_grasp(station, context, estimates[i].X_WO, {arm: shared["taught"][i]}, shared["symmetries"][i],
+        plan = plan_grasp(station, context, poses[i], {arm: shared["taught"][i]}, shared["symmetries"][i],
                           shared["instances"][i], arm, q_start)
         if isinstance(plan, PlanFailure):
             reason = plan.reason if plan.reason.startswith(f"{arm} arm") else f"{arm} arm: {plan.reason}"

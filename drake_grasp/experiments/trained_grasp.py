@@ -56,9 +56,11 @@ OPEN_WIDTH = 0.085  # m
 SUCCESS_TOLERANCE = (0.01, np.radians(10.0))  # achieved vs taught object-to-wrist pose
 MAX_SIM_TIME = 14.0  # s per trial
 CHUNK = 0.05  # s between the trial runner's checks (release, contacts, end)
-HOLDER_ROLL_STEPS = 12  # holder placements tried about a symmetric tool's axis
-HOLDER_ROI_M = 0.03  # m of margin about the holder's gripping link and the object, in the depth comparison
-HOLDER_DEPTH_CLIP = 0.05  # m: a pixel's depth difference counts at most this much
+# Rolls about the tool axis rendered against the depth image: the wrench's quarter turns (face or side seen,
+# which way up), the screwdriver's every 30 deg (vision leaves it open).
+ROLL_HYPOTHESES: dict[Symmetry, int] = {"none": 1, "x_half_turn": 4, "x_axis": 12}
+SCENE_WINDOW_M = 0.12  # m about the estimated object, in the depth comparison
+SCENE_DEPTH_CLIP = 0.05  # m: a pixel's depth difference counts at most this much
 LOOK_TIMEOUT = 1.0  # s of simulated time a look may take to find every object
 LOOK_OFFSETS = ((0.25, 0.0), (-0.25, 0.0), (0.0, 0.2))  # rad (pan, tilt) of the search looks
 HOLDER_SIDE = 0.01  # m: how far towards the gripper the holder's gripping link may sit
@@ -292,56 +294,72 @@ def _approach_score(X_WG: RigidTransform) -> float:
     return float(approach[0] - max(0.0, approach[2]))
 
 def planning_scene(station: Station, context: Context, measured: Context, estimates: list[PoseEstimate],
-                   symmetries: list[Symmetry]) -> None:
-    """The planning scene in station context ``context``: the robot as it stands (its joint measurements, read
-    from ``measured``), each held object where vision puts it, and each holder modelled where it must be to
-    hold its object there (its grip on the object is part of the experiment's set-up). A symmetric object's
-    estimate leaves the holder's side open (a wrench turned half over is the same wrench, but its clamp is on
-    the other side): the camera's depth image, read from ``measured``, picks the holder placement it sees.
-    Nothing else is read from the simulator."""
+                   symmetries: list[Symmetry]) -> list[RigidTransform]:
+    """The planning scene in station context ``context``, and the held objects' poses X_WO in it: the robot as
+    it stands (its joint measurements, read from ``measured``), each held object where vision puts it, and each
+    holder modelled where it must be to hold its object there (its grip on the object is part of the
+    experiment's set-up). Nothing else is read from the simulator.
+
+    A tool's roll about its axis is what vision knows least (the wrench's face from its depth points; the
+    screwdriver's not at all), and with it goes the holder's side (a wrench turned half over is the same
+    wrench, its clamp is not). So the rolls of ROLL_HYPOTHESES are rendered in the scene and the one whose depth
+    best matches the camera's held depth image (read from ``measured``) is taken."""
     plant, scene = station.plant, station.plant_context(context)
     robot = station.robots[ROBOT].model
     plant.SetPositions(scene, robot, plant.GetPositions(station.plant_context(measured), robot))
     depth = station.diagram.GetOutputPort(f"{CAMERA}.depth_image").Eval(measured).data[:, :, 0]
     camera = station.camera_model(CAMERA, measured, held=True)
-    for index, (hold, estimate, symmetry) in enumerate(zip(station.holds, estimates, symmetries)):
-        plant.SetFreeBodyPose(scene, hold.object.body(), estimate.X_WO @ hold.object.GetFixedPoseInBodyFrame().inverse())
-        candidates = [estimate.X_WO @ X for X in symmetric_variants(RigidTransform(), symmetry, HOLDER_ROLL_STEPS)]
-        X_WO = (candidates[0] if len(candidates) == 1 else
-                min(candidates, key=lambda X: _holder_mismatch(station, context, index, X, depth, camera)))
-        pose_holder(station, scene, X_WO, index)
+    poses = []
+    for index, (estimate, symmetry) in enumerate(zip(estimates, symmetries)):
+        steps = ROLL_HYPOTHESES[symmetry]
+        candidates = [estimate.X_WO @ RigidTransform(RotationMatrix.MakeXRotation(2 * np.pi * k / steps))
+                      for k in range(steps)]
+        window = _window(camera, estimate.X_WO.translation())
+        X_WO = (candidates[0] if steps == 1 else
+                min(candidates, key=lambda X: _depth_mismatch(station, context, index, X, depth, window)))
+        _place(station, context, index, X_WO)
+        poses.append(X_WO)
+    return poses
 
 
-def _holder_mismatch(station: Station, context: Context, index: int, X_WO: RigidTransform, depth: np.ndarray,
-                     camera: CameraModel) -> float:
-    """How far the camera's depth image is from the depth the planning scene predicts with holder ``index``
-    holding its object at X_WO: the mean difference (clipped at HOLDER_DEPTH_CLIP) over the pixels around the
-    holder's gripping link (a clamp, a hand) and the object."""
-    pose_holder(station, station.plant_context(context), X_WO, index)
-    query = station.diagram.GetOutputPort("query_object").Eval(context)
-    hold = station.holds[index]
-    points = [query.GetPoseInWorld(g).translation()
-              for body in (hold.holder.body(), hold.object.body())
-              for g in station.plant.GetCollisionGeometriesForBody(body)]
-    uv, z = camera.project(np.array(points))
-    margin = HOLDER_ROI_M * camera.fx / max(float(np.min(z)), 0.1)
-    lo = np.clip(np.floor(uv.min(axis=0) - margin), 0, [camera.width - 1, camera.height - 1]).astype(int)
-    hi = np.clip(np.ceil(uv.max(axis=0) + margin), 0, [camera.width - 1, camera.height - 1]).astype(int)
-    predicted = station.render(CAMERA, context, ("depth",))["depth"][lo[1]:hi[1] + 1, lo[0]:hi[0] + 1]
-    seen = depth[lo[1]:hi[1] + 1, lo[0]:hi[0] + 1]
+def _place(station: Station, context: Context, index: int, X_WO: RigidTransform) -> None:
+    """Held object ``index`` at X_WO in a station context, its holder holding it there."""
+    hold, plant_context = station.holds[index], station.plant_context(context)
+    station.plant.SetFreeBodyPose(plant_context, hold.object.body(),
+                                  X_WO @ hold.object.GetFixedPoseInBodyFrame().inverse())
+    pose_holder(station, plant_context, X_WO, index)
+
+
+def _window(camera: CameraModel, p_WO: np.ndarray) -> tuple[slice, slice]:
+    """The image rows and columns within SCENE_WINDOW_M of the point p_WO."""
+    uv, z = camera.project(p_WO)
+    radius = SCENE_WINDOW_M * camera.fx / max(float(z[0]), 0.1)
+    lo = np.clip(np.floor(uv[0] - radius), 0, [camera.width - 1, camera.height - 1]).astype(int)
+    hi = np.clip(np.ceil(uv[0] + radius), 0, [camera.width - 1, camera.height - 1]).astype(int)
+    return slice(lo[1], hi[1] + 1), slice(lo[0], hi[0] + 1)
+
+
+def _depth_mismatch(station: Station, context: Context, index: int, X_WO: RigidTransform, depth: np.ndarray,
+                    window: tuple[slice, slice]) -> float:
+    """How far the camera's depth image is, in ``window``, from the depth the planning scene predicts with
+    held object ``index`` (and its holder) at X_WO: the mean difference, each pixel's clipped at
+    SCENE_DEPTH_CLIP."""
+    _place(station, context, index, X_WO)
+    predicted = station.render(CAMERA, context, ("depth",))["depth"][window]
+    seen = depth[window]
     both = np.isfinite(predicted) & np.isfinite(seen) & (predicted > 0) & (seen > 0)
     if not both.any():
         return np.inf
-    return float(np.mean(np.minimum(np.abs(predicted[both] - seen[both]), HOLDER_DEPTH_CLIP)))
+    return float(np.mean(np.minimum(np.abs(predicted[both] - seen[both]), SCENE_DEPTH_CLIP)))
 
 
 def _plan(shared: dict, estimates: list[PoseEstimate], q_now: np.ndarray) -> GraspPlan | PlanFailure:
     """Taught grasp -> wrist target (eq. 4) -> arm by IK (with fallback) -> path -> approach -> lift."""
     station: Station = shared["station"]
     context: Context = shared.setdefault("scene", station.diagram.CreateDefaultContext())
-    planning_scene(station, context, shared["context"], estimates, [shared["symmetry"]])
-    return plan_grasp(station, context, estimates[0].X_WO, shared["grasps"], shared["symmetry"],
-                      shared["instance"], shared["side"], q_now)
+    X_WO, = planning_scene(station, context, shared["context"], estimates, [shared["symmetry"]])
+    return plan_grasp(station, context, X_WO, shared["grasps"], shared["symmetry"], shared["instance"],
+                      shared["side"], q_now)
 
 
 def plan_grasp(station: Station, context: Context, X_WO: RigidTransform, grasps: dict[str, TaughtGrasp],

@@ -50,15 +50,18 @@ DEMONSTRATIONS: dict[tuple[str, str], RigidTransform] = {
 # Where a holder's grip frame H sits on the object (X_OH), per holder: the end away from the demonstrated
 # grasp, clear of the markers.
 _ENDS: dict[str, RigidTransform] = {
-    "screwdriver": RigidTransform(RotationMatrix.MakeYRotation(np.pi / 2), [0.06, 0.0, 0.0]),
     "sticker_book": RigidTransform([-COVER_SIZES["sticker_book"][0] / 2 + 0.03, 0.0, -0.006]),
     "cartoon_book": RigidTransform([-COVER_SIZES["cartoon_book"][0] / 2 + 0.03, 0.0, -0.01]),
 }
 HOLD_POINTS: dict[str, dict[str, RigidTransform]] = {
     # The tripod's clamp under the bar between the grasps and the green marker, clear of both.
-    "tripod": {**_ENDS, "wrench": RigidTransform([0.04, 0.0, 0.0])},
+    "tripod": {**_ENDS, "wrench": RigidTransform([0.04, 0.0, 0.0]),
+               # Under the shaft near the tip end, the head below the tool.
+               "screwdriver": RigidTransform([0.06, 0.0, 0.0])},
     # Pinched at the green end's jaws, the hand beyond the end, so the bar and both markers stay in view.
-    "hand": {**_ENDS, "wrench": RigidTransform(RotationMatrix.MakeZRotation(np.pi), [0.08, 0.0, 0.0])},
+    "hand": {**_ENDS, "wrench": RigidTransform(RotationMatrix.MakeZRotation(np.pi), [0.08, 0.0, 0.0]),
+             # Pinched across the shaft near the tip end, the fingers across the tool.
+             "screwdriver": RigidTransform(RotationMatrix.MakeYRotation(np.pi / 2), [0.06, 0.0, 0.0])},
 }
 
 
