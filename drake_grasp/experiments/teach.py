@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from datetime import UTC, datetime
 
 import numpy as np
-from pydrake.geometry import Cylinder, Meshcat, Rgba, Sphere
+from pydrake.geometry import Meshcat, Rgba, Sphere
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.multibody.tree import Frame
 from pydrake.systems.framework import Context
@@ -35,6 +35,7 @@ from drake_grasp.grasping.demonstrations import demonstration
 from drake_grasp.grasping.taught import TaughtGrasp
 from drake_grasp.grasping.transforms import grasp_pose, pregrasp_pose, taught_relative_grasp
 from drake_grasp.planning.ik import IkOptions, IkResult, posture_indices, solve_arm_ik
+from drake_grasp.scenarios.meshcat_frames import draw_triad
 from drake_grasp.scenarios.station import Station
 
 
@@ -136,14 +137,6 @@ RECORD, SNAP, QUIT = "Record grasp", "Snap to demonstration", "Quit"
 _PATH = "/teach"
 
 
-def _draw_triad(meshcat: Meshcat, path: str, length: float = 0.08, radius: float = 0.003) -> None:
-    """Frame axes at ``path``: x red, y green, z blue (a cylinder's axis is its z)."""
-    z_to_axis = (RotationMatrix.MakeYRotation(np.pi / 2), RotationMatrix.MakeXRotation(-np.pi / 2), RotationMatrix())
-    for name, axis, R in zip("xyz", np.eye(3), z_to_axis):
-        meshcat.SetObject(f"{path}/{name}", Cylinder(radius, length), Rgba(*axis, 1.0))
-        meshcat.SetTransform(f"{path}/{name}", RigidTransform(R, axis * length / 2))
-
-
 class InteractiveTeacher:
     """Meshcat controls to jog the tool frame G and record the grasp there.
 
@@ -167,9 +160,9 @@ class InteractiveTeacher:
         for name in (RECORD, SNAP, QUIT):
             meshcat.AddButton(name)
         self._clicks = {name: meshcat.GetButtonClicks(name) for name in (RECORD, SNAP, QUIT)}
-        _draw_triad(meshcat, f"{_PATH}/target")
+        draw_triad(meshcat, f"{_PATH}/target")
         meshcat.SetObject(f"{_PATH}/target/unreachable", Sphere(0.015), Rgba(1.0, 0.0, 0.0, 0.6))
-        _draw_triad(meshcat, f"{_PATH}/object_estimate", length=0.05, radius=0.002)
+        draw_triad(meshcat, f"{_PATH}/object_estimate", length=0.05, radius=0.002)
         meshcat.SetTransform(f"{_PATH}/object_estimate", self.scene.X_BO)
         self.quit = False
         self.scene.station.diagram.ForcedPublish(self.scene.context)

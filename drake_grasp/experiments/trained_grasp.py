@@ -40,6 +40,7 @@ from drake_grasp.planning.trajectory import (
     straight_line_tool_motion,
 )
 from drake_grasp.poses import Symmetry, pose_error
+from drake_grasp.scenarios.meshcat_frames import draw_triad
 from drake_grasp.scenarios.scenario import load_scenario
 from drake_grasp.scenarios.station import Station, build_station
 
@@ -495,10 +496,13 @@ class TrialRun:
             station.visualizer.StartRecording()
         plant = station.plant
         holders = [{int(i) for i in plant.GetBodyIndices(h.holder.model_instance())} for h in station.holds]
-        released, touched, frames = False, [""] * len(holders), {}
+        released, touched, frames, drawn = False, [""] * len(holders), {}, False
         while self.root.get_time() < MAX_SIM_TIME:
             self.simulator.AdvanceTo(self.root.get_time() + CHUNK)
             status = rig.planner.status(planner_context)
+            if station.meshcat is not None and status.plan is not None and not drawn:
+                _draw_plan(station.meshcat, status, self.root.get_time())
+                drawn = True
             if keep_frames and "perceived" not in frames and status.estimates:
                 image, camera = station.render(CAMERA, context)["rgb"], station.camera_model(CAMERA, context)
                 for method, estimate in zip(rig.methods, status.estimates):
@@ -521,6 +525,19 @@ class TrialRun:
         if keep_frames:
             frames["final"] = station.render(CAMERA, context)["rgb"]
         return status, touched, frames
+
+
+def _draw_plan(meshcat: Meshcat, status: PlannerStatus, t: float) -> None:
+    """Show (in the recording from time ``t``) each object frame vision estimated and each target gripper
+    frame X_WG the plan grasps at."""
+    plans = status.plan.info.get("plans", [status.plan])
+    frames = [(f"/trial/estimated_object_{i}", e.X_WO, 0.06) for i, e in enumerate(status.estimates)]
+    frames += [(f"/trial/target_gripper_{i}", p.info["X_WG"], 0.1) for i, p in enumerate(plans)]
+    for path, X, length in frames:
+        draw_triad(meshcat, path, length=length, radius=0.003, opacity=0.9)
+        meshcat.SetProperty(path, "visible", False, 0.0)
+        meshcat.SetTransform(path, X, t)
+        meshcat.SetProperty(path, "visible", True, t)
 
 
 def _gripper_touches(station: Station, context: Context) -> set[int]:
