@@ -151,6 +151,7 @@ def held_objects_rig(holders: tuple[str, ...], objects: tuple[str, ...], scenari
     """A rig from a shipped scenario whose holds (in order) are by ``holders``: hold i takes ``objects[i]``
     (at its hold point) in place of the scenario's object, and the planner plans with every estimate."""
     scenario = load_scenario(scenario_name)
+    scenario.cameras[CAMERA].label = False  # perception and scoring never read labels; rendering them costs
     instances = []
     for hold, holder, object_name in zip(scenario.holds, holders, objects, strict=True):
         placeholder = hold.object_frame.split("::")[0]
