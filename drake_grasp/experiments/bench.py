@@ -71,7 +71,7 @@ def run_bench(suite: str = "all", duration: float = 2.0, campaign_trials: int = 
         rows = station_rows(duration)
         fields |= {"duration_s": duration, "stations": rows}
         body += (f"Real-time factor of each shipped station over {duration} s of simulation "
-                 "(MultibodyPlant SAP, 1 ms step, point contact), cameras rendering at their fps vs. none:\n\n"
+                 "(MultibodyPlant SAP, 1 ms step, the scenario's contact model), cameras rendering at their fps vs. none:\n\n"
                  + markdown_table(["scenario", "RTF cameras on", "RTF cameras off", "ratio"],
                                   [[r["scenario"], r["realtime_factor_cameras_on"], r["realtime_factor_cameras_off"],
                                     r["ratio_on_to_off"]] for r in rows]))
