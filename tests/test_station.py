@@ -16,7 +16,7 @@ def test_exported_ports(shipped_station):
     inputs = {station.diagram.get_input_port(i).get_name() for i in range(station.diagram.num_input_ports())}
     outputs = {station.diagram.get_output_port(i).get_name() for i in range(station.diagram.num_output_ports())}
     assert inputs == {"pr2.position_command", "pr2.velocity_command", "pr2.right_opening_command",
-                      "pr2.left_opening_command"}
+                      "pr2.left_opening_command", "head.enabled"}
     assert {"head.rgb_image", "head.depth_image", "head.label_image", "head.X_WC", "pr2.position_measured",
             "pr2.right_opening_measured", "body_poses", "query_object"} <= outputs
     layout = station.robots["pr2"]
@@ -93,6 +93,18 @@ def _solve_ik(station, X_WG: RigidTransform) -> np.ndarray:
     assert result.is_success()
     q = result.GetSolution(ik.q())
     return plant.GetPositionsFromArray(layout.model, q)[layout.position_slices[layout.posture_indices()]]
+
+
+def test_a_camera_with_its_shutter_closed_stops_rendering():
+    station = build_station(load_scenario("pr2_tripod"))
+    simulator, context = station.simulator()
+    simulator.AdvanceTo(0.15)
+    frame = station.diagram.GetOutputPort("head.depth_image").Eval(context).data
+    assert np.isfinite(frame).any() and frame.max() > 0
+    station.diagram.GetInputPort("head.enabled").FixValue(context, [0.0])
+    simulator.AdvanceTo(0.35)
+    blank = station.diagram.GetOutputPort("head.depth_image").Eval(context).data
+    assert blank.shape == frame.shape and not np.any(blank)
 
 
 def test_gripper_closes_on_a_box_and_lifts_it(tmp_path):

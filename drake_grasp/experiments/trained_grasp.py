@@ -501,8 +501,11 @@ class TrialRun:
         while self.root.get_time() < MAX_SIM_TIME:
             self.simulator.AdvanceTo(self.root.get_time() + CHUNK)
             status = rig.planner.status(planner_context)
-            if station.meshcat is not None and status.plan is not None and not drawn:
-                _draw_plan(station.meshcat, status, self.root.get_time())
+            if status.plan is not None and not drawn:
+                # Planned: nothing reads the camera's frames any more, so it stops rendering them.
+                station.diagram.GetInputPort(f"{CAMERA}.enabled").FixValue(context, [0.0])
+                if station.meshcat is not None:
+                    _draw_plan(station.meshcat, status, self.root.get_time())
                 drawn = True
             if keep_frames and "perceived" not in frames and status.estimates:
                 image, camera = station.render(CAMERA, context)["rgb"], station.camera_model(CAMERA, context)

@@ -4,7 +4,8 @@ optional Meshcat). Every command, experiment, notebook and test builds its diagr
 Exported ports (``name`` is a robot, gripper or camera name from the scenario):
 
 * ``<camera>.rgb_image``, ``<camera>.depth_image`` (32F, metres), ``<camera>.label_image`` (held frames),
-  ``<camera>.X_WC`` (live), ``<camera>.X_WC_frame`` (where the held frames were taken)
+  ``<camera>.X_WC`` (live), ``<camera>.X_WC_frame`` (where the held frames were taken);
+  ``<camera>.enabled`` (in, optional: 0 stops the camera rendering; its frames go blank)
 * ``<robot>.position_command`` (in), ``<robot>.velocity_command`` (in, optional feedforward), ``<robot>.<gripper>_opening_command`` (in, metres),
   ``<robot>.position_measured``, ``<robot>.velocity_estimated``, ``<robot>.<gripper>_opening_measured``,
   ``<robot>.state``
@@ -16,7 +17,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.common.value import Value
+from pydrake.common.value import AbstractValue, Value
 from pydrake.geometry import (
     CollisionFilterDeclaration,
     GeometrySet,
@@ -133,6 +134,22 @@ class _CameraPose(LeafSystem):
         )
 
 
+class _Shutter(LeafSystem):
+    """A camera's image through to its frame hold while ``enabled`` (default: unconnected), a blank image
+    otherwise, without rendering: a trial that has seen what it needs stops paying for frames."""
+
+    def __init__(self, model: AbstractValue):
+        super().__init__()
+        self._blank = model.Clone()
+        self._image = self.DeclareAbstractInputPort("image", model)
+        self._enabled = self.DeclareVectorInputPort("enabled", 1)
+        self.DeclareAbstractOutputPort("image", lambda: model.Clone(), self._calc)
+
+    def _calc(self, context: Context, output: AbstractValue) -> None:
+        open_ = not self._enabled.HasValue(context) or self._enabled.Eval(context)[0] > 0.5
+        output.SetFrom(self._image.EvalAbstract(context) if open_ else self._blank)
+
+
 def build_station(scenario: Scenario, *, meshcat: Meshcat | None = None, source: str = "scenario") -> Station:
     """Build the simulated station of ``scenario``; ``source`` names the scenario in error messages."""
     builder = DiagramBuilder()
@@ -227,11 +244,19 @@ def _add_camera(builder: DiagramBuilder, plant: MultibodyPlant, scene_graph: Sce
     ports = {"rgb_image": (config.rgb, sensor.color_image_output_port()),
              "depth_image": (config.depth, sensor.depth_image_32F_output_port()),
              "label_image": (config.label, sensor.label_image_output_port())}
+    shutters = 0
     for kind, (enabled, port) in ports.items():
         if enabled:
+            shutter = builder.AddNamedSystem(f"{name}_{kind}_shutter", _Shutter(port.Allocate()))
+            builder.Connect(port, shutter.GetInputPort("image"))
+            if shutters == 0:
+                builder.ExportInput(shutter.GetInputPort("enabled"), f"{name}.enabled")
+            else:
+                builder.ConnectInput(f"{name}.enabled", shutter.GetInputPort("enabled"))
+            shutters += 1
             hold = builder.AddNamedSystem(f"{name}_{kind}_hold", ZeroOrderHold(
                 period_sec=1.0 / config.fps, abstract_model_value=port.Allocate(), offset_sec=config.capture_offset))
-            builder.Connect(port, hold.get_input_port())
+            builder.Connect(shutter.get_output_port(), hold.get_input_port())
             builder.ExportOutput(hold.get_output_port(), f"{name}.{kind}")
     pose = builder.AddNamedSystem(f"{name}_pose", _CameraPose(config.X_BC.GetDeterministicValue()))
     builder.Connect(sensor.body_pose_in_world_output_port(), pose.get_input_port())
