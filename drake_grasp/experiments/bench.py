@@ -4,6 +4,8 @@ real-time factor with cameras on against off, and campaign throughput against wo
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -42,11 +44,15 @@ def station_rows(duration: float) -> list[dict[str, Any]]:
 
 def campaign_rows(trials: int, workers: list[int], out: Path) -> list[dict[str, Any]]:
     """``reproduce trained-grasp --trials N --workers K`` for each K (cold: processes and diagrams built
-    inside the measurement): trials a minute, the speed-up over the first K, and whether the records match
-    the first K's apart from timings."""
+    inside the measurement, after a one-trial warm-up run of the machine): trials a minute, the speed-up over
+    the first K, and whether the records match the first K's apart from timings."""
     if trials < 1:
         raise UserError(f"--campaign-trials must be at least 1 (got {trials})")
     design = paper_design()[:trials]
+    # One trial first in a throwaway process, so that no configuration pays for the machine's cold caches
+    # (model files, shader caches) on the others' behalf.
+    subprocess.run([sys.executable, "-m", "drake_grasp", "reproduce", "trained-grasp", "--trials", "1",
+                    "--out", str(out / "campaign_warm_up")], check=True, capture_output=True)
     rows, baseline = [], None
     for k in workers:
         folder = out / f"campaign_workers_{k}"
