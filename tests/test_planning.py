@@ -152,16 +152,22 @@ def test_home_to_pregrasp_is_collision_free(shipped_station):
     _check_trajectory(station, "pr2", result.trajectory, 0.005)
 
 
-def test_optimized_path_around_the_tripod_column(shipped_station):
-    station = shipped_station("pr2_tripod")
-    context = _context(station)
-    # From the column's right to its left, low: the straight joint-space line sweeps the hand through it.
+def _across_the_column(station, context):
+    """Right-arm postures on the tripod column's right and left, low: the straight joint-space line between
+    them sweeps the hand through the column."""
     start = solve_arm_ik(station, context, ("pr2", "right"),
                          RigidTransform(RotationMatrix.MakeZRotation(0.6), [0.72, -0.1, 0.7]), IkOptions())
     goal = solve_arm_ik(station, context, ("pr2", "right"),
                         RigidTransform(RotationMatrix.MakeZRotation(-0.6), [0.72, 0.1, 0.7]), IkOptions(),
                         q_seed=start.q)
     assert start.success and goal.success
+    return start, goal
+
+
+def test_optimized_path_around_the_tripod_column(shipped_station):
+    station = shipped_station("pr2_tripod")
+    context = _context(station)
+    start, goal = _across_the_column(station, context)
     result = plan_collision_free(station, context, "pr2", "right", start.q, goal.q, TrajectoryOptions())
     assert result.success and result.method == "kto", result.reason
     np.testing.assert_allclose(result.trajectory.value(result.duration)[:, 0], goal.q, atol=1e-5)
@@ -171,15 +177,11 @@ def test_optimized_path_around_the_tripod_column(shipped_station):
 def test_via_posture_routes_over_the_column(shipped_station):
     station = shipped_station("pr2_tripod")
     context = _context(station)
-    start = solve_arm_ik(station, context, ("pr2", "right"),
-                         RigidTransform(RotationMatrix.MakeZRotation(0.6), [0.72, -0.1, 0.7]), IkOptions())
-    goal = solve_arm_ik(station, context, ("pr2", "right"),
-                        RigidTransform(RotationMatrix.MakeZRotation(-0.6), [0.72, 0.1, 0.7]), IkOptions(),
-                        q_seed=start.q)
+    start, goal = _across_the_column(station, context)
     # Well above the tripod (its head is near 0.9 m): a way round the column.
     over = solve_arm_ik(station, context, ("pr2", "right"), RigidTransform(R_FORWARD, [0.6, 0.0, 1.15]), IkOptions(),
                         q_seed=start.q)
-    assert start.success and goal.success and over.success
+    assert over.success
     calls = []
     result = plan_collision_free(station, context, "pr2", "right", start.q, goal.q, TrajectoryOptions(),
                                  via=lambda: calls.append(1) or [over.q])
