@@ -13,6 +13,7 @@ import time
 
 import numpy as np
 from pydrake.geometry import Meshcat
+from pydrake.math import RigidTransform
 from pydrake.systems.framework import Context
 
 from drake_grasp.experiments.trained_grasp import (
@@ -94,11 +95,12 @@ def _plan_both(shared: dict, estimates: list[PoseEstimate], q_now: np.ndarray) -
     obstacle, then run together and checked: the arms against each other and everything else."""
     station: Station = shared["station"]
     context: Context = shared.setdefault("scene", station.diagram.CreateDefaultContext())
+    poses = planning_scene(station, context, shared["context"], estimates, shared["symmetries"])
     # One arm, then the other with the first standing at its grasp (where they would meet); right first, then
     # left first. Together they must pass the joint check.
     failures = []
     for order in (ARMS, ARMS[::-1]):
-        both = _plan_in_order(station, context, shared, estimates, q_now, order)
+        both = _plan_in_order(station, context, shared, poses, q_now, order)
         if isinstance(both, GraspPlan):
             both.info["arm"] = "both"
             return both
@@ -106,11 +108,12 @@ def _plan_both(shared: dict, estimates: list[PoseEstimate], q_now: np.ndarray) -
     return failures[0]
 
 
-def _plan_in_order(station: Station, context: Context, shared: dict, estimates: list[PoseEstimate],
+def _plan_in_order(station: Station, context: Context, shared: dict, poses: list[RigidTransform],
                    q_now: np.ndarray, order: tuple[str, ...]) -> GraspPlan | PlanFailure:
+    """Both arms' grasps of the objects at ``poses`` in the planning scene ``context``, the arms in ``order``."""
     plans: dict[str, GraspPlan] = {}
-    poses = planning_scene(station, context, shared["context"], estimates, shared["symmetries"])
     q_start = q_now.copy()
+    _set_posture(station, context, q_start)
     for arm in order:
         i = ARMS.index(arm)
         plan = plan_grasp(station, context, poses[i], {arm: shared["taught"][i]}, shared["symmetries"][i],
@@ -121,9 +124,7 @@ def _plan_in_order(station: Station, context: Context, shared: dict, estimates: 
         plans[arm] = plan
         rows = arm_scene(station, ROBOT, arm).arm_in_posture
         q_start[rows] = plan.approach.value(plan.approach.end_time()).ravel()[rows]
-        q_plant = station.plant.GetPositions(station.plant_context(context))
-        q_plant[posture_indices(station, ROBOT)] = q_start
-        station.plant.SetPositions(station.plant_context(context), q_plant)
+        _set_posture(station, context, q_start)
     # Each plan starts from its own q_start; only its arm's entries are taken, so all start from q_now.
     both = merge_plans([plans[arm] for arm in ARMS], [arm_scene(station, ROBOT, arm).arm_in_posture for arm in ARMS])
     for phase, clearance in CLEARANCE.items():
@@ -134,3 +135,10 @@ def _plan_in_order(station: Station, context: Context, shared: dict, estimates: 
             return PlanFailure("planning_failed", f"together, the arms' {phase} passes {pair} at "
                                                   f"{distance * 1e3:.1f} mm", {"arm": "both"})
     return both
+
+
+def _set_posture(station: Station, context: Context, q: np.ndarray) -> None:
+    """The robot's posture vector ``q`` into the planning scene."""
+    q_plant = station.plant.GetPositions(station.plant_context(context))
+    q_plant[posture_indices(station, ROBOT)] = q
+    station.plant.SetPositions(station.plant_context(context), q_plant)

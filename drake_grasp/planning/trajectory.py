@@ -190,9 +190,15 @@ def _spline_through(scene: ArmScene, q_start: np.ndarray, q_arm: list[np.ndarray
     """The C2 cubic posture spline through arm postures ``q_arm`` (the other joints at ``q_start``), at rest at
     both ends, timed within ``v_max``."""
     embed = _posture_path(scene, q_start)
-    samples = np.column_stack([embed(q) for q in q_arm])
     legs = [max(_MIN_DURATION, 1.5 * float(np.max(np.abs(b - a) / v_max))) for a, b in itertools.pairwise(q_arm)]
-    times = np.concatenate([[0.0], np.cumsum(legs)])
+    return _timed_spline(scene, np.column_stack([embed(q) for q in q_arm]),
+                         np.concatenate([[0.0], np.cumsum(legs)]), v_max)
+
+
+def _timed_spline(scene: ArmScene, samples: np.ndarray, times: np.ndarray, v_max: np.ndarray
+                  ) -> PiecewisePolynomial:
+    """The C2 cubic spline through posture ``samples`` at knot ``times``, at rest at both ends; the same path
+    slowed down (velocities scale as 1 / duration) where the arm's joints would pass ``v_max``."""
     zero = np.zeros(samples.shape[0])
     spline = PiecewisePolynomial.CubicWithContinuousSecondDerivatives(times, samples, zero, zero)
     speed = max(float(np.max(np.abs(spline.EvalDerivative(t)[scene.arm_in_posture, 0]) / v_max))
@@ -320,20 +326,8 @@ def straight_line_tool_motion(station: Station, context: Context, robot: str, ar
         angle = (X_WG_start.rotation().inverse() @ X_WG_end.rotation()).ToAngleAxis().angle()
         duration = max(_MIN_DURATION, length / options.tool_speed, angle / options.tool_angular_speed)
         embed = _posture_path(scene, q_start)
-        samples = np.column_stack([embed(q) for q in q_arm])
-
-        def spline(duration: float) -> PiecewisePolynomial:
-            zero = np.zeros(len(q_start))
-            return PiecewisePolynomial.CubicWithContinuousSecondDerivatives(
-                np.linspace(0.0, duration, steps + 1), samples, zero, zero)
-
-        trajectory = spline(duration)
-        v_max = options.velocity_scale * scene.velocity_limit
-        times = np.linspace(0.0, duration, MIN_CHECK_SAMPLES)
-        speed = max(float(np.max(np.abs(trajectory.EvalDerivative(t)[scene.arm_in_posture, 0]) / v_max))
-                    for t in times)
-        if speed > 1.0:  # the same path, slower: velocities scale as 1 / duration
-            trajectory = spline(duration * speed * _RETIME_MARGIN)
+        trajectory = _timed_spline(scene, np.column_stack([embed(q) for q in q_arm]),
+                                   np.linspace(0.0, duration, steps + 1), options.velocity_scale * scene.velocity_limit)
         keep = (options.ik.min_distance or 0.0) - DISTANCE_SLACK
         distance, pair, _ = _dense_check(scene, q_plant, trajectory, keep)
     if options.ik.min_distance is not None and distance < keep:
