@@ -2,19 +2,16 @@
 
 from __future__ import annotations
 
-from typing import Literal
-
 import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
+
+from drake_grasp.catalogue import Symmetry
 
 
 def angle_between(a: np.ndarray, b: np.ndarray) -> float:
     """Angle (rad) between two directions."""
     cos = float(np.dot(a, b) / (np.linalg.norm(a) * np.linalg.norm(b)))
     return float(np.arccos(np.clip(cos, -1.0, 1.0)))
-
-
-Symmetry = Literal["none", "x_axis", "x_half_turn"]
 
 
 def pose_error(X_A: RigidTransform, X_B: RigidTransform, symmetry: Symmetry = "none") -> tuple[float, float]:

@@ -10,7 +10,7 @@ Graspable objects: model name = file stem, one link ``body`` whose frame is the 
 * ``sticker_book``, ``cartoon_book``: O at the centre of the top face, under the cover; +x along the cover
   width (image columns increasing), +y along the cover height from the image's bottom row to its top row
   (image rows increase along -y), +z out of the cover; the pages fill z in [-thickness, 0]. The cover is a
-  textured quad 0.5 mm above the face. With cover size W x H (``textures.COVER_SIZES``) the image corners
+  textured quad 0.5 mm above the face. With cover size W x H (``catalogue.COVER_SIZES``) the image corners
   (pixel edges) lie at::
 
       top-left     (col 0, row 0)          -> (-W/2, +H/2, 0.0005)
@@ -61,7 +61,8 @@ from drake_grasp.errors import UserError
 
 from .sdf import (IDENTITY, Box, CollisionFilter, Cylinder, Frame, Hydroelastic, Joint, Link, Mesh, Model, Pose, Rgba,
                   Shape, Sphere)
-from .textures import COVER_SIZES, cover_filename
+from drake_grasp.catalogue import (BOOK_MASS, BOOK_THICKNESS, COVER_LIFT, COVER_SIZES, MARKER_HALF_SPAN,
+                                   MARKER_RADIUS, cover_texture)
 
 Vec3 = tuple[float, float, float]
 
@@ -69,9 +70,6 @@ FRICTION = 1.0
 # Graspable objects are rigid hydroelastic: against the grippers' compliant pads a grasp is a contact patch
 # that resists the object twisting about the closing axis. Fixtures keep point contact.
 OBJECT_CONTACT = Hydroelastic(resolution_hint=0.005)
-MARKER_RADIUS = 0.014  # larger than the screwdriver handle's radius, so a marker shows past it
-# Distance from O to each marker centre along x, per marker-carrying tool.
-MARKER_HALF_SPAN = {"screwdriver": 0.116, "wrench": 0.076}
 YELLOW: Rgba = (1.0, 0.9, 0.0, 1.0)
 GREEN: Rgba = (0.0, 0.8, 0.1, 1.0)
 RED: Rgba = (0.8, 0.08, 0.08, 1.0)
@@ -83,9 +81,6 @@ STEEL: Rgba = (0.72, 0.73, 0.76, 1.0)
 DARK: Rgba = (0.22, 0.22, 0.24, 1.0)
 SKIN: Rgba = (0.9, 0.72, 0.6, 1.0)
 PAGES: Rgba = (0.95, 0.94, 0.89, 1.0)
-COVER_LIFT = 0.0005
-BOOK_THICKNESS = {"sticker_book": 0.012, "cartoon_book": 0.02}
-BOOK_MASS = {"sticker_book": 0.35, "cartoon_book": 0.5}
 SLIDE_RANGE = 1.0
 FINGER = 0.017  # finger box width and thickness
 KNUCKLE_X = 0.09
@@ -448,7 +443,7 @@ def write_objects(sdf_root: Path) -> list[Path]:
     meshes = folder / "meshes"
     meshes.mkdir(parents=True, exist_ok=True)
     written = [path for book, (w, h) in COVER_SIZES.items()
-               for path in write_cover_mesh(meshes, book, w, h, f"../../textures/{cover_filename(book)}")]
+               for path in write_cover_mesh(meshes, book, w, h, f"../../textures/{cover_texture(book)}")]
     for name, build in {**OBJECTS, **FIXTURES}.items():
         path = folder / f"{name}.sdf"
         path.write_text(build().xml())

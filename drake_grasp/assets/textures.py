@@ -15,24 +15,17 @@ from typing import Callable
 import cv2
 import numpy as np
 
+from drake_grasp.catalogue import COVER_SIZES, cover_texture
+
 Bgr = tuple[int, int, int]
 Range = tuple[float, float]
 
-#: Cover size (width along image columns, height along image rows) in metres, by book model name.
-COVER_SIZES: dict[str, tuple[float, float]] = {
-    "sticker_book": (0.20, 0.27),
-    "cartoon_book": (0.19, 0.24),
-}
 COVER_LONG_SIDE_PX = 1024
 BLACK: Bgr = (0, 0, 0)
 WHITE: Bgr = (255, 255, 255)
 _MARKER_HUES = (15.0, 85.0)  # OpenCV hue range (0..180) of yellow through green, reserved for the markers
 _PNG_PARAMS = [cv2.IMWRITE_PNG_COMPRESSION, 9]
 _AA = cv2.LINE_AA
-
-
-def cover_filename(book: str) -> str:
-    return f"{book}_cover.png"
 
 
 def cover_pixels(book: str) -> tuple[int, int]:
@@ -284,7 +277,7 @@ def write_textures(sdf_root: Path) -> list[Path]:
     folder.mkdir(parents=True, exist_ok=True)
     written = []
     for book, (draw, seed) in _COVER_ART.items():
-        path = folder / cover_filename(book)
+        path = folder / cover_texture(book)
         if not cv2.imwrite(str(path), draw(cover_pixels(book), np.random.default_rng(seed)), _PNG_PARAMS):
             raise OSError(f"could not write {path}")
         written.append(path)

@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Callable, NoReturn, Sequence
 
 from drake_grasp import __version__
+from drake_grasp.catalogue import ARMS, OBJECTS, perception_methods
 from drake_grasp.errors import UserError
 
 
@@ -203,8 +204,8 @@ def build_parser() -> argparse.ArgumentParser:
     campaign_options(p)
 
     def pose_method_options(p: argparse.ArgumentParser) -> None:
-        p.add_argument("--method", required=True, choices=["color-markers", "homography"])
-        p.add_argument("--object", help="shipped object (screwdriver, wrench, sticker_book, cartoon_book)")
+        p.add_argument("--method", required=True, choices=perception_methods())
+        p.add_argument("--object", help=f"shipped object ({', '.join(OBJECTS)})")
         p.add_argument("--texture", help="homography: a photograph of your planar object, registered as its cover")
         p.add_argument("--size", type=float, nargs=2, metavar=("W", "H"), help="--texture's size in metres")
 
@@ -225,9 +226,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--frames", type=int, default=4, help="annotated frames saved per object (default 4)")
 
     p = command("teach", cmd_teach, "record a taught grasp (object pose from vision, wrist pose from the robot)")
-    p.add_argument("--object", required=True, help="wrench, screwdriver, sticker_book or cartoon_book")
+    p.add_argument("--object", required=True, help=", ".join(o for o in OBJECTS if OBJECTS[o].method))
     p.add_argument("--grasp", required=True, choices=["top", "side"])
-    p.add_argument("--arm", required=True, choices=["right", "left"])
+    p.add_argument("--arm", required=True, choices=ARMS)
     p.add_argument("--interactive", action="store_true",
                    help="jog the wrist with Meshcat sliders and press 'Record grasp' (prints the Meshcat URL)")
     p.add_argument("--timeout", type=float, metavar="S", help="--interactive: give up after S seconds unrecorded")

@@ -15,7 +15,7 @@ from pydrake.multibody.tree import ModelInstanceIndex, PdControllerGains
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
 from drake_grasp.errors import UserError
-from drake_grasp.scenarios.scenario import RobotDriver
+from drake_grasp.control.drivers import RobotDriver
 
 
 @dataclass(frozen=True)

@@ -18,17 +18,19 @@ import numpy as np
 from pydrake.geometry import Box, Cylinder, Sphere
 from pydrake.multibody.parsing import AddModel, ModelDirective
 
-from drake_grasp.assets.objects import COVER_LIFT, write_planar_object
+from drake_grasp.assets.objects import write_planar_object
+from drake_grasp.catalogue import COVER_LIFT
 from drake_grasp.errors import UserError
-from drake_grasp.experiments.plots import histogram
+from drake_grasp.visualization.plots import histogram
 from drake_grasp.experiments.pose_scenes import sample_pose
 from drake_grasp.experiments.report import markdown_table
 from drake_grasp.io import atomic_write_text, write_png
-from drake_grasp.perception.draw import draw_frame
-from drake_grasp.perception.methods import METHOD_OBJECTS, PoseMethod, make_method
+from drake_grasp.visualization.images import draw_frame
+from drake_grasp.catalogue import objects_seen_by, perception_methods
+from drake_grasp.perception.methods import PoseMethod, make_method
 from drake_grasp.poses import pose_error
 from drake_grasp.progress import progress
-from drake_grasp.scenarios.depth_noise import kinect_noise
+from drake_grasp.perception.depth_noise import kinect_noise
 from drake_grasp.scenarios.scenario import load_scenario
 from drake_grasp.scenarios.station import Station, build_station
 
@@ -116,10 +118,10 @@ def run_eval_pose(method_name: str, out: Path, trials: int, seed: int, objects: 
         methods = [method]
         scenario.directives.append(ModelDirective(add_model=AddModel(file=f"file://{sdf.resolve()}", name=method.object_name)))
     else:
-        names = objects or METHOD_OBJECTS.get(method_name) or []
+        names = objects or objects_seen_by(method_name)
         methods = [make_method(method_name, name) for name in names]
         if not methods:
-            raise UserError(f"unknown method '{method_name}' (known: {', '.join(METHOD_OBJECTS)})")
+            raise UserError(f"unknown method '{method_name}' (known: {', '.join(perception_methods())})")
     station = build_station(scenario, source=SCENARIO)
     context = station.diagram.CreateDefaultContext()
     station.initialize(context)

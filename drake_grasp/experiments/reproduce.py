@@ -22,7 +22,7 @@ import numpy as np
 
 from drake_grasp.errors import UserError
 from drake_grasp.experiments.campaign import RECORDS, Output, load_records, run_campaign
-from drake_grasp.experiments.plots import bar_chart
+from drake_grasp.visualization.plots import bar_chart
 from drake_grasp.experiments.report import markdown_table
 from drake_grasp.experiments.dual_arm import dual_design, run_dual_trial
 from drake_grasp.experiments.trained_grasp import TrialResult, TrialSpec, run_trial

@@ -21,10 +21,10 @@ from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.multibody.tree import Frame
 from pydrake.systems.framework import Context
 
+from drake_grasp.catalogue import OBJECTS
 from drake_grasp.errors import UserError
 from drake_grasp.experiments.trained_grasp import (
     CAMERA,
-    OBJECT_METHOD,
     PREGRASP_DISTANCE,
     ROBOT,
     look_at,
@@ -35,7 +35,7 @@ from drake_grasp.grasping.demonstrations import demonstration
 from drake_grasp.grasping.taught import TaughtGrasp
 from drake_grasp.grasping.transforms import grasp_pose, pregrasp_pose, taught_relative_grasp
 from drake_grasp.planning.ik import IkOptions, IkResult, posture_indices, solve_arm_ik
-from drake_grasp.scenarios.meshcat_frames import draw_triad
+from drake_grasp.visualization.meshcat import draw_triad
 from drake_grasp.scenarios.station import Station
 
 
@@ -92,15 +92,15 @@ class TeachingScene:
         """Eq. 3 at the current posture: X_OG = X_BO^-1 X_BG."""
         error_mm = np.linalg.norm(self.X_BO.translation() - self.X_WO.translation()) * 1000
         return TaughtGrasp(self.object_name, self.grasp, self.arm, taught_relative_grasp(self.X_BO, self.X_BG()),
-                           OBJECT_METHOD[self.object_name], datetime.now(UTC).isoformat(timespec="seconds"),
+                           OBJECTS[self.object_name].method, datetime.now(UTC).isoformat(timespec="seconds"),
                            ROBOT, "pr2_tripod", f"{how}; vision error at teaching {error_mm:.2f} mm")
 
 
 def set_up_teaching(object_name: str, grasp: str, arm: str, meshcat: Meshcat | None = None) -> TeachingScene:
     """Put the object on the tripod in front of ``arm``, the head looking at it, and estimate X_BO from the
     head camera; with ``meshcat``, the station draws there."""
-    if object_name not in OBJECT_METHOD:
-        raise UserError(f"unknown object '{object_name}' (known: {', '.join(OBJECT_METHOD)})")
+    if object_name not in OBJECTS or OBJECTS[object_name].method is None:
+        raise UserError(f"unknown object '{object_name}' (known: {', '.join(o for o in OBJECTS if OBJECTS[o].method)})")
     if arm not in ("right", "left"):
         raise UserError(f"--arm must be right or left (got '{arm}')")
     X_OG_demo = demonstration(object_name, grasp)

@@ -40,7 +40,7 @@ from drake_grasp.planning.trajectory import (
     straight_line_tool_motion,
 )
 from drake_grasp.poses import Symmetry, pose_error
-from drake_grasp.scenarios.meshcat_frames import draw_triad
+from drake_grasp.visualization.meshcat import draw_triad
 from drake_grasp.scenarios.scenario import load_scenario
 from drake_grasp.scenarios.station import Station, build_station
 

@@ -16,8 +16,7 @@ from __future__ import annotations
 import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 
-from drake_grasp.assets.objects import BOOK_THICKNESS
-from drake_grasp.assets.textures import COVER_SIZES
+from drake_grasp.catalogue import BOOK_THICKNESS, COVER_SIZES
 from drake_grasp.errors import UserError
 
 _X, _Y, _Z = np.eye(3)

@@ -31,6 +31,7 @@ import numpy as np
 import yaml
 from pydrake.math import RigidTransform, RollPitchYaw
 
+from drake_grasp.catalogue import ARMS, perception_methods
 from drake_grasp.errors import UserError
 from drake_grasp.grasping.transforms import from_homogeneous, homogeneous
 from drake_grasp.io import atomic_write_text
@@ -39,8 +40,7 @@ from drake_grasp.poses import pose_error
 SCHEMA = "drake_grasp/taught_grasp"
 VERSION = 1
 GRASPS = ("top", "side")
-ARMS = ("right", "left")
-VISION_METHODS = ("color-markers", "homography")
+VISION_METHODS = tuple(perception_methods())
 AGREEMENT_TOLERANCE = 1e-6
 """How far (m, rad) ``X_OG.xyz``/``rpy_deg`` may be from ``X_OG.matrix``."""
 

@@ -27,12 +27,11 @@ import cv2
 import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 
-from drake_grasp.assets.objects import MARKER_HALF_SPAN, MARKER_RADIUS
+from drake_grasp.catalogue import MARKER_RADIUS, OBJECTS, Symmetry, object_spec, objects_seen_by
 from drake_grasp.errors import UserError
 from drake_grasp.perception.camera import CameraModel
-from drake_grasp.perception.draw import draw_frame, draw_text
+from drake_grasp.visualization.images import draw_frame, draw_text
 from drake_grasp.perception.pose import PoseEstimate
-from drake_grasp.poses import Symmetry
 
 MARKER_CANDIDATES = 3  # blobs of each colour considered (other tools in view may carry the same colours)
 
@@ -67,11 +66,10 @@ class MarkerTool:
 
     @classmethod
     def for_object(cls, name: str) -> MarkerTool:
-        tools = {"wrench": ("body_plane", "x_half_turn"), "screwdriver": ("canonical", "x_axis")}
-        if name not in tools:
-            raise UserError(f"unknown colour-marker object '{name}' (known: {', '.join(tools)})")
-        roll, symmetry = tools[name]
-        return cls(name, MARKER_HALF_SPAN[name], roll, symmetry)
+        spec = object_spec(name) if name in OBJECTS else None
+        if spec is None or spec.markers is None:
+            raise UserError(f"unknown colour-marker object '{name}' (known: {', '.join(objects_seen_by('color-markers'))})")
+        return cls(name, spec.markers.half_span, spec.markers.roll, spec.symmetry, spec.markers.radius)
 
 
 @dataclass

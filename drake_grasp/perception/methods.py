@@ -9,13 +9,10 @@ from typing import Callable, Protocol
 
 import numpy as np
 
+from drake_grasp.catalogue import Symmetry, perception_methods
 from drake_grasp.errors import UserError
 from drake_grasp.perception.camera import CameraModel
 from drake_grasp.perception.pose import PoseEstimate
-from drake_grasp.poses import Symmetry
-
-METHOD_OBJECTS = {"color-markers": ["screwdriver", "wrench"], "homography": ["sticker_book", "cartoon_book"]}
-
 
 class PoseEstimator(Protocol):
     def estimate(self, rgb: np.ndarray, depth: np.ndarray, camera: CameraModel) -> PoseEstimate: ...
@@ -51,4 +48,4 @@ def make_method(method: str, object_name: str | None = None, texture: str | Path
         else:
             target = PlanarTarget.for_object(object_name or "sticker_book")
         return PoseMethod(method, target.name, HomographyPoseEstimator(target), annotate, "none")
-    raise UserError(f"unknown method '{method}' (known: {', '.join(METHOD_OBJECTS)})")
+    raise UserError(f"unknown method '{method}' (known: {', '.join(perception_methods())})")

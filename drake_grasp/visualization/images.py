@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import cv2
 import numpy as np
+
 from pydrake.math import RigidTransform
 
-from drake_grasp.perception.camera import CameraModel
+if TYPE_CHECKING:  # drawing needs only a camera's project(); perception imports this module
+    from drake_grasp.perception.camera import CameraModel
 
 AXIS_COLOURS = ((255, 40, 40), (40, 220, 40), (60, 120, 255))  # x red, y green, z blue (RGB)
 

@@ -1,0 +1,41 @@
+"""The drivers a scenario gives each robot (no postponed annotations here: Drake's YAML reader needs real
+types). The station reads them to configure the plant's PD actuators (:mod:`drake_grasp.control.joint_pd`)."""
+
+import dataclasses as dc
+
+
+@dc.dataclass
+class GripperDriver:
+    """A parallel gripper: two prismatic finger joints (opening = q1 - q0), position-controlled."""
+
+    joints: list[str] = dc.field(default_factory=list)
+    kp: float = 2000.0
+    kd: float = 40.0
+
+
+@dc.dataclass
+class ArmDriver:
+    """An arm: its joints (in order), its tool frame and the gripper it carries."""
+
+    joints: list[str] = dc.field(default_factory=list)
+    tool_frame: str = ""
+    gripper: str = ""
+
+
+@dc.dataclass
+class RobotDriver:
+    """Joint-level PD control of one model instance.
+
+    Every actuated joint of the model that is not a gripper finger takes a position command. ``kp``/``kd``
+    apply to all of them, ``gains`` overrides them per joint (``[kp, kd]``). With ``gravity_compensated``
+    the robot's own links feel no gravity (a perfectly gravity-compensating controller); payloads and
+    contacts still load the joints.
+    """
+
+    model: str = ""
+    kp: float = 600.0
+    kd: float = 60.0
+    gains: dict[str, list[float]] = dc.field(default_factory=dict)
+    gravity_compensated: bool = True
+    arms: dict[str, ArmDriver] = dc.field(default_factory=dict)
+    grippers: dict[str, GripperDriver] = dc.field(default_factory=dict)

@@ -1,0 +1,1 @@
+"""Drawing: detections on camera images, frames in Meshcat, plots of results."""
