@@ -17,7 +17,8 @@ import pytest
 from drake_grasp.cli.main import main
 from drake_grasp.errors import UserError
 from drake_grasp.experiments.campaign import ERRORS, RECORDS, Output, run_campaign
-from drake_grasp.experiments.reproduce import failed_trial, paper_design, run_reproduce, summarise
+from drake_grasp.experiments.reproduce import run_reproduce
+from drake_grasp.experiments.trained_grasp_experiment import EXPERIMENT, paper_design, summarise
 from drake_grasp.experiments.trained_grasp import TrialResult, TrialSpec
 
 VARYING = ("wall_time_s", "pid")  # what may differ between runs of one trial
@@ -143,7 +144,7 @@ def fake_grasp_trial(spec: TrialSpec, seed: int) -> Output:
 
 def test_the_report_is_rebuilt_from_the_records_of_a_finished_or_interrupted_run(tmp_path):
     design = paper_design()[:6]
-    records = run_campaign(partial(fake_grasp_trial, seed=5), design, tmp_path, partial(failed_trial, seed=5))
+    records = run_campaign(partial(fake_grasp_trial, seed=5), design, tmp_path, partial(EXPERIMENT.failed, seed=5, sensing="realistic"))
     fields, body = run_reproduce("trained-grasp", tmp_path, 6, 5, resume=False, report_only=True)
     assert (fields, body) == summarise(records, tmp_path)
     assert fields["trials"] == 6 and fields["successes"] == 4 and fields["outcomes"] == {"unreachable": 2, "success": 4}
@@ -156,7 +157,7 @@ def test_the_report_is_rebuilt_from_the_records_of_a_finished_or_interrupted_run
 
 
 def test_an_error_record_of_a_grasp_trial_reports(tmp_path):
-    record = failed_trial(paper_design()[0], "RuntimeError: solver crashed", seed=1)
+    record = EXPERIMENT.failed(paper_design()[0], "RuntimeError: solver crashed", seed=1, sensing="ideal")
     assert record["outcome"] == "error" and record["reason"] == "RuntimeError: solver crashed"
     fields, body = summarise([record], tmp_path)
     assert fields["outcomes"] == {"error": 1} and "solver crashed" in body

@@ -3,7 +3,7 @@
 import numpy as np
 
 from drake_grasp.experiments.dual_arm import HOLDERS, dual_design, run_dual_trial
-from drake_grasp.experiments.trained_grasp import CAMERA, TrialRun, held_objects_rig, look_at
+from drake_grasp.experiments.trained_grasp import CAMERA, TrialRun, held_objects_rig, look_at, present
 from drake_grasp.grasping.taught import load_taught_grasps
 from drake_grasp.paths import models_root
 from drake_grasp.poses import pose_error
@@ -14,11 +14,12 @@ def test_each_marker_estimator_finds_its_own_tool_among_two():
     grasps = load_taught_grasps(models_root() / "grasps")
     found = 0
     for seed in range(3):
-        trial = TrialRun(rig)
+        trial = TrialRun(rig.trial)
         look_at(rig.station, trial.context, "both")
         rng = np.random.default_rng(seed)
-        X_WO = [trial.present(0, rng, "wrench", "right", grasps[("wrench", "top", "right")].X_OG, (0.1, 0.22)),
-                trial.present(1, rng, "screwdriver", "left", grasps[("screwdriver", "top", "left")].X_OG, (0.1, 0.22))]
+        X_WO = [present(rig, trial, 0, rng, "wrench", "right", grasps[("wrench", "top", "right")].X_OG, (0.1, 0.22)),
+                present(rig, trial, 1, rng, "screwdriver", "left", grasps[("screwdriver", "top", "left")].X_OG,
+                        (0.1, 0.22))]
         rig.station.initialize(trial.context)
         images = rig.station.render(CAMERA, trial.context)
         camera = rig.station.camera_model(CAMERA, trial.context)

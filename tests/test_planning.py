@@ -7,11 +7,13 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.trajectories import PiecewisePolynomial
 
-from drake_grasp.planning.ik import IkOptions, IkSystem, arm_scene, solve_arm_ik, solve_ik_any_arm
+from drake_grasp.grasping.targets import GraspTarget, GraspTargets
+from drake_grasp.planning.ik import IkOptions, arm_scene, solve_arm_ik, solve_ik_any_arm
+from drake_grasp.planning.planner import GraspPlan, Mode, PlannerStatus
+from drake_grasp.planning.systems import IkSystem, TrajectorySource
 from drake_grasp.planning.trajectory import (
     ToolMotionOptions,
     TrajectoryOptions,
-    TrajectorySource,
     plan_collision_free,
     straight_line_tool_motion,
 )
@@ -99,20 +101,24 @@ def test_unreachable_pose_is_a_failure_not_an_exception(shipped_station):
     np.testing.assert_array_equal(result.q, station.robots["pr2"].home)
 
 
-@pytest.mark.parametrize("name, robot, p_WG, free_roll", [
-    ("lwa4d_table", "lwa4d", [0.15, 0.0, 0.85], False),  # 10 cm above the box
-    ("arm5_bench", "arm5", [0.08, 0.0, 0.82], True),  # 5 joints: no room for a sixth constraint
+@pytest.mark.parametrize("name, robot, p_WG, orientation", [
+    ("lwa4d_table", "lwa4d", [0.15, 0.0, 0.85], "full"),  # 10 cm above the box
+    ("arm5_bench", "arm5", [0.08, 0.0, 0.82], "approach"),  # 5 joints: no room for a sixth constraint
+    ("arm5_bench", "arm5", [0.08, 0.0, 0.82], "approach_closing"),  # the jaw's direction, approach within 15 deg
 ])
-def test_top_down_pose_in_front_of_the_arm(shipped_station, name, robot, p_WG, free_roll):
+def test_top_down_pose_in_front_of_the_arm(shipped_station, name, robot, p_WG, orientation):
     station = shipped_station(name)
     X_WG = RigidTransform(R_DOWN, p_WG)
-    options = IkOptions(free_roll=free_roll)
+    options = IkOptions(orientation=orientation)
     result = solve_arm_ik(station, _context(station), (robot, "arm"), X_WG, options)
     assert result.success, result.reason
     X_WG_found = _tool_pose(station, _context(station), robot, "arm", result.q)
     assert np.linalg.norm(X_WG_found.translation() - p_WG) <= options.position_tolerance
-    assert angle_between(X_WG_found.rotation().col(0), [0, 0, -1]) <= options.orientation_tolerance
-    if not free_roll:
+    approach = options.approach_tolerance if orientation == "approach_closing" else options.orientation_tolerance
+    assert angle_between(X_WG_found.rotation().col(0), [0, 0, -1]) <= approach
+    if orientation == "approach_closing":
+        assert angle_between(X_WG_found.rotation().col(1), X_WG.rotation().col(1)) <= options.orientation_tolerance
+    if orientation == "full":
         assert pose_error(X_WG_found, X_WG)[1] <= options.orientation_tolerance
 
 
@@ -252,7 +258,7 @@ def test_straight_approach_and_lift(shipped_station):
     assert all(np.all(np.abs(velocity.value(t)[:, 0]) <= v_max + 1e-6) for t in np.linspace(0, lift.duration, 100))
 
 
-def test_trajectory_source_plays_then_holds(shipped_station):
+def test_trajectory_source_plays_the_planners_phase_then_holds(shipped_station):
     station = shipped_station("pr2_tripod")
     home = station.robots["pr2"].home
     q_goal = home.copy()
@@ -261,36 +267,42 @@ def test_trajectory_source_plays_then_holds(shipped_station):
     assert result.success and result.method == "direct"
     source = TrajectorySource(home)
     context = source.CreateDefaultContext()
-    np.testing.assert_array_equal(source.get_output_port().Eval(context), home)
-    context.SetTime(2.0)
-    source.set_trajectory(context, result.trajectory)
-    assert source.end_time(context) == pytest.approx(2.0 + result.duration)
-    np.testing.assert_allclose(source.get_output_port().Eval(context), home)
+    position, velocity = source.GetOutputPort("position_command"), source.GetOutputPort("velocity_command")
+    plan = GraspPlan(("right",), result.trajectory, result.trajectory, result.trajectory, 0.08)
+    source.GetInputPort("mode").FixValue(context, PlannerStatus(Mode.GET_POSE, 0.0, q_hold=home))
+    np.testing.assert_array_equal(position.Eval(context), home)
+    source.GetInputPort("mode").FixValue(context, PlannerStatus(Mode.PRE_GRASP, 2.0, plan=plan, q_hold=home))
     context.SetTime(2.0 + result.duration / 2)
-    np.testing.assert_allclose(source.get_output_port().Eval(context), (home + q_goal) / 2, atol=1e-9)
+    np.testing.assert_allclose(position.Eval(context), (home + q_goal) / 2, atol=1e-9)
+    assert np.linalg.norm(velocity.Eval(context)) > 0
     context.SetTime(10.0)
-    np.testing.assert_allclose(source.get_output_port().Eval(context), q_goal)
-    assert source.get_output_port().Eval(context.Clone()) is not None  # the state clones
+    np.testing.assert_allclose(position.Eval(context), q_goal)
+    np.testing.assert_array_equal(velocity.Eval(context), np.zeros(len(home)))
 
 
-def test_ik_system_solves_when_the_target_changes(shipped_station):
+def test_ik_system_solves_each_alternative_in_order_as_asked(shipped_station):
     station = shipped_station("pr2_tripod")
     builder = DiagramBuilder()
-    ik = builder.AddSystem(IkSystem(station, "pr2", _context(station), IkOptions(), preferred="right"))
-    builder.ExportInput(ik.GetInputPort("X_WG"), "X_WG")
-    builder.ExportOutput(ik.GetOutputPort("q"), "q")
-    builder.ExportOutput(ik.GetOutputPort("status"), "status")
+    ik = builder.AddSystem(IkSystem(station, "pr2", IkOptions(restarts=1)))
+    builder.ExportInput(ik.GetInputPort("targets"), "targets")
+    builder.ExportOutput(ik.GetOutputPort("solutions"), "solutions")
     diagram = builder.Build()
     context = diagram.CreateDefaultContext()
-    X_WG = RigidTransform(R_FORWARD, [0.55, -0.25, 1.0])
-    diagram.GetInputPort("X_WG").FixValue(context, Value(X_WG))
-    status = diagram.GetOutputPort("status").Eval(context)
-    assert status.success and status.arm == "right"
-    np.testing.assert_array_equal(diagram.GetOutputPort("q").Eval(context), status.q)
-    context.SetTime(1.0)
-    assert diagram.GetOutputPort("status").Eval(context) is status  # cached: time alone does not re-solve
-    diagram.GetInputPort("X_WG").FixValue(context, Value(RigidTransform(R_FORWARD, [0.45, 0.6, 1.0])))
-    assert diagram.GetOutputPort("status").Eval(context).arm == "left"
+    diagram.GetInputPort("targets").FixValue(context, Value(None))
+    assert diagram.GetOutputPort("solutions").Eval(context) is None  # nothing asked, nothing solved
+    far, near = RigidTransform(R_FORWARD, [2.0, 0.0, 1.0]), RigidTransform(R_FORWARD, [0.55, -0.25, 1.0])
+    targets = GraspTargets(_context(station), [[
+        {"right": GraspTarget("right", far, far, "wrench"), "left": GraspTarget("left", far, far, "wrench")},
+        {"right": GraspTarget("right", near, near, "wrench"), "left": GraspTarget("left", near, near, "wrench")},
+    ]], preferred="right")
+    diagram.GetInputPort("targets").FixValue(context, Value(targets))
+    candidates = diagram.GetOutputPort("solutions").Eval(context).candidates(0, station.robots["pr2"].home)
+    first = next(candidates)
+    assert first.alternative == 0 and first.target is None and not first.ik.success and "reach" in first.ik.reason
+    second = next(candidates)
+    assert second.alternative == 1 and second.ik.success and second.target.arm == "right"
+    rest = list(candidates)  # only if the consumer asks: the other arm for the same alternative
+    assert [c.alternative for c in rest] == [1] and (rest[0].target is None or rest[0].target.arm == "left")
 
 
 def test_arms_moving_together_are_checked_against_each_other(shipped_station):

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from drake_grasp.experiments.teach import teach
-from drake_grasp.experiments.trained_grasp import TrialSpec, place_object, run_trial, symmetric_variants, trial_rig
+from drake_grasp.experiments.trained_grasp import TrialSpec, place_object, present, run_trial, symmetric_variants, trial_rig
 from drake_grasp.grasping.demonstrations import demonstration
 from drake_grasp.poses import pose_error
 
@@ -56,6 +56,7 @@ def test_planning_scene_puts_the_holder_where_the_camera_sees_it(roll):
     from pydrake.systems.analysis import Simulator
 
     from drake_grasp.experiments.trained_grasp import look_at, planning_scene
+    from drake_grasp.grasping.targets import PlanRequest
 
     rig = trial_rig("tripod", "wrench")
     station = rig.station
@@ -68,7 +69,11 @@ def test_planning_scene_puts_the_holder_where_the_camera_sees_it(roll):
     estimate = rig.method.estimator.estimate(images["rgb"], images["depth"], station.camera_model("head", context))
     assert estimate.valid, estimate.reason
     scene = station.diagram.CreateDefaultContext()
-    planning_scene(station, scene, context, [estimate], [rig.method.symmetry])
+    robot = station.robots["pr2"].model
+    depth = np.where(images["depth"] > 0, images["depth"], np.nan).astype(np.float32)
+    request = PlanRequest([estimate], station.plant.GetPositions(station.plant_context(context), robot),
+                          station.robots["pr2"].home, depth, station.camera_model("head", context), 0.15)
+    planning_scene(station, scene, request, [rig.method.symmetry])
     head = station.plant.GetBodyByName("head", station.holds[0].holder.model_instance())
     p_true = head.EvalPoseInWorld(station.plant_context(context)).translation()
     p_model = head.EvalPoseInWorld(station.plant_context(scene)).translation()
@@ -86,9 +91,9 @@ def test_presentations_follow_the_experimenters_rules(holder, wrench_side_grasps
     X_OG = wrench_side_grasps[("wrench", "side", "right")].X_OG
     rng = np.random.default_rng(5)
     for _ in range(20):
-        trial = TrialRun(rig)
+        trial = TrialRun(rig.trial)
         look_at(rig.station, trial.context, "right")
-        X_WO = trial.present(0, rng, "wrench", "right", X_OG)
+        X_WO = present(rig, trial, 0, rng, "wrench", "right", X_OG)
         R_WH = (X_WO @ hold.X_HO.inverse()).rotation().matrix()
         if holder == "tripod":
             assert R_WH[2, 2] >= 0.5

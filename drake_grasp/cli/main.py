@@ -12,6 +12,8 @@ from typing import Callable, NoReturn, Sequence
 from drake_grasp import __version__
 from drake_grasp.catalogue import ARMS, OBJECTS, perception_methods
 from drake_grasp.errors import UserError
+from drake_grasp.experiments.pipelines import SENSING
+from drake_grasp.experiments.pipelines import names as pipeline_names
 
 
 class _Parser(argparse.ArgumentParser):
@@ -55,7 +57,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     out = _out(args, "demo")
     meshcat = _live_meshcat() if args.meshcat else None
     fields, body = run_demo(args.pipeline, out, args.trials, args.seed, meshcat=meshcat, workers=args.workers,
-                            backend=args.backend, resume=args.resume)
+                            backend=args.backend, resume=args.resume, sensing=args.sensing)
     write_report(out, "demo", args.seed, started, fields, body)
     print(out / "report.md")
     return 0
@@ -156,8 +158,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     out = _out(args, f"reproduce-{args.pipeline}")
     fields, body = run_reproduce(args.pipeline, out, args.trials, args.seed, args.resume, args.workers, args.backend,
-                                 args.report_only,
-                                 args.dual_arm if args.dual_arm is not None else 5 if args.trials is None else 0)
+                                 args.report_only, args.dual_arm, args.sensing)
     write_report(out, "reproduce", args.seed, started, fields, body)
     print(body)
     return 0
@@ -195,10 +196,13 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--backend", choices=["local", "ray"], default="local",
                        help="local processes, or a Ray cluster (RAY_ADDRESS, else a local one); default local")
         p.add_argument("--resume", action="store_true", help="keep the records in OUT/trials.jsonl, run the rest")
+        p.add_argument("--sensing", choices=SENSING, default="realistic",
+                       help="realistic (sensor noise, camera pose from the robot's encoders; the default) or ideal "
+                            "(rendered images and the true camera pose, for debugging)")
 
     p = command("demo", cmd_demo, "the main job on the embedded defaults")
-    p.add_argument("--pipeline", choices=["trained-grasp", "pose-class", "grasp-rectangle"], default="trained-grasp")
-    p.add_argument("--trials", type=int, default=3, help="grasp trials (trained-grasp; default 3)")
+    p.add_argument("--pipeline", choices=pipeline_names(), default=pipeline_names()[0])
+    p.add_argument("--trials", type=int, default=None, help="grasp trials (default: the pipeline's demo, 3)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--meshcat", action="store_true", help="also serve live Meshcat and print its URL")
     campaign_options(p)
@@ -235,11 +239,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--grasps", help="folder for the taught-grasp file (default: --out)")
 
     p = command("reproduce", cmd_reproduce, "a paper's experiment, its tables rebuilt from measurement")
-    p.add_argument("pipeline", choices=["trained-grasp"])
+    p.add_argument("pipeline", choices=pipeline_names(with_experiment=True))
     p.add_argument("--trials", type=int, default=None, help="run the first N trials of the design (default: all)")
     p.add_argument("--dual-arm", type=int, default=None, metavar="N",
-                   help="dual-arm trials after the design, reported apart (default: 5 with the whole design, "
-                        "0 with --trials)")
+                   help="trained-grasp: dual-arm trials after the design, reported apart (default: 5 with the "
+                        "whole design, 0 with --trials)")
     p.add_argument("--seed", type=int, default=0)
     campaign_options(p)
     p.add_argument("--report-only", action="store_true",

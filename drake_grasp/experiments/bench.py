@@ -13,7 +13,8 @@ from typing import Any
 from drake_grasp.errors import UserError
 from drake_grasp.experiments.campaign import RECORDS, load_records
 from drake_grasp.experiments.report import markdown_table
-from drake_grasp.experiments.reproduce import TIMING_FIELDS, paper_design, run_reproduce
+from drake_grasp.experiments.pipelines import DesignOptions, names, pipeline
+from drake_grasp.experiments.reproduce import TIMING_FIELDS, run_reproduce
 from drake_grasp.progress import progress
 from drake_grasp.scenarios.scenario import Scenario, load_scenario, shipped_scenarios
 from drake_grasp.scenarios.station import build_station
@@ -48,16 +49,17 @@ def campaign_rows(trials: int, workers: list[int], out: Path) -> list[dict[str, 
     the first K, and whether the records match the first K's apart from timings."""
     if trials < 1:
         raise UserError(f"--campaign-trials must be at least 1 (got {trials})")
-    design = paper_design()[:trials]
+    name = names(with_experiment=True)[0]
+    design = pipeline(name).load_or_fail("bench").design(DesignOptions(trials=trials))
     # One trial first in a throwaway process, so that no configuration pays for the machine's cold caches
     # (model files, shader caches) on the others' behalf.
-    subprocess.run([sys.executable, "-m", "drake_grasp", "reproduce", "trained-grasp", "--trials", "1",
+    subprocess.run([sys.executable, "-m", "drake_grasp", "reproduce", name, "--trials", "1",
                     "--out", str(out / "campaign_warm_up")], check=True, capture_output=True)
     rows, baseline = [], None
     for k in workers:
         folder = out / f"campaign_workers_{k}"
         start = time.perf_counter()
-        run_reproduce("trained-grasp", folder, trials, seed=0, resume=False, workers=k)
+        run_reproduce(name, folder, trials, seed=0, resume=False, workers=k)
         wall = time.perf_counter() - start
         done = load_records(folder / RECORDS, design)
         records = [{key: v for key, v in done[spec.trial].items() if key not in TIMING_FIELDS} for spec in design]

@@ -104,7 +104,7 @@ def set_up_teaching(object_name: str, grasp: str, arm: str, meshcat: Meshcat | N
     if arm not in ("right", "left"):
         raise UserError(f"--arm must be right or left (got '{arm}')")
     X_OG_demo = demonstration(object_name, grasp)
-    rig = trial_rig("tripod", object_name, meshcat)
+    rig = trial_rig("tripod", object_name, meshcat, sensing="ideal")  # teaching renders the sensor directly
     station = rig.station
     context = station.diagram.CreateDefaultContext()
     look_at(station, context, arm)

@@ -2,10 +2,15 @@
 
 A holder (tripod or human hand) presents an object at a random pose in front of one side of the PR2; the
 head camera sees it; the object's pose comes from vision alone (colour markers or homography); the taught
-grasp X_OG gives the wrist target X_WG = X_WO X_OG (eq. 4); the planner chooses an arm by IK (falling back
-to the other), plans a collision-free path to the pre-grasp, approaches in a straight line, closes, the
-holder lets go, and the arm lifts. The simulator's ground truth only places the object and scores the trial.
-The PR2's base is welded at the world origin, so the paper's base frame B is the world frame W here.
+grasp X_OG gives the wrist target X_WG = X_WO X_OG (eq. 4); IK chooses an arm (falling back to the other),
+trajectory optimisation plans a collision-free path to the pre-grasp, the gripper approaches in a straight
+line and closes, the holder lets go, and the arm lifts (the shared grasp execution of
+:mod:`drake_grasp.experiments.trials`). The simulator's ground truth only places the object and scores the
+trial. The PR2's base is welded at the world origin, so the paper's base frame B is the world frame W here.
+
+What is this pipeline's own: the presentation (:func:`sample_object_pose`), the planning scene
+(:func:`planning_scene`), the grasp candidates (:class:`TaughtGraspTransform`) and the scoring rules
+(:func:`score_hold`).
 """
 
 from __future__ import annotations
@@ -20,43 +25,28 @@ from pydrake.common.eigen_geometry import AngleAxis
 from pydrake.common.schema import Rotation, Transform
 from pydrake.geometry import Meshcat
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
-from pydrake.multibody.tree import BodyIndex
-from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import Context, Diagram, DiagramBuilder
+from pydrake.systems.framework import Context
 
+from drake_grasp.catalogue import ARMS, OBJECTS, Symmetry
+from drake_grasp.experiments.trials import TrialRig, TrialRun, build_trial_rig
 from drake_grasp.grasping.demonstrations import HOLD_POINTS
+from drake_grasp.grasping.targets import GraspTarget, GraspTargets, PlanFailure, PlanRequest
 from drake_grasp.grasping.taught import TaughtGrasp
 from drake_grasp.grasping.transforms import grasp_pose, pregrasp_pose
 from drake_grasp.perception.camera import CameraModel
 from drake_grasp.perception.methods import PoseMethod, make_method
-from drake_grasp.perception.pose import PoseEstimate
-from drake_grasp.perception.systems import PoseEstimatorSystem
-from drake_grasp.planning.ik import IkOptions, solve_arm_ik, solve_ik_any_arm
-from drake_grasp.planning.planner import GraspPlan, GraspPlanner, Mode, PlanFailure, PlannerStatus
-from drake_grasp.planning.trajectory import (
-    ToolMotionOptions,
-    TrajectoryOptions,
-    plan_collision_free,
-    straight_line_tool_motion,
-)
-from drake_grasp.poses import Symmetry, pose_error
-from drake_grasp.visualization.meshcat import draw_triad
+from drake_grasp.planning.grasp_motion import GraspMotionOptions
+from drake_grasp.planning.planner import Mode, PlannerStatus
+from drake_grasp.poses import pose_error
 from drake_grasp.scenarios.scenario import load_scenario
 from drake_grasp.scenarios.station import Station, build_station
 
 ROBOT = "pr2"
 CAMERA = "head"
-ARMS = ("right", "left")
-OBJECT_METHOD = {"wrench": "color-markers", "screwdriver": "color-markers",
-                 "sticker_book": "homography", "cartoon_book": "homography"}
-PREGRASP_DISTANCE = 0.10  # m behind the grasp along the approach
-MAX_CANDIDATES = 6  # (grasp, arm) candidates tried before the planner gives up
-RETREAT = 0.15  # m further back: a via posture for a way in that would cross the object
-LIFT_HEIGHT = 0.10  # m
-OPEN_WIDTH = 0.085  # m
+MOTION = GraspMotionOptions(pregrasp_distance=0.10, retreat=0.15, lift_height=0.10, release_hold=True)
+PREGRASP_DISTANCE = MOTION.pregrasp_distance
+LIFT_HEIGHT = MOTION.lift_height
 SUCCESS_TOLERANCE = (0.01, np.radians(10.0))  # achieved vs taught object-to-wrist pose
-MAX_SIM_TIME = 14.0  # s per trial
-CHUNK = 0.05  # s between the trial runner's checks (release, contacts, end)
 # Rolls about the tool axis rendered against the depth image: the wrench's quarter turns (face or side seen,
 # which way up), the screwdriver's every 30 deg (vision leaves it open).
 ROLL_HYPOTHESES: dict[Symmetry, int] = {"none": 1, "x_half_turn": 4, "x_axis": 12}
@@ -89,6 +79,7 @@ class TrialResult:
     spec: TrialSpec
     seed: int
     outcome: str
+    sensing: str = "realistic"
     arm: str | None = None
     reason: str = ""
     perception_s: float | None = None
@@ -96,19 +87,21 @@ class TrialResult:
     grasp_done_after_pose_s: float | None = None  # simulated time from the pose estimate to the end of the lift
     translation_error_mm: float | None = None  # achieved vs taught X_OG
     rotation_error_deg: float | None = None
-    estimate_error_mm: float | None = None  # the vision error itself, for diagnosis
+    estimate_error_mm: float | None = None  # the vision error itself (estimate vs truth; worst object)
+    estimate_error_deg: float | None = None  # (modulo the object's symmetry)
     wall_time_s: float = 0.0
     frames: dict[str, np.ndarray] = field(default_factory=dict)
 
     def record(self) -> dict[str, Any]:
         return {"trial": self.spec.trial, "seed": self.seed, "object": self.spec.object, "grasp": self.spec.grasp,
-                "scenario": self.spec.scenario, "holder": self.spec.holder,
+                "scenario": self.spec.scenario, "holder": self.spec.holder, "sensing": self.sensing,
                 "side": self.spec.side, "arm": self.arm, "outcome": self.outcome, "reason": self.reason,
                 "perception_s": _round(self.perception_s), "planning_s": _round(self.planning_s),
                 "grasp_done_after_pose_s": _round(self.grasp_done_after_pose_s),
                 "translation_error_mm": _round(self.translation_error_mm),
                 "rotation_error_deg": _round(self.rotation_error_deg),
-                "estimate_error_mm": _round(self.estimate_error_mm), "wall_time_s": round(self.wall_time_s, 3)}
+                "estimate_error_mm": _round(self.estimate_error_mm),
+                "estimate_error_deg": _round(self.estimate_error_deg), "wall_time_s": round(self.wall_time_s, 3)}
 
 
 def _round(value: float | None, digits: int = 4) -> float | None:
@@ -122,35 +115,40 @@ def symmetric_variants(X_OG: RigidTransform, symmetry: Symmetry, steps: int = 8)
     return [RigidTransform(RotationMatrix.MakeXRotation(a)) @ X_OG for a in turns.get(symmetry, [0.0])]
 
 
-# ------------------------------------------------------------------------------------------- the station
-@dataclass
-class TrialRig:
-    """A station with held objects, their perception and a planner, built once and reused across trials."""
 
-    station: Station
-    diagram: Diagram
+# ------------------------------------------------------------------------------------------- the rig
+@dataclass
+class HeldObjectsRig:
+    """The shared trial rig with what this pipeline adds: the held objects, their pose methods and holders."""
+
+    trial: TrialRig
     methods: list[PoseMethod]  # per hold
-    planner: GraspPlanner
     instances: list[str]  # the held objects' model instance names, per hold
     holders: list[str]
-    plan_context: dict  # filled per trial: the plan function's view of the world
+
+    @property
+    def station(self) -> Station:
+        return self.trial.station
 
     @property
     def method(self) -> PoseMethod:
         return self.methods[0]
 
 
-def trial_rig(holder: str, object_name: str, meshcat: Meshcat | None = None) -> TrialRig:
+def trial_rig(holder: str, object_name: str, meshcat: Meshcat | None = None, sensing: str = "realistic"
+              ) -> HeldObjectsRig:
     """The rig of one object held by ``holder`` ("tripod" or "hand") in front of the PR2."""
-    return held_objects_rig((holder,), (object_name,), "pr2_tripod" if holder == "tripod" else "pr2_hand", meshcat)
+    return held_objects_rig((holder,), (object_name,), "pr2_tripod" if holder == "tripod" else "pr2_hand", meshcat,
+                            sensing)
 
 
 @cache
 def held_objects_rig(holders: tuple[str, ...], objects: tuple[str, ...], scenario_name: str,
-                     meshcat: Meshcat | None = None) -> TrialRig:
+                     meshcat: Meshcat | None = None, sensing: str = "realistic") -> HeldObjectsRig:
     """A rig from a shipped scenario whose holds (in order) are by ``holders``: hold i takes ``objects[i]``
     (at its hold point) in place of the scenario's object, and the planner plans with every estimate."""
     scenario = load_scenario(scenario_name)
+    scenario.sensing = sensing
     scenario.cameras[CAMERA].label = False  # perception and scoring never read labels; rendering them costs
     instances = []
     for hold, holder, object_name in zip(scenario.holds, holders, objects, strict=True):
@@ -165,30 +163,26 @@ def held_objects_rig(holders: tuple[str, ...], objects: tuple[str, ...], scenari
         hold.X_HO = Transform(translation=X_HO.translation(), rotation=Rotation(X_HO.rotation()))
         instances.append(instance)
     station = build_station(scenario, meshcat=meshcat, source=f"{scenario_name} holding {', '.join(objects)}")
-    methods = [make_method(OBJECT_METHOD[o], o) for o in objects]
-    builder = DiagramBuilder()
-    builder.AddSystem(station.diagram)
-    context0 = station.diagram.CreateDefaultContext()
-    layout = station.robots[ROBOT]
-    shared: dict = {}
-    planner = builder.AddNamedSystem("planner", GraspPlanner(
-        lambda e, q: shared["plan"](shared, e, q), layout.home, {g: OPEN_WIDTH for g in layout.grippers},
-        timeout=LOOK_TIMEOUT, objects=len(objects)))
-    for i, method in enumerate(methods):
-        estimator = builder.AddNamedSystem(f"perception_{i}", PoseEstimatorSystem(
-            method.estimator, station.camera_model(CAMERA, context0)))
-        for port, name in ((f"{CAMERA}.rgb_image", "color_image"), (f"{CAMERA}.depth_image", "depth_image"),
-                           (f"{CAMERA}.X_WC_frame", "X_WC")):
-            builder.Connect(station.diagram.GetOutputPort(port), estimator.GetInputPort(name))
-        builder.Connect(estimator.GetOutputPort("estimate"),
-                        planner.GetInputPort("estimate" if len(methods) == 1 else f"estimate_{i}"))
-    builder.Connect(station.diagram.GetOutputPort(f"{ROBOT}.position_measured"), planner.GetInputPort("position_measured"))
-    for command in ("position_command", "velocity_command"):
-        builder.Connect(planner.GetOutputPort(command), station.diagram.GetInputPort(f"{ROBOT}.{command}"))
-    for gripper in layout.grippers:
-        builder.Connect(planner.GetOutputPort(f"{gripper}_opening_command"),
-                        station.diagram.GetInputPort(f"{ROBOT}.{gripper}_opening_command"))
-    return TrialRig(station, builder.Build(), methods, planner, instances, list(holders), shared)
+    methods = [make_method(OBJECTS[o].method, o) for o in objects]
+    rig = build_trial_rig(station, robot=ROBOT, camera=CAMERA, estimators=[m.estimator for m in methods],
+                          transform=TaughtGraspTransform(station), motion=MOTION,
+                          annotators=[m.annotate for m in methods], look_timeout=LOOK_TIMEOUT)
+    return HeldObjectsRig(rig, methods, instances, list(holders))
+
+
+def present(rig: HeldObjectsRig, trial: TrialRun, index: int, rng: np.random.Generator, object_name: str,
+            side: str, X_OG: RigidTransform, lateral: tuple[float, float] = LATERAL) -> RigidTransform:
+    """Draw a pose for held object ``index`` (see :func:`sample_object_pose`), put its holder there and return
+    the object's pose X_WO (ground truth, for scoring only)."""
+    station = rig.station
+    p_WC = station.camera_model(CAMERA, trial.context).X_WC.translation()
+    hold = station.holds[index]
+    X_OH = hold.X_HO.inverse()
+    p_OB = (X_OH @ hold.holder.GetFixedPoseInBodyFrame().inverse()).translation()
+    X_WO = sample_object_pose(rng, object_name, side, X_OG, rig.methods[index].symmetry, p_WC, X_OH, p_OB,
+                              rig.holders[index], lateral)
+    pose_holder(station, station.plant_context(trial.context), X_WO, index)
+    return X_WO
 
 
 def pose_holder(station: Station, plant_context: Context, X_WO: RigidTransform, index: int = 0) -> None:
@@ -289,36 +283,36 @@ def search_looks(station: Station, side: str) -> list[np.ndarray]:
     return [head_posture(station, side, pan, tilt) for pan, tilt in LOOK_OFFSETS]
 
 
+
 # ------------------------------------------------------------------------------------------- planning
 def _approach_score(X_WG: RigidTransform) -> float:
     """How well a gripper pose approaches from the robot: its approach axis forward, not up from below."""
     approach = X_WG.rotation().matrix()[:, 0]
     return float(approach[0] - max(0.0, approach[2]))
 
-def planning_scene(station: Station, context: Context, measured: Context, estimates: list[PoseEstimate],
-                   symmetries: list[Symmetry]) -> list[RigidTransform]:
+
+def planning_scene(station: Station, context: Context, request: PlanRequest, symmetries: list[Symmetry]
+                   ) -> list[RigidTransform]:
     """The planning scene in station context ``context``, and the held objects' poses X_WO in it: the robot as
-    it stands (its joint measurements, read from ``measured``), each held object where vision puts it, and each
-    holder modelled where it must be to hold its object there (its grip on the object is part of the
-    experiment's set-up). Nothing else is read from the simulator.
+    it stands (its joint measurements), each held object where vision puts it, and each holder modelled where
+    it must be to hold its object there (its grip on the object is part of the experiment's set-up). Everything
+    comes from the plan request (the detections, the measured state, the held depth frame and camera pose).
 
     A tool's roll about its axis is what vision knows least (the wrench's face from its depth points; the
     screwdriver's not at all), and with it goes the holder's side (a wrench turned half over is the same
     wrench, its clamp is not). So the rolls of ROLL_HYPOTHESES are rendered in the scene and the one whose depth
-    best matches the camera's held depth image (read from ``measured``) is taken."""
+    best matches the camera's held depth image is taken."""
     plant, scene = station.plant, station.plant_context(context)
-    robot = station.robots[ROBOT].model
-    plant.SetPositions(scene, robot, plant.GetPositions(station.plant_context(measured), robot))
-    depth = station.diagram.GetOutputPort(f"{CAMERA}.depth_image").Eval(measured).data[:, :, 0]
-    camera = station.camera_model(CAMERA, measured, held=True)
+    plant.SetPositions(scene, station.robots[ROBOT].model, request.q_robot)
     poses = []
-    for index, (estimate, symmetry) in enumerate(zip(estimates, symmetries)):
+    for index, (estimate, symmetry) in enumerate(zip(request.detections, symmetries)):
         steps = ROLL_HYPOTHESES[symmetry]
         candidates = [estimate.X_WO @ RigidTransform(RotationMatrix.MakeXRotation(2 * np.pi * k / steps))
                       for k in range(steps)]
-        window = _window(camera, estimate.X_WO.translation())
-        X_WO = (candidates[0] if steps == 1 else
-                min(candidates, key=lambda X: _depth_mismatch(station, context, index, X, depth, window)))
+        X_WO = candidates[0]
+        if steps > 1 and request.depth is not None:
+            window = _window(request.camera, estimate.X_WO.translation())
+            X_WO = min(candidates, key=lambda X: _depth_mismatch(station, context, index, X, request.depth, window))
         _place(station, context, index, X_WO)
         poses.append(X_WO)
     return poses
@@ -355,217 +349,89 @@ def _depth_mismatch(station: Station, context: Context, index: int, X_WO: RigidT
     return float(np.mean(np.minimum(np.abs(predicted[both] - seen[both]), SCENE_DEPTH_CLIP)))
 
 
-def _plan(shared: dict, estimates: list[PoseEstimate], q_now: np.ndarray) -> GraspPlan | PlanFailure:
-    """Taught grasp -> wrist target (eq. 4) -> arm by IK (with fallback) -> path -> approach -> lift."""
-    station: Station = shared["station"]
-    context: Context = shared.setdefault("scene", station.diagram.CreateDefaultContext())
-    X_WO, = planning_scene(station, context, shared["context"], estimates, [shared["symmetry"]])
-    return plan_grasp(station, context, X_WO, shared["grasps"], shared["symmetry"], shared["instance"],
-                      shared["side"], q_now)
+@dataclass
+class TaughtTask:
+    """A trial's task for :class:`TaughtGraspTransform`: per held object, its taught grasps (arm -> grasp;
+    only those arms take it), its symmetry and model instance; ``side``: the arm tried first."""
+
+    grasps: list[dict[str, TaughtGrasp]]
+    symmetries: list[Symmetry]
+    instances: list[str]
+    side: str | None = None
 
 
-def plan_grasp(station: Station, context: Context, X_WO: RigidTransform, grasps: dict[str, TaughtGrasp],
-               symmetry: Symmetry, object_name: str, side: str, q_now: np.ndarray) -> GraspPlan | PlanFailure:
-    """The whole motion for the taught grasps ``grasps`` (arm -> grasp; only those arms are used) of the object
-    (model instance ``object_name``) at X_WO, in the planning scene ``context``."""
-    # Equivalent grasps under the object's symmetry, the ones approaching from the robot's side first.
-    variants = {arm: sorted(symmetric_variants(g.X_OG, symmetry), key=lambda X_OG: -_approach_score(X_WO @ X_OG))
-                for arm, g in grasps.items()}
-    ik_options = IkOptions(allow_contact=(object_name,))
-    # Candidates in order: each equivalent grasp, for the arm IK picks (reach, then the side presented), then
-    # the other arm; the first candidate whose whole motion plans is taken.
-    failures: list[PlanFailure] = []
-    for k in range(max(len(v) for v in variants.values())):
-        pre = {arm: pregrasp_pose(grasp_pose(X_WO, v[k]), PREGRASP_DISTANCE) for arm, v in variants.items()
-               if k < len(v)}
-        while pre and len(failures) < MAX_CANDIDATES:
-            ik = solve_ik_any_arm(station, context, ROBOT, pre, ik_options, preferred=side, q_seed=q_now)
-            if not ik.success:
-                failures.append(PlanFailure("unreachable", ik.reason))
-                break
-            plan = _plan_arm(station, context, ik.arm, ik.q, grasp_pose(X_WO, variants[ik.arm][k]), object_name,
-                             q_now)
-            if isinstance(plan, GraspPlan):
-                return plan
-            failures.append(plan)
-            del pre[ik.arm]
-    if not failures:
-        return PlanFailure("unreachable", "no taught grasp")
-    first = failures[0]
-    more = f" ({len(failures) - 1} other candidates failed too)" if len(failures) > 1 else ""
-    return PlanFailure(first.outcome, first.reason + more, first.info)
+class TaughtGraspTransform:
+    """Trained-grasp's grasp-transform block: the planning scene from the request, then for each held object
+    X_WG = X_WO X_OG (eq. 4) for each grasp equivalent to the taught one under the object's symmetry (the ones
+    approaching from the robot's side first), with its pre-grasp ``MOTION.pregrasp_distance`` back along the
+    approach."""
 
+    def __init__(self, station: Station):
+        self._station = station
+        self._scene = station.diagram.CreateDefaultContext()  # the planning scene, rebuilt for each request
 
-def _plan_arm(station: Station, context: Context, arm: str, q_pregrasp: np.ndarray, X_WG: RigidTransform,
-              object_name: str, q_now: np.ndarray) -> GraspPlan | PlanFailure:
-    """Path to the pre-grasp posture, straight approach to X_WG and lift, for one arm."""
-
-    def via() -> list[np.ndarray]:
-        """When the way in is blocked (often by the object itself): pass a posture further back along the
-        approach axis."""
-        back = solve_arm_ik(station, context, (ROBOT, arm), pregrasp_pose(X_WG, PREGRASP_DISTANCE + RETREAT),
-                            IkOptions(restarts=2), q_seed=q_pregrasp)
-        return [back.q] if back.success else []
-
-    to_pregrasp = plan_collision_free(station, context, ROBOT, arm, q_now, q_pregrasp, TrajectoryOptions(), via=via)
-    if not to_pregrasp.success:
-        return PlanFailure("planning_failed", to_pregrasp.reason, {"arm": arm})
-    # The last centimetres pass close to the holder (a hand, a clamp): 2 mm of clearance, not 5.
-    motion = ToolMotionOptions(ik=IkOptions(restarts=0, min_distance=0.002, allow_contact=(object_name,)),
-                               tool_speed=0.2)
-    approach = straight_line_tool_motion(station, context, ROBOT, arm, q_pregrasp, X_WG, 6, motion)
-    if not approach.success:
-        return PlanFailure("unreachable", f"approach: {approach.reason}", {"arm": arm})
-    q_grasp = approach.trajectory.value(approach.trajectory.end_time()).ravel()
-    X_WG_lift = RigidTransform(X_WG.rotation(), X_WG.translation() + [0.0, 0.0, LIFT_HEIGHT])
-    lift = straight_line_tool_motion(station, context, ROBOT, arm, q_grasp, X_WG_lift, 6, motion)
-    if not lift.success:
-        return PlanFailure("unreachable", f"lift: {lift.reason}", {"arm": arm})
-    gripper = station.scenario.robots[ROBOT].arms[arm].gripper
-    return GraspPlan((gripper,), to_pregrasp.trajectory, approach.trajectory, lift.trajectory, OPEN_WIDTH,
-                     info={"arm": arm, "X_WG": X_WG})
+    def targets(self, request: PlanRequest, task: TaughtTask) -> GraspTargets | PlanFailure:
+        if task is None:
+            return PlanFailure("planning_failed", "no task: set one with TrialRun.set_task")
+        poses = planning_scene(self._station, self._scene, request, task.symmetries)
+        objects = []
+        for X_WO, grasps, symmetry, instance in zip(poses, task.grasps, task.symmetries, task.instances):
+            variants = {arm: sorted(symmetric_variants(g.X_OG, symmetry), key=lambda X: -_approach_score(X_WO @ X))
+                        for arm, g in grasps.items()}
+            alternatives = []
+            for k in range(max((len(v) for v in variants.values()), default=0)):
+                alternative = {}
+                for arm, v in variants.items():
+                    if k < len(v):
+                        X_WG = grasp_pose(X_WO, v[k])
+                        alternative[arm] = GraspTarget(arm, X_WG, pregrasp_pose(X_WG, MOTION.pregrasp_distance),
+                                                       instance)
+                alternatives.append(alternative)
+            objects.append(alternatives)
+        return GraspTargets(self._scene, objects, preferred=task.side, info={"X_WO": poses})
 
 
 # ------------------------------------------------------------------------------------------- one trial
 def run_trial(spec: TrialSpec, seed: int, grasps: dict[tuple[str, str, str], TaughtGrasp],
-              keep_frames: bool = False, meshcat: Meshcat | None = None) -> TrialResult:
+              keep_frames: bool = False, meshcat: Meshcat | None = None, sensing: str = "realistic") -> TrialResult:
     """Run one trial of the experiment design; ``grasps`` keyed by (object, grasp, arm). With ``meshcat``
     the trial is drawn there and recorded (publish the recording afterwards)."""
     start = time.perf_counter()
-    rig = trial_rig(spec.holder, spec.object, meshcat)
+    rig = trial_rig(spec.holder, spec.object, meshcat, sensing)
     station = rig.station
     rng = np.random.default_rng([seed, spec.trial])
     arm_grasps = {arm: grasps[(spec.object, spec.grasp, arm)] for arm in ARMS if (spec.object, spec.grasp, arm) in grasps}
     if not arm_grasps:
-        return TrialResult(spec, seed, "no_taught_grasp", reason=f"no taught {spec.grasp} grasp for {spec.object}")
-    trial = TrialRun(rig)
+        return TrialResult(spec, seed, "no_taught_grasp", sensing, reason=f"no taught {spec.grasp} grasp for {spec.object}")
+    trial = TrialRun(rig.trial, (seed, spec.trial))
     q_home = look_at(station, trial.context, spec.side)
     side_grasp = arm_grasps.get(spec.side) or next(iter(arm_grasps.values()))
-    X_WO_true0 = trial.present(0, rng, spec.object, spec.side, side_grasp.X_OG)
-    rig.plan_context.update(plan=_plan, station=station, context=trial.context, grasps=arm_grasps,
-                            instance=rig.instances[0], side=spec.side, symmetry=rig.method.symmetry)
-    status, touched, frames = trial.run(q_home, search_looks(station, spec.side), keep_frames)
-    result = TrialResult(spec, seed, "planning_failed")
-    _fill_common(result, status, [X_WO_true0])
-    if status.mode == Mode.DONE:
-        result.arm = status.plan.info["arm"]
+    X_WO_true0 = present(rig, trial, 0, rng, spec.object, spec.side, side_grasp.X_OG)
+    trial.set_task(TaughtTask([arm_grasps], [rig.method.symmetry], [rig.instances[0]], spec.side))
+    outcome = trial.run(q_home, search_looks(station, spec.side), keep_frames)
+    result = TrialResult(spec, seed, "planning_failed", sensing)
+    _fill_common(result, outcome.status, [X_WO_true0], [rig.method.symmetry])
+    if outcome.status.mode == Mode.DONE:
+        result.arm = outcome.status.plan.info["arm"]
         result.outcome, result.reason, result.translation_error_mm, result.rotation_error_deg = score_hold(
             station, trial.context, 0, result.arm, X_WO_true0, arm_grasps[result.arm].X_OG, rig.method.symmetry,
-            touched[0], spec.holder)
+            outcome.touched[0], spec.holder)
     if keep_frames:
-        result.frames = frames
+        result.frames = outcome.frames
     result.wall_time_s = time.perf_counter() - start
     return result
 
 
-class TrialRun:
-    """One trial's simulation on a rig: place the held objects, then run until the planner ends."""
-
-    def __init__(self, rig: TrialRig):
-        self.rig = rig
-        self.simulator = Simulator(rig.diagram)
-        self.root = self.simulator.get_mutable_context()
-        self.context = rig.diagram.GetMutableSubsystemContext(rig.station.diagram, self.root)
-
-    def present(self, index: int, rng: np.random.Generator, object_name: str, side: str, X_OG: RigidTransform,
-                lateral: tuple[float, float] = LATERAL) -> RigidTransform:
-        """Draw a pose for held object ``index`` (see :func:`sample_object_pose`), put its holder there and
-        return the object's pose X_WO (ground truth, for scoring only)."""
-        station = self.rig.station
-        p_WC = station.camera_model(CAMERA, self.context).X_WC.translation()
-        hold = station.holds[index]
-        X_OH = hold.X_HO.inverse()
-        p_OB = (X_OH @ hold.holder.GetFixedPoseInBodyFrame().inverse()).translation()
-        X_WO = sample_object_pose(rng, object_name, side, X_OG, self.rig.methods[index].symmetry, p_WC, X_OH, p_OB,
-                                  self.rig.holders[index], lateral)
-        pose_holder(station, station.plant_context(self.context), X_WO, index)
-        return X_WO
-
-    def run(self, q_home: np.ndarray, looks: list[np.ndarray], keep_frames: bool
-            ) -> tuple[PlannerStatus, list[str], dict[str, np.ndarray]]:
-        """Simulate until the planner is done or failed (at most MAX_SIM_TIME s): the holders let go when the
-        planner releases (having looked from ``looks`` in turn while an object was not found), and a gripper
-        touching a holder is noted (per hold: the first holder body touched and
-        when, "" for none). Returns the planner's status, the touches, and with ``keep_frames`` the annotated
-        camera frames."""
-        rig, station, context = self.rig, self.rig.station, self.context
-        station.initialize(context)
-        planner_context = rig.diagram.GetMutableSubsystemContext(rig.planner, self.root)
-        rig.planner.reset(planner_context, q_home, looks)
-        self.simulator.Initialize()
-        if station.visualizer is not None:
-            station.visualizer.StartRecording()
-        plant = station.plant
-        holders = [{int(i) for i in plant.GetBodyIndices(h.holder.model_instance())} for h in station.holds]
-        released, touched, frames, drawn = False, [""] * len(holders), {}, False
-        while self.root.get_time() < MAX_SIM_TIME:
-            self.simulator.AdvanceTo(self.root.get_time() + CHUNK)
-            status = rig.planner.status(planner_context)
-            if status.plan is not None and not drawn:
-                # Planned: nothing reads the camera's frames any more, so it stops rendering them.
-                station.diagram.GetInputPort(f"{CAMERA}.enabled").FixValue(context, [0.0])
-                if station.meshcat is not None:
-                    _draw_plan(station.meshcat, status, self.root.get_time())
-                drawn = True
-            if keep_frames and "perceived" not in frames and status.estimates:
-                image, camera = station.render(CAMERA, context)["rgb"], station.camera_model(CAMERA, context)
-                for method, estimate in zip(rig.methods, status.estimates):
-                    image = method.annotate(image, estimate, camera)
-                frames["perceived"] = image
-            if status.mode in (Mode.RELEASE_HOLD, Mode.LIFT, Mode.DONE) and not released:
-                for index in range(len(station.holds)):
-                    station.release(context, index)
-                released = True
-            if status.mode in (Mode.PRE_GRASP, Mode.GRASP, Mode.CLOSE, Mode.RELEASE_HOLD, Mode.LIFT):
-                touches = _gripper_touches(station, context)
-                touched = [t or (f"{plant.get_body(BodyIndex(min(bodies & touches))).name()} in {status.mode.value} "
-                                 f"at {self.root.get_time():.2f} s" if bodies & touches else "")
-                           for t, bodies in zip(touched, holders)]
-            if status.mode in (Mode.DONE, Mode.FAILED):
-                break
-        if station.visualizer is not None:
-            station.visualizer.StopRecording()
-            station.visualizer.PublishRecording()
-        if keep_frames:
-            frames["final"] = station.render(CAMERA, context)["rgb"]
-        return status, touched, frames
-
-
-def _draw_plan(meshcat: Meshcat, status: PlannerStatus, t: float) -> None:
-    """Show (in the recording from time ``t``) each object frame vision estimated and each target gripper
-    frame X_WG the plan grasps at."""
-    plans = status.plan.info.get("plans", [status.plan])
-    frames = [(f"/trial/estimated_object_{i}", e.X_WO, 0.06) for i, e in enumerate(status.estimates)]
-    frames += [(f"/trial/target_gripper_{i}", p.info["X_WG"], 0.1) for i, p in enumerate(plans)]
-    for path, X, length in frames:
-        draw_triad(meshcat, path, length=length, radius=0.003, opacity=0.9)
-        meshcat.SetProperty(path, "visible", False, 0.0)
-        meshcat.SetTransform(path, X, t)
-        meshcat.SetProperty(path, "visible", True, t)
-
-
-def _gripper_touches(station: Station, context: Context) -> set[int]:
-    """Indices of the bodies a gripper of the robot touches now."""
-    contacts = station.diagram.GetOutputPort("contact_results").Eval(context)
-    plant = station.plant
-    robot = station.robots[ROBOT].model
-    touched = set()
-    for i in range(contacts.num_point_pair_contacts()):
-        info = contacts.point_pair_contact_info(i)
-        a, b = plant.get_body(info.bodyA_index()), plant.get_body(info.bodyB_index())
-        for mine, other in ((a, b), (b, a)):
-            if mine.model_instance() == robot and "gripper" in mine.name():
-                touched.add(int(other.index()))
-    return touched
-
-
-def _fill_common(result: TrialResult, status: PlannerStatus, X_WO_true0: list[RigidTransform]) -> None:
+def _fill_common(result: TrialResult, status: PlannerStatus, X_WO_true0: list[RigidTransform],
+                 symmetries: list[Symmetry]) -> None:
     """Perception and planning figures, and the planner's own failure, into ``result``."""
     if status.estimate is not None:
         result.perception_s = status.estimate.details.get("latency_s")
-    errors = [pose_error(e.X_WO, X)[0] * 1000.0 for e, X in zip(status.estimates, X_WO_true0) if e.valid]
+    errors = [pose_error(e.X_WO, X, symmetry) for e, X, symmetry in zip(status.estimates, X_WO_true0, symmetries)
+              if e.valid]
     if errors:
-        result.estimate_error_mm = max(errors)
+        result.estimate_error_mm = max(e[0] for e in errors) * 1000.0
+        result.estimate_error_deg = float(np.degrees(max(e[1] for e in errors)))
     result.planning_s = status.planning_wall_s
     if status.mode == Mode.FAILED:
         result.outcome, result.reason = status.failure.outcome, status.failure.reason

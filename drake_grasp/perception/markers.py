@@ -31,7 +31,7 @@ from drake_grasp.catalogue import MARKER_RADIUS, OBJECTS, Symmetry, object_spec,
 from drake_grasp.errors import UserError
 from drake_grasp.perception.camera import CameraModel
 from drake_grasp.visualization.images import draw_frame, draw_text
-from drake_grasp.perception.pose import PoseEstimate
+from drake_grasp.perception.detections import PoseEstimate
 
 MARKER_CANDIDATES = 3  # blobs of each colour considered (other tools in view may carry the same colours)
 
@@ -179,7 +179,7 @@ class ColorMarkerPoseEstimator:
                         * np.clip(1.0 - residual / 0.004, 0.1, 1.0))
         u_W = R_WC.multiply(u_C)
         details |= {"direction_cosines_deg": np.degrees(direction_cosines(u_W)).tolist(), "fit_residual_m": residual}
-        return PoseEstimate(True, X_WO, quality, "", details)
+        return PoseEstimate(valid=True, X_WO=X_WO, quality=quality, details=details)
 
     def _find_markers(self, hsv: np.ndarray, depth: np.ndarray, camera: CameraModel, hsv_range: HsvRange
                       ) -> list[_Marker]:

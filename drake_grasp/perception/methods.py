@@ -12,7 +12,7 @@ import numpy as np
 from drake_grasp.catalogue import Symmetry, perception_methods
 from drake_grasp.errors import UserError
 from drake_grasp.perception.camera import CameraModel
-from drake_grasp.perception.pose import PoseEstimate
+from drake_grasp.perception.detections import PoseEstimate
 
 class PoseEstimator(Protocol):
     def estimate(self, rgb: np.ndarray, depth: np.ndarray, camera: CameraModel) -> PoseEstimate: ...

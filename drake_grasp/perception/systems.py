@@ -12,7 +12,7 @@ from pydrake.systems.sensors import ImageDepth32F, ImageRgba8U
 
 from drake_grasp.perception.camera import CameraModel
 from drake_grasp.perception.methods import PoseEstimator
-from drake_grasp.perception.pose import PoseEstimate
+from drake_grasp.perception.detections import PoseEstimate
 
 
 class PoseEstimatorSystem(LeafSystem):

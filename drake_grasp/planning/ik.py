@@ -18,16 +18,16 @@ import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
-from pydrake.common.value import AbstractValue, Value
 from pydrake.geometry import (Box, Capsule, CollisionFilterDeclaration, Cylinder, GeometryId, GeometrySet, QueryObject,
                               Role, Shape, Sphere)
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.inverse_kinematics import InverseKinematics
 from pydrake.multibody.tree import Body
 from pydrake.solvers import SnoptSolver, SolutionResult, SolverOptions
-from pydrake.systems.framework import BasicVector, Context, LeafSystem
+from pydrake.systems.framework import Context
 
 from drake_grasp.poses import angle_between
 from drake_grasp.scenarios.station import Station
@@ -52,7 +52,11 @@ class CollisionOptions:
 class IkOptions(CollisionOptions):
     position_tolerance: float = 0.002  # m, Euclidean
     orientation_tolerance: float = np.deg2rad(2.0)  # rad
-    free_roll: bool = False  # constrain only the approach axis +x_G (any roll about it)
+    # "full": G's whole orientation; "approach": only the approach axis +x_G (any roll about it);
+    # "approach_closing": the closing axis +y_G within orientation_tolerance and the approach axis within
+    # approach_tolerance (a 5-DOF arm reaches a top grasp's closing direction but not every tilt of its approach).
+    orientation: Literal["full", "approach", "approach_closing"] = "full"
+    approach_tolerance: float = np.deg2rad(15.0)  # rad, "approach_closing" only
     restarts: int = 8  # random restarts after the first try from the seed
     seed: int = 0
 
@@ -367,9 +371,14 @@ class ArmIk:
         ik.AddPositionConstraint(scene.G, np.zeros(3), plant.world_frame(),
                                  X_WG.translation() - half_width, X_WG.translation() + half_width)
         angle = _TIGHTER * options.orientation_tolerance
-        if options.free_roll:
+        if options.orientation == "approach":
             ik.AddAngleBetweenVectorsConstraint(plant.world_frame(), X_WG.rotation().col(0), scene.G,
                                                 [1.0, 0.0, 0.0], 0.0, angle)
+        elif options.orientation == "approach_closing":
+            ik.AddAngleBetweenVectorsConstraint(plant.world_frame(), X_WG.rotation().col(1), scene.G,
+                                                [0.0, 1.0, 0.0], 0.0, angle)
+            ik.AddAngleBetweenVectorsConstraint(plant.world_frame(), X_WG.rotation().col(0), scene.G,
+                                                [1.0, 0.0, 0.0], 0.0, _TIGHTER * options.approach_tolerance)
         else:
             ik.AddOrientationConstraint(scene.G, RotationMatrix(), plant.world_frame(), X_WG.rotation(), angle)
         if with_clearance:
@@ -416,10 +425,15 @@ def _meets_tolerances(scene: ArmScene, q_plant: np.ndarray, X_WG: RigidTransform
     """Forward kinematics check of a solution."""
     X_WG_found = scene.X_WG(q_plant)
     position_error = np.linalg.norm(X_WG_found.translation() - X_WG.translation())
-    if options.free_roll:
-        angle = angle_between(X_WG_found.rotation().col(0), X_WG.rotation().col(0))
+    R_found, R = X_WG_found.rotation(), X_WG.rotation()
+    if options.orientation == "approach":
+        angle = angle_between(R_found.col(0), R.col(0))
+    elif options.orientation == "approach_closing":
+        if angle_between(R_found.col(0), R.col(0)) > options.approach_tolerance:
+            return False
+        angle = angle_between(R_found.col(1), R.col(1))
     else:
-        angle = (X_WG_found.rotation().inverse() @ X_WG.rotation()).ToAngleAxis().angle()
+        angle = (R_found.inverse() @ R).ToAngleAxis().angle()
     return position_error <= options.position_tolerance and angle <= options.orientation_tolerance
 
 
@@ -454,52 +468,3 @@ def _solve_any(station: Station, q_plant: np.ndarray, robot: str, X_WG_by_arm: d
             return result
         reasons.append(result.reason)
     return IkResult(False, q_plant[posture_indices(station, robot)], "", elapsed, attempts, "; ".join(reasons))
-
-
-class IkSystem(LeafSystem):
-    """Tool pose target(s) -> IK posture of one robot, solved again only when a target changes.
-
-    Inputs: ``X_WG`` (abstract RigidTransform: one target for whichever arm reaches it), ``X_WG_<arm>`` for
-    each arm (that arm's own target; connected ones replace ``X_WG``) and ``q_seed`` (posture vector, e.g.
-    the station's ``<robot>.position_measured``: the first try's seed and the other arm's posture; unconnected:
-    the posture in the scene context). Outputs: ``q`` (posture vector: the solution, or the seed posture on
-    failure) and ``status`` (abstract :class:`IkResult`).
-
-    ``scene_context`` is a station context whose plant positions (holders, objects, the robot) are copied at
-    construction as the scene that the IK avoids.
-    """
-
-    def __init__(self, station: Station, robot: str, scene_context: Context, options: IkOptions | None = None,
-                 preferred: str | None = None):
-        super().__init__()
-        self._station, self._robot, self._preferred = station, robot, preferred
-        self._options = options or IkOptions()
-        self._q_plant = plant_positions(station, scene_context)
-        arms = list(station.scenario.robots[robot].arms)
-        self._posture_indices = posture_indices(station, robot)
-        n = len(self._posture_indices)
-        self._X_WG = self.DeclareAbstractInputPort("X_WG", Value(RigidTransform()))
-        self._X_WG_arm = {arm: self.DeclareAbstractInputPort(f"X_WG_{arm}", Value(RigidTransform())) for arm in arms}
-        self._q_seed = self.DeclareVectorInputPort("q_seed", n)
-        targets = {self.input_port_ticket(p.get_index()) for p in [self._X_WG, *self._X_WG_arm.values()]}
-        self._status = self.DeclareAbstractOutputPort(
-            "status", lambda: AbstractValue.Make(IkResult(False, np.zeros(n), "", 0.0, 0)), self._calc_status,
-            prerequisites_of_calc=targets)
-        self.DeclareVectorOutputPort("q", n, self._calc_q, prerequisites_of_calc=targets)
-
-    def _calc_status(self, context: Context, output: AbstractValue) -> None:
-        q_plant = self._q_plant.copy()
-        if self._q_seed.HasValue(context):
-            q_plant[self._posture_indices] = self._q_seed.Eval(context)
-        X_WG_by_arm = {arm: port.Eval(context) for arm, port in self._X_WG_arm.items() if port.HasValue(context)}
-        if not X_WG_by_arm and self._X_WG.HasValue(context):
-            X_WG_by_arm = {arm: self._X_WG.Eval(context) for arm in self._X_WG_arm}
-        if not X_WG_by_arm:
-            result = IkResult(False, q_plant[self._posture_indices], "", 0.0, 0, "no target pose connected")
-        else:
-            result = _solve_any(self._station, q_plant, self._robot, X_WG_by_arm, self._options, self._preferred,
-                                None)
-        output.set_value(result)
-
-    def _calc_q(self, context: Context, output: BasicVector) -> None:
-        output.SetFromVector(self._status.Eval(context).q)

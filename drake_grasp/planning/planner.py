@@ -1,18 +1,23 @@
-"""The grasp planner: a LeafSystem state machine shared by the pipelines.
+"""The grasp planner: the LeafSystem state machine that sequences the blocks of a grasp trial.
 
-HOME -> GET_POSE -> PRE_GRASP -> GRASP -> CLOSE -> RELEASE_HOLD -> LIFT -> DONE, or FAILED with an
-outcome. In GET_POSE it waits for a valid pose estimate of every object (an object's first valid estimate is
-kept: the objects wait to be grasped); when one is still missing after ``timeout`` it looks again from the next
-of ``looks`` (postures, e.g. the head turned), and fails with ``no_detection`` when none is left. Then it asks
-the pipeline's ``plan`` function for a :class:`GraspPlan` (IK, trajectory optimisation: the pipeline decides
-where to grasp); from then on it plays the plan's joint trajectories and gripper commands. RELEASE_HOLD raises the ``release_hold`` output,
-on which the trial runner turns the holder's weld off (a plant parameter the planner cannot write).
+HOME -> GET_POSE -> PRE_GRASP -> GRASP -> CLOSE [-> RELEASE_HOLD] -> LIFT [-> PLACE -> OPEN] -> DONE, or FAILED
+with an outcome. In GET_POSE it waits for a valid detection of every object (an object's first valid
+detection is kept: the objects wait to be grasped); when one is still missing after ``timeout`` it looks again
+from the next of ``looks`` (postures, e.g. the head turned), and fails with ``no_detection`` when none is left.
 
-Inputs: ``estimate`` (abstract :class:`PoseEstimate`; ``estimate_0`` ... ``estimate_<n-1>`` for a planner of n
-objects, e.g. one per arm), ``position_measured`` (the robot's posture vector).
-Outputs: ``position_command``, ``velocity_command`` (the playing trajectory's derivative, zero at rest),
-``<gripper>_opening_command``, ``mode`` (abstract :class:`PlannerStatus`),
-``release_hold`` (1-vector).
+Once every object is seen, its ``request`` output carries a :class:`PlanRequest` (the kept detections, the
+measured robot state, the held depth frame and the camera pose as the robot knows it), which flows through
+the diagram: grasp transform -> IK -> trajectory optimisation -> back into its ``plan`` input, read in the
+same update. From then on its ``mode`` output (a :class:`PlannerStatus`) drives a
+:class:`~drake_grasp.planning.systems.TrajectorySource` that plays the plan's joint trajectories, and the
+planner commands the grippers. RELEASE_HOLD (only for a plan with ``release_hold``) is the phase in which a
+holder lets go: the trial runner, who plays the holder, watches ``mode`` for it.
+
+Inputs: ``estimate`` (abstract :class:`Detection`; ``estimate_0`` ... ``estimate_<n-1>`` for n objects),
+``robot_state`` (the robot model's positions and velocities), ``position_measured`` (posture vector),
+``depth_image`` and ``X_WC`` (the held frame and the camera's believed pose, optional), ``plan`` (abstract
+``GraspPlan | PlanFailure | None``).
+Outputs: ``request``, ``mode``, ``<gripper>_opening_command``.
 """
 
 from __future__ import annotations
@@ -20,15 +25,18 @@ from __future__ import annotations
 import enum
 import time
 from dataclasses import dataclass, field, replace
-from typing import Callable
+from typing import Protocol
 
 import numpy as np
-from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import BasicVector, Context, LeafSystem, State
+from pydrake.common.value import AbstractValue, Value
+from pydrake.math import RigidTransform
+from pydrake.systems.framework import Context, LeafSystem, State
+from pydrake.systems.sensors import ImageDepth32F
 from pydrake.trajectories import PiecewisePolynomial, Trajectory
 
-from drake_grasp.perception.pose import PoseEstimate
-
+from drake_grasp.grasping.targets import PlanFailure, PlanRequest
+from drake_grasp.perception.camera import CameraModel
+from drake_grasp.perception.detections import Detection
 
 _MERGE_SAMPLES = 30  # knots of a merged phase, at least
 _MERGE_RATE = 40.0  # knots a second
@@ -42,14 +50,21 @@ class Mode(enum.Enum):
     CLOSE = "close"
     RELEASE_HOLD = "release_hold"
     LIFT = "lift"
+    PLACE = "place"
+    OPEN = "open"
     DONE = "done"
     FAILED = "failed"
+
+
+#: The modes in which the plan's grippers are closed.
+CLOSED_MODES = (Mode.CLOSE, Mode.RELEASE_HOLD, Mode.LIFT, Mode.PLACE)
 
 
 @dataclass
 class GraspPlan:
     """Joint trajectories (posture vectors over time from 0) for each moving phase, and the grippers that close
-    (one per arm taking part)."""
+    (one per arm taking part). ``place`` (optional) carries the object on after the lift, where the gripper
+    opens; ``release_hold``: a holder presents the object and lets go once the gripper has closed."""
 
     grippers: tuple[str, ...]
     to_pregrasp: Trajectory
@@ -59,17 +74,16 @@ class GraspPlan:
     close_width: float = 0.0
     close_time: float = 0.8
     settle_time: float = 0.3
+    place: Trajectory | None = None
+    release_hold: bool = False
     info: dict = field(default_factory=dict)
 
 
-@dataclass
-class PlanFailure:
-    outcome: str  # "unreachable", "planning_failed", ...
-    reason: str
-    info: dict = field(default_factory=dict)
+class PlanStrategy(Protocol):
+    """What plans a grasp from a request: the grasp transform, IK and trajectory optimisation blocks in turn
+    (:class:`~drake_grasp.planning.systems.ChainedStrategy`), or anything else a user writes."""
 
-
-PlanFunction = Callable[[list[PoseEstimate], np.ndarray], "GraspPlan | PlanFailure"]
+    def plan(self, request: PlanRequest, task: object) -> GraspPlan | PlanFailure: ...
 
 
 @dataclass
@@ -78,41 +92,81 @@ class PlannerStatus:
     mode_start: float = 0.0
     plan: GraspPlan | None = None
     failure: PlanFailure | None = None
-    estimate: PoseEstimate | None = None  # the (first) object's estimate the plan used, or the last invalid one
-    estimates: list[PoseEstimate] = field(default_factory=list)  # every object's
-    pose_time: float | None = None  # simulated time of the estimate used
+    estimate: Detection | None = None  # the (first) object's detection the plan used, or the last invalid one
+    estimates: list[Detection] = field(default_factory=list)  # every object's
+    pose_time: float | None = None  # simulated time of the detections used
     planning_wall_s: float | None = None
     q_hold: np.ndarray | None = None
     looks: list[np.ndarray] = field(default_factory=list)  # postures still to look from
     history: list[tuple[str, float]] = field(default_factory=list)
 
 
+def playing(status: PlannerStatus) -> Trajectory | None:
+    """The trajectory the robot follows in ``status``'s mode (None: it holds ``q_hold``)."""
+    plan = status.plan
+    if plan is None:
+        return None
+    return {Mode.PRE_GRASP: plan.to_pregrasp, Mode.GRASP: plan.approach, Mode.LIFT: plan.lift,
+            Mode.PLACE: plan.place}.get(status.mode)
+
+
+def commanded_posture(status: PlannerStatus, t: float) -> np.ndarray:
+    """The posture commanded at time ``t``: the playing trajectory's (held at its end), else ``q_hold``."""
+    trajectory = playing(status)
+    if trajectory is not None:
+        return trajectory.value(min(t - status.mode_start, trajectory.end_time())).ravel()
+    return status.q_hold
+
+
+def commanded_velocity(status: PlannerStatus, t: float) -> np.ndarray:
+    """The playing trajectory's derivative at ``t`` (zero at rest and after its end)."""
+    trajectory, elapsed = playing(status), t - status.mode_start
+    if trajectory is None or elapsed >= trajectory.end_time():
+        return np.zeros(len(status.q_hold))
+    return trajectory.EvalDerivative(max(elapsed, 0.0), 1).ravel()
+
+
 class GraspPlanner(LeafSystem):
-    def __init__(self, plan: PlanFunction, q_home: np.ndarray, grippers: dict[str, float], period: float = 0.01,
-                 home_time: float = 0.2, timeout: float = 10.0, objects: int = 1):
-        """``grippers``: name -> opening commanded outside a grasp (open); ``plan`` gets the ``objects`` pose
-        estimates (all valid) and the measured posture. Looks are given per run to :meth:`reset`."""
+    def __init__(self, q_home: np.ndarray, grippers: dict[str, float], *, num_robot_positions: int,
+                 camera: CameraModel | None = None, period: float = 0.01, home_time: float = 0.2,
+                 timeout: float = 10.0, objects: int = 1):
+        """``grippers``: name -> opening commanded outside a grasp (open); ``camera``: the intrinsics of the
+        camera whose frames the detections come from (the ``depth_image`` and ``X_WC`` inputs). Looks are
+        given per run to :meth:`reset`."""
         super().__init__()
-        self._plan = plan
         self._q_home = np.asarray(q_home, float)
         self._grippers = dict(grippers)
         self._home_time = home_time
         self._timeout = timeout
+        self._camera = camera
         n = len(self._q_home)
         names = ["estimate"] if objects == 1 else [f"estimate_{i}" for i in range(objects)]
-        self._estimates = [self.DeclareAbstractInputPort(name, AbstractValue.Make(PoseEstimate.invalid("none")))
+        self._estimates = [self.DeclareAbstractInputPort(name, AbstractValue.Make(Detection.invalid("none")))
                            for name in names]
         self._measured = self.DeclareVectorInputPort("position_measured", n)
+        self._robot_state = self.DeclareVectorInputPort("robot_state", 2 * num_robot_positions)
+        self._num_robot_positions = num_robot_positions
+        width, height = (camera.width, camera.height) if camera is not None else (1, 1)
+        self._depth = self.DeclareAbstractInputPort("depth_image", Value(ImageDepth32F(width, height)))
+        self._X_WC = self.DeclareAbstractInputPort("X_WC", Value(RigidTransform()))
+        self._plan = self.DeclareAbstractInputPort("plan", AbstractValue.Make(None))
         self._status = self.DeclareAbstractState(AbstractValue.Make(PlannerStatus(q_hold=self._q_home.copy())))
         self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._update)
-        self.DeclareVectorOutputPort("position_command", n, self._calc_position)
-        self.DeclareVectorOutputPort("velocity_command", n, self._calc_velocity)
+        state = {self.abstract_state_ticket(self._status)}
+        inputs = {self.input_port_ticket(p.get_index()) for p in
+                  [*self._estimates, self._measured, self._robot_state, self._depth, self._X_WC]}
+        self.DeclareAbstractOutputPort("request", lambda: AbstractValue.Make(None), self._calc_request,
+                                       prerequisites_of_calc=state | inputs | {self.time_ticket()})
         for name in self._grippers:
             self.DeclareVectorOutputPort(f"{name}_opening_command", 1,
-                                         lambda c, o, name=name: o.SetAtIndex(0, self._opening(c, name)))
+                                         lambda c, o, name=name: o.SetAtIndex(0, self._opening(c, name)),
+                                         prerequisites_of_calc=state)
         self.DeclareAbstractOutputPort("mode", lambda: AbstractValue.Make(PlannerStatus()),
-                                       lambda c, o: o.set_value(self.status(c)))
-        self.DeclareVectorOutputPort("release_hold", 1, lambda c, o: o.SetAtIndex(0, float(self._released(c))))
+                                       lambda c, o: o.set_value(self.status(c)), prerequisites_of_calc=state)
+
+    @property
+    def q_home(self) -> np.ndarray:
+        return self._q_home.copy()
 
     def reset(self, context: Context, q_home: np.ndarray, looks: list[np.ndarray] | None = None) -> None:
         """Start over in HOME, holding ``q_home`` (e.g. with the head turned for this trial); ``looks``: the
@@ -123,9 +177,32 @@ class GraspPlanner(LeafSystem):
     def status(self, context: Context) -> PlannerStatus:
         return context.get_abstract_state(int(self._status)).get_value()
 
+    # ------------------------------------------------------------------ what the blocks are asked
+    def _kept(self, context: Context) -> list[Detection]:
+        """Each object's kept detection, else the one seen now."""
+        status = self.status(context)
+        seen = [port.Eval(context) for port in self._estimates]
+        kept = status.estimates or seen
+        return [old if old.valid else now for old, now in zip(kept, seen)]
+
+    def _calc_request(self, context: Context, output: AbstractValue) -> None:
+        status = self.status(context)
+        detections = self._kept(context) if status.mode == Mode.GET_POSE else []
+        if not detections or not all(d.valid for d in detections):
+            output.set_value(None)
+            return
+        depth = camera = None
+        if self._depth.HasValue(context) and self._camera is not None:
+            depth = self._depth.Eval(context).data[:, :, 0]
+            depth = np.where(depth > 0, depth, np.nan).astype(np.float32)
+            camera = self._camera.with_pose(self._X_WC.Eval(context))
+        q_robot = self._robot_state.Eval(context)[:self._num_robot_positions].copy()
+        output.set_value(PlanRequest(detections, q_robot, self._measured.Eval(context).copy(), depth, camera,
+                                     context.get_time()))
+
     # ------------------------------------------------------------------ the state machine
     def _update(self, context: Context, state: State) -> None:
-        status: PlannerStatus = context.get_abstract_state(int(self._status)).get_value()
+        status: PlannerStatus = self.status(context)
         t = context.get_time()
         elapsed = t - status.mode_start
         plan = status.plan
@@ -133,22 +210,21 @@ class GraspPlanner(LeafSystem):
         if status.mode == Mode.HOME and elapsed >= self._home_time:
             new = Mode.GET_POSE
         elif status.mode == Mode.GET_POSE:
-            seen = [port.Eval(context) for port in self._estimates]
-            kept = status.estimates or seen
-            estimates = [old if old.valid else now for old, now in zip(kept, seen)]
+            estimates = self._kept(context)
             status = replace(status, estimates=estimates)
             missing = [e for e in estimates if not e.valid]
             if not missing:
                 start = time.perf_counter()
-                result = self._plan(estimates, self._measured.Eval(context).copy())
+                result = self._plan.Eval(context)  # request -> transform -> IK -> trajectories, now
                 status = replace(status, estimate=estimates[0], pose_time=t,
                                  planning_wall_s=time.perf_counter() - start)
-                if isinstance(result, PlanFailure):
-                    status = replace(status, failure=result)
-                    new = Mode.FAILED
-                else:
+                if isinstance(result, GraspPlan):
                     status = replace(status, plan=result)
                     new = Mode.PRE_GRASP
+                else:
+                    status = replace(status, failure=result if isinstance(result, PlanFailure) else PlanFailure(
+                        "planning_failed", "the plan input is not connected"))
+                    new = Mode.FAILED
             elif elapsed > self._timeout and status.looks:
                 # Look again from elsewhere: restart GET_POSE holding the next look posture.
                 state.get_mutable_abstract_state(int(self._status)).set_value(replace(
@@ -164,50 +240,27 @@ class GraspPlanner(LeafSystem):
         elif status.mode == Mode.GRASP and elapsed >= plan.approach.end_time() + plan.settle_time:
             new = Mode.CLOSE
         elif status.mode == Mode.CLOSE and elapsed >= plan.close_time:
-            new = Mode.RELEASE_HOLD
+            new = Mode.RELEASE_HOLD if plan.release_hold else Mode.LIFT
         elif status.mode == Mode.RELEASE_HOLD and elapsed >= plan.settle_time:
             new = Mode.LIFT
         elif status.mode == Mode.LIFT and elapsed >= plan.lift.end_time() + plan.settle_time:
+            new = Mode.PLACE if plan.place is not None else Mode.DONE
+        elif status.mode == Mode.PLACE and elapsed >= plan.place.end_time() + plan.settle_time:
+            new = Mode.OPEN
+        elif status.mode == Mode.OPEN and elapsed >= plan.close_time:
             new = Mode.DONE
         if new is not None:
-            status = replace(status, mode=new, mode_start=t, q_hold=self._command(status, t),
-                              history=[*status.history, (new.value, t)])
+            status = replace(status, mode=new, mode_start=t, q_hold=commanded_posture(status, t),
+                             history=[*status.history, (new.value, t)])
         state.get_mutable_abstract_state(int(self._status)).set_value(status)
-
-    # ------------------------------------------------------------------ outputs
-    @staticmethod
-    def _playing(status: PlannerStatus) -> Trajectory | None:
-        plan = status.plan
-        return {Mode.PRE_GRASP: plan.to_pregrasp, Mode.GRASP: plan.approach, Mode.LIFT: plan.lift}.get(
-            status.mode) if plan is not None else None
-
-    def _command(self, status: PlannerStatus, t: float) -> np.ndarray:
-        trajectory = self._playing(status)
-        if trajectory is not None:
-            return trajectory.value(min(t - status.mode_start, trajectory.end_time())).ravel()
-        return status.q_hold if status.q_hold is not None else self._q_home
-
-    def _calc_position(self, context: Context, output: BasicVector) -> None:
-        output.SetFromVector(self._command(self.status(context), context.get_time()))
-
-    def _calc_velocity(self, context: Context, output: BasicVector) -> None:
-        status = self.status(context)
-        trajectory, elapsed = self._playing(status), context.get_time() - status.mode_start
-        if trajectory is None or elapsed >= trajectory.end_time():
-            output.SetFromVector(np.zeros(len(self._q_home)))
-        else:
-            output.SetFromVector(trajectory.EvalDerivative(max(elapsed, 0.0), 1).ravel())
 
     def _opening(self, context: Context, gripper: str) -> float:
         status = self.status(context)
         open_width = self._grippers[gripper]
         if status.plan is None or gripper not in status.plan.grippers:
             return open_width
-        closed = status.mode in (Mode.CLOSE, Mode.RELEASE_HOLD, Mode.LIFT, Mode.DONE)
-        return status.plan.close_width if closed else status.plan.open_width
-
-    def _released(self, context: Context) -> bool:
-        return self.status(context).mode in (Mode.RELEASE_HOLD, Mode.LIFT, Mode.DONE)
+        return status.plan.close_width if status.mode in CLOSED_MODES or (
+            status.mode == Mode.DONE and status.plan.place is None) else status.plan.open_width
 
 
 def merge_plans(plans: list[GraspPlan], rows: list[np.ndarray]) -> GraspPlan:
@@ -226,4 +279,6 @@ def merge_plans(plans: list[GraspPlan], rows: list[np.ndarray]) -> GraspPlan:
     return GraspPlan(tuple(g for p in plans for g in p.grippers), together([p.to_pregrasp for p in plans]),
                      together([p.approach for p in plans]), together([p.lift for p in plans]),
                      plans[0].open_width, plans[0].close_width, max(p.close_time for p in plans),
-                     max(p.settle_time for p in plans), info={"plans": plans})
+                     max(p.settle_time for p in plans), release_hold=any(p.release_hold for p in plans),
+                     info={"plans": plans})
+

@@ -1,6 +1,5 @@
 """Arm trajectories over a robot's posture vector: collision-free joint-space motions
-(KinematicTrajectoryOptimization, SNOPT), straight-line tool motions (a chain of IK solves) and a system
-that plays them.
+(KinematicTrajectoryOptimization, SNOPT), straight-line tool motions (a chain of IK solves).
 
 Like :mod:`drake_grasp.planning.ik`, the planners read the scene from the caller's station context and work
 in the station's planning context; only the chosen arm moves, every other posture joint stays at ``q_start``.
@@ -16,12 +15,11 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.common.value import AbstractValue
 from pydrake.math import BsplineBasis, RigidTransform
 from pydrake.multibody.inverse_kinematics import MinimumDistanceLowerBoundConstraint
 from pydrake.planning import KinematicTrajectoryOptimization
 from pydrake.solvers import MathematicalProgram, MathematicalProgramResult, SnoptSolver, SolutionResult, SolverOptions
-from pydrake.systems.framework import BasicVector, Context, LeafSystem
+from pydrake.systems.framework import Context
 from pydrake.trajectories import BsplineTrajectory, PiecewisePolynomial, Trajectory
 
 from drake_grasp.planning.ik import (
@@ -345,32 +343,3 @@ def check_arms_trajectory(station: Station, context: Context, robot: str, arms: 
     with scene.collisions(allow_contact):
         distance, pair, _ = _dense_check(scene, q_plant, trajectory, min_distance - DISTANCE_SLACK)
     return distance, pair
-
-
-class TrajectorySource(LeafSystem):
-    """Plays a posture trajectory set at runtime: output ``q`` is traj(t - t0), held at its end values after
-    it ends (and at its start values before t0); ``q_initial`` until a trajectory is set."""
-
-    def __init__(self, q_initial: np.ndarray):
-        super().__init__()
-        self._q_initial = np.asarray(q_initial, dtype=float)
-        self._playing = self.DeclareAbstractState(AbstractValue.Make((None, 0.0)))
-        self.DeclareVectorOutputPort("q", len(self._q_initial), self._calc_q)
-
-    def set_trajectory(self, context: Context, trajectory: Trajectory, t0: float | None = None) -> None:
-        """Play ``trajectory`` from time ``t0`` (default: now). ``context`` is this system's context."""
-        start = context.get_time() if t0 is None else t0
-        context.get_mutable_abstract_state(self._playing).set_value((trajectory, start))
-
-    def end_time(self, context: Context) -> float:
-        """When the trajectory being played ends (-inf when none is set)."""
-        trajectory, t0 = context.get_abstract_state(self._playing).get_value()
-        return -np.inf if trajectory is None else t0 + trajectory.end_time()
-
-    def _calc_q(self, context: Context, output: BasicVector) -> None:
-        trajectory, t0 = context.get_abstract_state(self._playing).get_value()
-        if trajectory is None:
-            output.SetFromVector(self._q_initial)
-            return
-        t = np.clip(context.get_time() - t0, trajectory.start_time(), trajectory.end_time())
-        output.SetFromVector(trajectory.value(t)[:, 0])

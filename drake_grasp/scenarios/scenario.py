@@ -53,6 +53,9 @@ class Scenario:
     plant_config: MultibodyPlantConfig = dc.field(default_factory=_default_plant_config)
     robots: dict[str, RobotDriver] = dc.field(default_factory=dict)
     holds: list[Hold] = dc.field(default_factory=list)
+    # "ideal": rendered images and the cameras' true poses; "realistic": sensor noise and camera poses from the
+    # robot's encoders (drake_grasp.perception.sensing). Grasp trials choose with --sensing (default realistic).
+    sensing: str = "ideal"
 
 
 def package_map() -> PackageMap:
@@ -101,6 +104,8 @@ def load_scenario(source: str | Path, *, text: str | None = None) -> Scenario:
     base = path.parent if path is not None else Path.cwd()
     _resolve_model_files(name, scenario, base)
     _check_robots(name, scenario)
+    if scenario.sensing not in ("ideal", "realistic"):
+        raise UserError(f"{name}: 'sensing' must be 'ideal' or 'realistic' (got '{scenario.sensing}')")
     return scenario
 
 

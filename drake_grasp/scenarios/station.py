@@ -3,8 +3,11 @@ optional Meshcat). Every command, experiment, notebook and test builds its diagr
 
 Exported ports (``name`` is a robot, gripper or camera name from the scenario):
 
-* ``<camera>.rgb_image``, ``<camera>.depth_image`` (32F, metres), ``<camera>.label_image`` (held frames),
-  ``<camera>.X_WC`` (live), ``<camera>.X_WC_frame`` (where the held frames were taken);
+* ``<camera>.rgb_image``, ``<camera>.depth_image`` (32F, metres), ``<camera>.label_image`` (held frames; with
+  the scenario's ``sensing: realistic`` the colour and depth frames carry the sensor models of
+  :mod:`drake_grasp.perception.sensing`), ``<camera>.X_WC`` (live), ``<camera>.X_WC_frame`` (where the held
+  frames were taken: the truth, for scoring), ``<camera>.X_WC_measured`` (where the robot believes they were
+  taken: from its encoders under realistic sensing, the truth under ideal);
   ``<camera>.enabled`` (in, optional: 0 stops the camera rendering; its frames go blank)
 * ``<robot>.position_command`` (in), ``<robot>.velocity_command`` (in, optional feedforward), ``<robot>.<gripper>_opening_command`` (in, metres),
   ``<robot>.position_measured``, ``<robot>.velocity_estimated``, ``<robot>.<gripper>_opening_measured``,
@@ -40,6 +43,7 @@ from pydrake.systems.sensors import CameraConfig, RgbdSensor
 from drake_grasp.control.joint_pd import JointCommandMux, RobotLayout, RobotStateDemux, configure_robot
 from drake_grasp.errors import UserError
 from drake_grasp.perception.camera import CameraModel
+from drake_grasp.perception.sensing import KinematicCameraPose, NoisyImage, set_sensing_seed
 from drake_grasp.scenarios.scenario import Hold, Scenario, package_map
 
 
@@ -112,6 +116,10 @@ class Station:
         if config.label and "label" in kinds:
             images["label"] = sensor.label_image_output_port().Eval(sensor_context).data[:, :, 0].copy()
         return images
+
+    def set_sensing_seed(self, context: Context, seed: tuple[int, int]) -> None:
+        """Seed the realistic sensor models for one trial (no effect under ideal sensing)."""
+        set_sensing_seed(self.diagram, context, seed)
 
     def simulator(self) -> tuple[Simulator, Context]:
         simulator = Simulator(self.diagram)
@@ -194,7 +202,7 @@ def build_station(scenario: Scenario, *, meshcat: Meshcat | None = None, source:
     cameras: dict[str, CameraConfig] = {}
     for name, config in scenario.cameras.items():
         config.name = name
-        _add_camera(builder, plant, scene_graph, name, config, source)
+        _add_camera(builder, plant, scene_graph, name, config, source, scenario.sensing == "realistic")
         cameras[name] = config
 
     builder.ExportOutput(plant.get_body_poses_output_port(), "body_poses")
@@ -211,7 +219,7 @@ def build_station(scenario: Scenario, *, meshcat: Meshcat | None = None, source:
 
 
 def _add_camera(builder: DiagramBuilder, plant: MultibodyPlant, scene_graph: SceneGraph, name: str,
-                config: CameraConfig, source: str) -> None:
+                config: CameraConfig, source: str, realistic: bool = False) -> None:
     """An RgbdSensor for ``config`` (rendered by RenderEngineVtk) whose images are sampled and held at
     ``config.fps``, as a real camera's frames are (ApplyCameraConfig would also publish them over LCM);
     exported as ``<name>.rgb_image`` / ``.depth_image`` / ``.label_image``, its pose as ``<name>.X_WC`` (live)
@@ -249,6 +257,11 @@ def _add_camera(builder: DiagramBuilder, plant: MultibodyPlant, scene_graph: Sce
         if enabled:
             shutter = builder.AddNamedSystem(f"{name}_{kind}_shutter", _Shutter(port.Allocate()))
             builder.Connect(port, shutter.GetInputPort("image"))
+            if realistic and kind != "label_image":
+                noise = builder.AddNamedSystem(f"{name}_{kind}_sensor", NoisyImage(
+                    kind.split("_")[0], port.Allocate(), config.fps, config.capture_offset))
+                builder.Connect(shutter.get_output_port(), noise.get_input_port())
+                shutter = noise
             if shutters == 0:
                 builder.ExportInput(shutter.GetInputPort("enabled"), f"{name}.enabled")
             else:
@@ -267,6 +280,17 @@ def _add_camera(builder: DiagramBuilder, plant: MultibodyPlant, scene_graph: Sce
         offset_sec=config.capture_offset))
     builder.Connect(pose.get_output_port(), held_pose.get_input_port())
     builder.ExportOutput(held_pose.get_output_port(), f"{name}.X_WC_frame")
+    if not realistic:
+        builder.ExportOutput(held_pose.get_output_port(), f"{name}.X_WC_measured")
+        return
+    # The robot's own idea of where the frame was taken: its encoders (held with the frames) and kinematics.
+    held_state = builder.AddNamedSystem(f"{name}_encoders_hold", ZeroOrderHold(
+        period_sec=1.0 / config.fps, vector_size=plant.num_multibody_states(), offset_sec=config.capture_offset))
+    builder.Connect(plant.get_state_output_port(), held_state.get_input_port())
+    measured = builder.AddNamedSystem(f"{name}_kinematic_pose", KinematicCameraPose(
+        plant, frame.body(), X_BodyS @ config.X_BC.GetDeterministicValue(), encoders=base != "world"))
+    builder.Connect(held_state.get_output_port(), measured.get_input_port())
+    builder.ExportOutput(measured.get_output_port(), f"{name}.X_WC_measured")
 
 
 def _has_frame(plant: MultibodyPlant, scoped_name: str) -> bool:

@@ -1,0 +1,214 @@
+"""Shared grasp execution: the trial rig (one diagram per worker, for any robot and camera) and the trial runner.
+
+The rig's diagram is the design card's::
+
+    station (MultibodyPlant, SceneGraph, RgbdSensor, PD drivers)
+      -> perception_<i> (a pose estimator per object: colour image, depth image, camera pose -> estimate)
+      -> planner (state machine) -> request -> grasp_transform -> ik -> trajectory_optimization -> plan
+      -> planner.mode -> trajectory_source -> robot position / velocity commands;  planner -> gripper commands
+
+A pipeline supplies the estimators, its grasp transform (with the trial's task as a context parameter), the
+grasp motion's options, and how to present the objects and score the outcome; :class:`TrialRun` simulates one
+trial on the rig and hands the final state to the pipeline's scorer.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.geometry import Meshcat
+from pydrake.multibody.tree import BodyIndex
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import Context, Diagram, DiagramBuilder
+
+from drake_grasp.grasping.systems import GraspTransformSystem
+from drake_grasp.grasping.targets import GraspTransform
+from drake_grasp.perception.camera import CameraModel
+from drake_grasp.perception.detections import Detection
+from drake_grasp.perception.methods import PoseEstimator
+from drake_grasp.perception.systems import PoseEstimatorSystem
+from drake_grasp.planning.grasp_motion import GraspMotionOptions, gripper_opening
+from drake_grasp.planning.planner import GraspPlanner, Mode, PlannerStatus
+from drake_grasp.planning.systems import IkSystem, TrajectoryOptimizationSystem, TrajectorySource
+from drake_grasp.scenarios.station import Station
+from drake_grasp.visualization.meshcat import draw_triad
+
+MAX_SIM_TIME = 14.0  # s per trial
+CHUNK = 0.05  # s between the trial runner's checks (release, contacts, end)
+Annotate = Callable[[np.ndarray, Detection, CameraModel], np.ndarray]
+
+
+@dataclass
+class TrialRig:
+    """A station with its perception, grasp transform, IK, trajectory optimisation, trajectory source and
+    planner wired in one diagram, built once and reused across trials."""
+
+    station: Station
+    diagram: Diagram
+    robot: str
+    camera: str
+    estimators: list[PoseEstimatorSystem]
+    planner: GraspPlanner
+    grasp_transform: GraspTransformSystem
+    ik: IkSystem
+    trajectory_optimization: TrajectoryOptimizationSystem
+    trajectory_source: TrajectorySource
+    annotators: list[Annotate] = field(default_factory=list)
+
+
+def build_trial_rig(station: Station, *, robot: str, camera: str, estimators: Sequence[PoseEstimator],
+                    transform: GraspTransform, motion: GraspMotionOptions | None = None,
+                    annotators: Sequence[Annotate] = (), look_timeout: float = 1.0) -> TrialRig:
+    """The trial diagram around ``station``: one perception block per object seen by ``camera``, ``robot``
+    moved by the planning blocks."""
+    builder = DiagramBuilder()
+    builder.AddSystem(station.diagram)
+    context0 = station.diagram.CreateDefaultContext()
+    layout = station.robots[robot]
+    camera_model = station.camera_model(camera, context0)
+    plant = station.plant
+    planner = builder.AddNamedSystem("planner", GraspPlanner(
+        layout.home, {g: gripper_opening(station, robot, g) for g in layout.grippers},
+        num_robot_positions=plant.num_positions(layout.model), camera=camera_model, timeout=look_timeout,
+        objects=len(estimators)))
+    port = station.diagram.GetOutputPort
+    systems = []
+    for i, estimator in enumerate(estimators):
+        system = builder.AddNamedSystem(f"perception_{i}", PoseEstimatorSystem(estimator, camera_model))
+        for output, name in ((f"{camera}.rgb_image", "color_image"), (f"{camera}.depth_image", "depth_image"),
+                             (f"{camera}.X_WC_measured", "X_WC")):
+            builder.Connect(port(output), system.GetInputPort(name))
+        builder.Connect(system.GetOutputPort("estimate"),
+                        planner.GetInputPort("estimate" if len(estimators) == 1 else f"estimate_{i}"))
+        systems.append(system)
+    builder.Connect(port(f"{robot}.position_measured"), planner.GetInputPort("position_measured"))
+    builder.Connect(port(f"{robot}.state"), planner.GetInputPort("robot_state"))
+    builder.Connect(port(f"{camera}.depth_image"), planner.GetInputPort("depth_image"))
+    builder.Connect(port(f"{camera}.X_WC_measured"), planner.GetInputPort("X_WC"))
+    grasp_transform = builder.AddNamedSystem("grasp_transform", GraspTransformSystem(transform))
+    ik = builder.AddNamedSystem("ik", IkSystem(station, robot))
+    trajopt = builder.AddNamedSystem("trajectory_optimization", TrajectoryOptimizationSystem(station, robot, motion))
+    source = builder.AddNamedSystem("trajectory_source", TrajectorySource(layout.home))
+    builder.Connect(planner.GetOutputPort("request"), grasp_transform.GetInputPort("request"))
+    builder.Connect(grasp_transform.GetOutputPort("targets"), ik.GetInputPort("targets"))
+    builder.Connect(ik.GetOutputPort("solutions"), trajopt.GetInputPort("solutions"))
+    builder.Connect(planner.GetOutputPort("request"), trajopt.GetInputPort("request"))
+    builder.Connect(trajopt.GetOutputPort("plan"), planner.GetInputPort("plan"))
+    builder.Connect(planner.GetOutputPort("mode"), source.GetInputPort("mode"))
+    for command in ("position_command", "velocity_command"):
+        builder.Connect(source.GetOutputPort(command), station.diagram.GetInputPort(f"{robot}.{command}"))
+    for gripper in layout.grippers:
+        builder.Connect(planner.GetOutputPort(f"{gripper}_opening_command"),
+                        station.diagram.GetInputPort(f"{robot}.{gripper}_opening_command"))
+    diagram = builder.Build()
+    diagram.set_name("trial")
+    return TrialRig(station, diagram, robot, camera, systems, planner, grasp_transform, ik, trajopt, source,
+                    list(annotators))
+
+
+@dataclass
+class TrialOutcome:
+    """What a simulated trial leaves for its scorer: the planner's last status, per hold the first holder body
+    a gripper touched (and when; "" for none), and with ``keep_frames`` the annotated camera frames."""
+
+    status: PlannerStatus
+    touched: list[str]
+    frames: dict[str, np.ndarray]
+
+
+class TrialRun:
+    """One trial's simulation on a rig: set the world up (the pipeline's presentation), then run until the
+    planner ends."""
+
+    def __init__(self, rig: TrialRig, seed: tuple[int, int] = (0, 0)):
+        """``seed``: (campaign seed, trial index), for the realistic sensor models."""
+        self.rig = rig
+        self.simulator = Simulator(rig.diagram)
+        self.root = self.simulator.get_mutable_context()
+        self.context = rig.diagram.GetMutableSubsystemContext(rig.station.diagram, self.root)
+        rig.station.set_sensing_seed(self.context, seed)
+
+    def set_task(self, task: object) -> None:
+        """What the grasp transform is to grasp this trial, and how."""
+        rig = self.rig
+        rig.grasp_transform.set_task(rig.diagram.GetMutableSubsystemContext(rig.grasp_transform, self.root), task)
+
+    def run(self, q_home: np.ndarray, looks: list[np.ndarray], keep_frames: bool = False) -> TrialOutcome:
+        """Simulate until the planner is done or failed (at most MAX_SIM_TIME s), having looked from
+        ``looks`` in turn while an object was not found: the holders let go in the planner's RELEASE_HOLD, and
+        a gripper touching a holder is noted."""
+        rig, station, context = self.rig, self.rig.station, self.context
+        station.initialize(context)
+        planner_context = rig.diagram.GetMutableSubsystemContext(rig.planner, self.root)
+        rig.planner.reset(planner_context, q_home, looks)
+        self.simulator.Initialize()
+        if station.visualizer is not None:
+            station.visualizer.StartRecording()
+        plant = station.plant
+        holders = [{int(i) for i in plant.GetBodyIndices(h.holder.model_instance())} for h in station.holds]
+        released, touched, frames, drawn = False, [""] * len(holders), {}, False
+        while self.root.get_time() < MAX_SIM_TIME:
+            self.simulator.AdvanceTo(self.root.get_time() + CHUNK)
+            status = rig.planner.status(planner_context)
+            if status.plan is not None and not drawn:
+                # Planned: nothing reads the camera's frames any more, so it stops rendering them.
+                station.diagram.GetInputPort(f"{rig.camera}.enabled").FixValue(context, [0.0])
+                if station.meshcat is not None:
+                    _draw_plan(station.meshcat, status, self.root.get_time())
+                drawn = True
+            if keep_frames and "perceived" not in frames and status.estimates:
+                image = station.render(rig.camera, context)["rgb"]
+                camera = station.camera_model(rig.camera, context)
+                for annotate, estimate in zip(rig.annotators, status.estimates):
+                    image = annotate(image, estimate, camera)
+                frames["perceived"] = image
+            if status.mode in (Mode.RELEASE_HOLD, Mode.LIFT, Mode.DONE) and not released and (
+                    status.plan is not None and status.plan.release_hold):
+                for index in range(len(station.holds)):
+                    station.release(context, index)
+                released = True
+            if status.mode in (Mode.PRE_GRASP, Mode.GRASP, Mode.CLOSE, Mode.RELEASE_HOLD, Mode.LIFT):
+                touches = _gripper_touches(station, context, rig.robot)
+                touched = [t or (f"{plant.get_body(BodyIndex(min(bodies & touches))).name()} in {status.mode.value} "
+                                 f"at {self.root.get_time():.2f} s" if bodies & touches else "")
+                           for t, bodies in zip(touched, holders)]
+            if status.mode in (Mode.DONE, Mode.FAILED):
+                break
+        if station.visualizer is not None:
+            station.visualizer.StopRecording()
+            station.visualizer.PublishRecording()
+        if keep_frames:
+            frames["final"] = station.render(rig.camera, context)["rgb"]
+        return TrialOutcome(status, touched, frames)
+
+
+def _draw_plan(meshcat: Meshcat, status: PlannerStatus, t: float) -> None:
+    """Show (in the recording from time ``t``) each object frame vision estimated and each target gripper
+    frame X_WG the plan grasps at."""
+    plans = status.plan.info.get("plans", [status.plan])
+    frames = [(f"/trial/estimated_object_{i}", e.X_WO, 0.06) for i, e in enumerate(status.estimates)
+              if getattr(e, "X_WO", None) is not None]
+    frames += [(f"/trial/target_gripper_{i}", p.info["X_WG"], 0.1) for i, p in enumerate(plans)]
+    for path, X, length in frames:
+        draw_triad(meshcat, path, length=length, radius=0.003, opacity=0.9)
+        meshcat.SetProperty(path, "visible", False, 0.0)
+        meshcat.SetTransform(path, X, t)
+        meshcat.SetProperty(path, "visible", True, t)
+
+
+def _gripper_touches(station: Station, context: Context, robot: str) -> set[int]:
+    """Indices of the bodies a gripper of the robot touches now."""
+    contacts = station.diagram.GetOutputPort("contact_results").Eval(context)
+    plant = station.plant
+    model = station.robots[robot].model
+    touched = set()
+    for i in range(contacts.num_point_pair_contacts()):
+        info = contacts.point_pair_contact_info(i)
+        a, b = plant.get_body(info.bodyA_index()), plant.get_body(info.bodyB_index())
+        for mine, other in ((a, b), (b, a)):
+            if mine.model_instance() == model and "gripper" in mine.name():
+                touched.add(int(other.index()))
+    return touched
+

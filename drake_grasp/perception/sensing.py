@@ -1,0 +1,171 @@
+"""Realistic sensing: what a real RGB-D head camera and a robot's encoders give, instead of the simulator's truth.
+
+A scenario's ``sensing`` is ``"ideal"`` (rendered images and the camera's true pose, for debugging) or
+``"realistic"`` (the default of every grasp trial). Realistic sensing is three models, each seeded per trial
+(:func:`set_sensing_seed`) and per frame, so a trial's images are a pure function of (seed, trial):
+
+* **Depth** (:func:`kinect_depth`), a Kinect v1-like structured-light sensor: axial noise growing with the
+  square of range (Nguyen, Izadi and Lovell, "Modeling Kinect Sensor Noise for Improved 3D Reconstruction
+  and Tracking", 3DIMPVT 2012: sigma_z = 1.2 mm + 1.9 mm/m^2 (z - 0.4 m)^2), lateral noise (a pixel at a
+  depth edge takes a neighbour's depth, about 0.8 px), dropouts (half the pixels at depth discontinuities,
+  where the projector is shadowed, and 1 % of all pixels), and quantisation of disparity to 1/8 pixel
+  (a step of z^2 / (8 f b), f b = 43.5 px m: 2.9 mm at 1 m).
+* **Colour** (:func:`camera_colour`): an exposure gain per trial (0.85-1.15, auto-exposure settling
+  differently each time) and per frame (+-2 %), and Gaussian read noise of 2 grey levels.
+* **Camera pose** (:class:`KinematicCameraPose`): the camera's pose as the robot knows it, forward kinematics
+  of its measured joint positions with an encoder offset per joint on the way from the world to the camera
+  (0.2 deg standard deviation: the head's pan and tilt for the PR2), and a mounting calibration error (2 mm,
+  0.1 deg) per trial; a camera fixed to the world gets the mounting error alone.
+
+The simulator's own images and pose stay available (``<camera>.X_WC_frame``) for scoring only.
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+from pydrake.common.value import AbstractValue, Value
+from pydrake.math import RigidTransform, RollPitchYaw
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import Body, Joint
+from pydrake.systems.framework import BasicVector, Context, LeafSystem
+
+SENSING_MODES = ("ideal", "realistic")
+ENCODER_SIGMA = np.radians(0.2)  # rad, per joint, per trial
+MOUNT_SIGMA = (0.002, np.radians(0.1))  # m, rad: the camera's mounting calibration, per trial
+EXPOSURE_RANGE = (0.85, 1.15)  # per-trial exposure gain
+FRAME_GAIN_SIGMA = 0.02  # per-frame gain jitter
+READ_NOISE = 2.0  # grey levels
+DISPARITY_SCALE = 43.5  # px m: focal length times baseline of a Kinect v1 (580 px x 7.5 cm)
+DISPARITY_STEP = 1.0 / 8.0  # px
+
+
+def kinect_depth(depth: np.ndarray, rng: np.random.Generator, edge_jump_m: float = 0.05, dropout: float = 0.01,
+                 quantise: bool = True, lateral: bool = True) -> np.ndarray:
+    """A noisy copy of ``depth`` (HxW float32 metres, NaN/0/inf = no return) with NaN for no return."""
+    valid = np.isfinite(depth) & (depth > 0)
+    filled = np.where(valid, depth, 0.0).astype(np.float32)
+    kernel = np.ones((3, 3), np.uint8)
+    jump = cv2.dilate(filled, kernel) - cv2.erode(np.where(valid, filled, 1e3).astype(np.float32), kernel)
+    edge = jump > edge_jump_m
+    if lateral:
+        # At an edge the measured boundary wanders by about a pixel: such a pixel takes a random neighbour's depth.
+        rows, cols = np.nonzero(edge & (rng.random(edge.shape) < 0.5))
+        shift_r = np.clip(rows + rng.integers(-1, 2, rows.size), 0, depth.shape[0] - 1)
+        shift_c = np.clip(cols + rng.integers(-1, 2, cols.size), 0, depth.shape[1] - 1)
+        filled[rows, cols] = filled[shift_r, shift_c]
+        valid[rows, cols] = valid[shift_r, shift_c]
+    sigma = 0.0012 + 0.0019 * (filled - 0.4) ** 2
+    z = np.where(valid, filled + rng.normal(size=filled.shape).astype(np.float32) * sigma, np.nan).astype(np.float32)
+    if quantise:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            disparity = np.round(DISPARITY_SCALE / z / DISPARITY_STEP) * DISPARITY_STEP
+            z = np.where(disparity > 0, DISPARITY_SCALE / disparity, np.nan).astype(np.float32)
+    lost = (edge & (rng.random(z.shape) < 0.5)) | (rng.random(z.shape) < dropout)
+    z[lost] = np.nan
+    return z
+
+
+def kinect_noise(depth: np.ndarray, rng: np.random.Generator, edge_jump_m: float = 0.05,
+                 dropout: float = 0.01) -> np.ndarray:
+    """Axial noise and dropouts only (eval-pose's ``--depth-noise kinect``, as its published figures)."""
+    return kinect_depth(depth, rng, edge_jump_m, dropout, quantise=False, lateral=False)
+
+
+def camera_colour(rgb: np.ndarray, rng: np.random.Generator, exposure: float) -> np.ndarray:
+    """A noisy copy of ``rgb`` (HxWxC uint8; an alpha channel is kept): ``exposure`` gain times a per-frame
+    jitter, plus read noise."""
+    gain = exposure * (1.0 + FRAME_GAIN_SIGMA * rng.standard_normal())
+    channels = rgb[..., :3].astype(np.float32) * gain + rng.normal(0.0, READ_NOISE, rgb[..., :3].shape)
+    out = rgb.copy()
+    out[..., :3] = np.clip(np.rint(channels), 0, 255).astype(np.uint8)
+    return out
+
+
+def _trial_rng(seed: np.ndarray, *stream: int) -> np.random.Generator:
+    return np.random.default_rng([int(s) for s in seed] + list(stream))
+
+
+class _SeededSystem(LeafSystem):
+    """A system with a per-trial seed parameter (two integers, e.g. (seed, trial)); see :func:`set_sensing_seed`."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self._seed = self.DeclareNumericParameter(BasicVector([0.0, 0.0]))
+
+    def seed(self, context: Context) -> np.ndarray:
+        return np.rint(context.get_numeric_parameter(self._seed).get_value()).astype(np.int64)
+
+    def set_seed(self, context: Context, seed: tuple[int, int]) -> None:
+        context.get_mutable_numeric_parameter(self._seed).SetFromVector(np.asarray(seed, float))
+
+
+class NoisyImage(_SeededSystem):
+    """A camera image (``image`` in) as the realistic sensor gives it (``image`` out): ``kind`` "rgb" or
+    "depth". Placed before the camera's frame hold, so it runs once per frame; ``fps`` numbers the frames."""
+
+    def __init__(self, kind: str, model: AbstractValue, fps: float, offset: float = 0.0):
+        super().__init__()
+        self._kind, self._fps, self._offset = kind, fps, offset
+        self._image = self.DeclareAbstractInputPort("image", model)
+        self.DeclareAbstractOutputPort("image", lambda: model.Clone(), self._calc)
+
+    def _calc(self, context: Context, output: AbstractValue) -> None:
+        image = self._image.Eval(context)
+        frame = int(round((context.get_time() - self._offset) * self._fps))
+        seed = self.seed(context)
+        rng = _trial_rng(seed, 1 if self._kind == "rgb" else 2, frame)
+        value = output.get_mutable_value()
+        if self._kind == "rgb":
+            exposure = _trial_rng(seed, 3).uniform(*EXPOSURE_RANGE)
+            value.mutable_data[:] = camera_colour(image.data, rng, exposure)
+        else:
+            noisy = kinect_depth(image.data[:, :, 0], rng)
+            value.mutable_data[:, :, 0] = np.where(np.isfinite(noisy), noisy, 0.0)  # 0: no return, as rendered
+
+
+def _chain(plant: MultibodyPlant, body: Body) -> list[Joint]:
+    """The joints from the world to ``body``."""
+    parents = {plant.get_joint(j).child_body().index(): plant.get_joint(j) for j in plant.GetJointIndices()}
+    joints = []
+    while body.index() in parents:
+        joint = parents[body.index()]
+        joints.append(joint)
+        body = joint.parent_body()
+    return joints[::-1]
+
+
+class KinematicCameraPose(_SeededSystem):
+    """``X_WC`` as the robot knows it: forward kinematics of the measured plant positions (``state`` in, the
+    whole plant's, held with the frames) with a per-trial offset on each encoder between the world and
+    the camera body, times a per-trial mounting error of X_BC."""
+
+    def __init__(self, plant: MultibodyPlant, body: Body, X_BC: RigidTransform, encoders: bool = True):
+        super().__init__()
+        self._plant, self._body, self._X_BC = plant, body, X_BC
+        self._context = plant.CreateDefaultContext()
+        self._joints = [j for j in _chain(plant, body) if encoders and j.num_positions() == 1
+                        and j.type_name() in ("revolute", "prismatic")]
+        self._state = self.DeclareVectorInputPort("state", plant.num_multibody_states())
+        self.DeclareAbstractOutputPort("X_WC", lambda: Value(RigidTransform()), self._calc)
+
+    @property
+    def encoder_joints(self) -> list[str]:
+        return [j.name() for j in self._joints]
+
+    def _calc(self, context: Context, output: AbstractValue) -> None:
+        rng = _trial_rng(self.seed(context), 4)
+        q = self._state.Eval(context)[:self._plant.num_positions()].copy()
+        for joint, offset in zip(self._joints, rng.normal(0.0, ENCODER_SIGMA, len(self._joints))):
+            q[joint.position_start()] += offset
+        self._plant.SetPositions(self._context, q)
+        X_WB = self._body.EvalPoseInWorld(self._context)
+        mount = RigidTransform(RollPitchYaw(rng.normal(0.0, MOUNT_SIGMA[1], 3)), rng.normal(0.0, MOUNT_SIGMA[0], 3))
+        output.set_value(X_WB @ self._X_BC @ mount)
+
+
+def set_sensing_seed(diagram, context: Context, seed: tuple[int, int]) -> None:
+    """Seed every realistic-sensing system of station ``diagram`` (its own context) for one trial."""
+    for system in diagram.GetSystems():
+        if isinstance(system, _SeededSystem):
+            system.set_seed(diagram.GetMutableSubsystemContext(system, context), seed)

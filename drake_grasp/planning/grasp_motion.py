@@ -1,0 +1,98 @@
+"""The grasp motion every pipeline shares, for any robot: path to the pre-grasp, straight approach, close,
+straight lift, and optionally a carry to a place pose where the gripper opens.
+
+It plans in a planning scene (a station context) for one arm of one robot; the gripper's opening comes from its
+finger joints' limits. The trajectories are posture vectors over time from 0, as
+:class:`~drake_grasp.planning.planner.GraspPlan` carries them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.math import RigidTransform
+from pydrake.systems.framework import Context
+
+from drake_grasp.grasping.targets import GraspTarget, PlanFailure
+from drake_grasp.grasping.transforms import pregrasp_pose
+from drake_grasp.planning.ik import IkOptions, solve_arm_ik
+from drake_grasp.planning.planner import GraspPlan
+from drake_grasp.planning.trajectory import (
+    ToolMotionOptions,
+    TrajectoryOptions,
+    plan_collision_free,
+    straight_line_tool_motion,
+)
+from drake_grasp.scenarios.station import Station
+
+OPENING_MARGIN = 0.005  # m short of the fingers' joint limits: the open gripper does not ride its end stops
+
+
+@dataclass
+class GraspMotionOptions:
+    """How the shared grasp motion moves."""
+
+    pregrasp_distance: float = 0.10  # m behind the grasp along the approach
+    retreat: float = 0.15  # m further back: a via posture for a way in that would cross the object
+    lift_height: float = 0.10  # m, straight up after closing
+    steps: int = 6  # IK solves along each straight tool motion
+    tool_speed: float = 0.2  # m/s along the approach and the lift
+    # The last centimetres pass close to a holder (a hand, a clamp): 2 mm of clearance, not the path's 5.
+    approach_clearance: float = 0.002
+    path: TrajectoryOptions = field(default_factory=TrajectoryOptions)
+    ik_orientation: str = "full"  # IkOptions.orientation for the approach and lift ("approach_closing": 5-DOF)
+    release_hold: bool = False  # a holder presents the object and lets go once the gripper has closed
+    X_WG_place: RigidTransform | None = None  # carry the object here after the lift and open the gripper
+
+
+def gripper_opening(station: Station, robot: str, gripper: str, margin: float = OPENING_MARGIN) -> float:
+    """The widest opening of ``robot``'s ``gripper`` (opening = q_r - q_l, its finger joints' limits), less
+    ``margin``."""
+    plant = station.plant
+    model = plant.GetModelInstanceByName(station.scenario.robots[robot].model)
+    left, right = (plant.GetJointByName(j, model) for j in station.scenario.robots[robot].grippers[gripper].joints)
+    # Rounded to the micrometre: the limits' difference carries float noise that a commanded width passes on.
+    return round(float(right.position_upper_limits()[0] - left.position_lower_limits()[0]) - margin, 6)
+
+
+def plan_grasp_motion(station: Station, scene: Context, robot: str, target: GraspTarget, q_now: np.ndarray,
+                      q_pregrasp: np.ndarray, options: GraspMotionOptions) -> GraspPlan | PlanFailure:
+    """Path from ``q_now`` to the pre-grasp posture ``q_pregrasp``, straight approach to ``target.X_WG`` and lift,
+    for ``target.arm`` of ``robot`` in the planning scene ``scene``."""
+    arm, X_WG = target.arm, target.X_WG
+
+    def via() -> list[np.ndarray]:
+        """When the way in is blocked (often by the object itself): pass a posture further back along the
+        approach axis."""
+        back = solve_arm_ik(station, scene, (robot, arm),
+                            pregrasp_pose(X_WG, options.pregrasp_distance + options.retreat),
+                            IkOptions(restarts=2, orientation=options.ik_orientation), q_seed=q_pregrasp)
+        return [back.q] if back.success else []
+
+    to_pregrasp = plan_collision_free(station, scene, robot, arm, q_now, q_pregrasp, options.path, via=via)
+    if not to_pregrasp.success:
+        return PlanFailure("planning_failed", to_pregrasp.reason, {"arm": arm})
+    motion = ToolMotionOptions(ik=IkOptions(restarts=0, min_distance=options.approach_clearance,
+                                            allow_contact=(target.object,), orientation=options.ik_orientation),
+                               tool_speed=options.tool_speed)
+    approach = straight_line_tool_motion(station, scene, robot, arm, q_pregrasp, X_WG, options.steps, motion)
+    if not approach.success:
+        return PlanFailure("unreachable", f"approach: {approach.reason}", {"arm": arm})
+    q_grasp = approach.trajectory.value(approach.trajectory.end_time()).ravel()
+    X_WG_lift = RigidTransform(X_WG.rotation(), X_WG.translation() + [0.0, 0.0, options.lift_height])
+    lift = straight_line_tool_motion(station, scene, robot, arm, q_grasp, X_WG_lift, options.steps, motion)
+    if not lift.success:
+        return PlanFailure("unreachable", f"lift: {lift.reason}", {"arm": arm})
+    place = None
+    if options.X_WG_place is not None:
+        q_lifted = lift.trajectory.value(lift.trajectory.end_time()).ravel()
+        carry = straight_line_tool_motion(station, scene, robot, arm, q_lifted, options.X_WG_place, options.steps,
+                                          motion)
+        if not carry.success:
+            return PlanFailure("unreachable", f"place: {carry.reason}", {"arm": arm})
+        place = carry.trajectory
+    gripper = station.scenario.robots[robot].arms[arm].gripper
+    return GraspPlan((gripper,), to_pregrasp.trajectory, approach.trajectory, lift.trajectory,
+                     gripper_opening(station, robot, gripper), place=place, release_hold=options.release_hold,
+                     info={"arm": arm, "X_WG": X_WG})

@@ -1,0 +1,231 @@
+"""The planning blocks as LeafSystems: IK, trajectory optimisation and the trajectory source.
+
+In a trial's diagram they sit between the grasp transform and the robot::
+
+    planner.request -> grasp_transform -> ik -> trajectory_optimization -> planner.plan
+    planner.mode -> trajectory_source -> robot position / velocity commands
+
+* :class:`IkSystem`: ``targets`` (:class:`GraspTargets`) -> ``solutions`` (:class:`IkSolutions`): Drake
+  InverseKinematics of each alternative's pre-grasp, in order, the arm chosen by reach (the preferred arm
+  first) with a fall-back to the other. The solutions are produced in order as the next block asks for them,
+  so a plan that succeeds with the first alternative costs one IK solve, not one per alternative.
+* :class:`TrajectoryOptimizationSystem`: ``solutions`` -> ``plan`` (``GraspPlan | PlanFailure``): the shared
+  grasp motion (:mod:`drake_grasp.planning.grasp_motion`) for each solution until one plans end to end; with
+  several objects, each object's arm in turn (the arm planned first standing at its grasp), both orders,
+  then the arms run together and checked against each other.
+* :class:`TrajectorySource`: the planner's ``mode`` -> ``position_command``, ``velocity_command``: the plan's
+  phase trajectories as the planner steps through them.
+
+Each block's output is computed when its consumer evaluates it (once per plan: the planner asks in the update
+in which every object is seen) and cached until its inputs change.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, Context, LeafSystem
+
+from drake_grasp.grasping.targets import GraspTarget, GraspTargets, GraspTransform, PlanFailure, PlanRequest
+from drake_grasp.planning.grasp_motion import GraspMotionOptions, plan_grasp_motion
+from drake_grasp.planning.ik import DISTANCE_SLACK, IkOptions, IkResult, arm_scene, posture_indices, solve_ik_any_arm
+from drake_grasp.planning.planner import GraspPlan, PlannerStatus, commanded_posture, commanded_velocity, merge_plans
+from drake_grasp.planning.trajectory import check_arms_trajectory
+from drake_grasp.scenarios.station import Station
+
+MAX_CANDIDATES = 6  # (alternative, arm) candidates of one object tried before the planner gives up
+# m between the arms (and everything else) when several run together, per phase.
+TOGETHER_CLEARANCE = {"to_pregrasp": 0.005, "approach": 0.002, "lift": 0.002}
+
+
+@dataclass
+class IkCandidate:
+    """One IK answer for one alternative: ``ik.arm``'s pre-grasp posture for ``target`` (None when no arm of
+    the alternative reached it)."""
+
+    alternative: int
+    target: GraspTarget | None
+    ik: IkResult
+
+
+@dataclass
+class IkSolutions:
+    """The IK block's answers for a set of grasp targets, produced in order on demand (:meth:`candidates`)."""
+
+    station: Station
+    robot: str
+    targets: GraspTargets
+    options: IkOptions = field(default_factory=IkOptions)
+
+    def candidates(self, index: int, q_seed: np.ndarray, arms: tuple[str, ...] | None = None
+                   ) -> Iterator[IkCandidate]:
+        """Object ``index``'s candidates in the planning scene as it stands when each is asked for: for each
+        alternative, the arm that reaches its pre-grasp (``arms`` only), then, if the consumer asks again, the
+        next arm; an alternative no arm reaches yields one failed candidate and the next alternative follows."""
+        scene = self.targets.scene
+        for k, alternative in enumerate(self.targets.objects[index]):
+            remaining = {arm: t for arm, t in alternative.items() if arms is None or arm in arms}
+            while remaining:
+                first = next(iter(remaining.values()))
+                options = IkOptions(**{**self.options.__dict__, "allow_contact": (first.object,)})
+                ik = solve_ik_any_arm(self.station, scene, self.robot,
+                                      {arm: t.X_WG_pregrasp for arm, t in remaining.items()}, options,
+                                      preferred=self.targets.preferred, q_seed=q_seed)
+                if not ik.success:
+                    yield IkCandidate(k, None, ik)
+                    break
+                yield IkCandidate(k, remaining[ik.arm], ik)
+                del remaining[ik.arm]
+
+
+class IkSystem(LeafSystem):
+    """``targets`` -> ``solutions`` (:class:`IkSolutions`, or the transform's ``PlanFailure`` passed on, or None
+    with no request)."""
+
+    def __init__(self, station: Station, robot: str, options: IkOptions | None = None):
+        super().__init__()
+        self._station, self._robot, self._options = station, robot, options or IkOptions()
+        self._targets = self.DeclareAbstractInputPort("targets", AbstractValue.Make(None))
+        self.DeclareAbstractOutputPort("solutions", lambda: AbstractValue.Make(None), self._calc)
+
+    def solutions(self, targets: GraspTargets | PlanFailure | None) -> IkSolutions | PlanFailure | None:
+        if not isinstance(targets, GraspTargets):
+            return targets
+        return IkSolutions(self._station, self._robot, targets, self._options)
+
+    def _calc(self, context: Context, output: AbstractValue) -> None:
+        output.set_value(self.solutions(self._targets.Eval(context)))
+
+
+class TrajectoryOptimizationSystem(LeafSystem):
+    """``solutions`` and the ``request`` -> ``plan``: the grasp motion of the first candidate that plans end to
+    end (see the module's docstring)."""
+
+    def __init__(self, station: Station, robot: str, options: GraspMotionOptions | None = None):
+        super().__init__()
+        self._station, self._robot = station, robot
+        self._options = options or GraspMotionOptions()
+        self._solutions = self.DeclareAbstractInputPort("solutions", AbstractValue.Make(None))
+        self._request = self.DeclareAbstractInputPort("request", AbstractValue.Make(None))
+        self.DeclareAbstractOutputPort("plan", lambda: AbstractValue.Make(None), self._calc)
+
+    @property
+    def options(self) -> GraspMotionOptions:
+        return self._options
+
+    def plan(self, solutions: IkSolutions | PlanFailure | None, request: PlanRequest | None
+             ) -> GraspPlan | PlanFailure | None:
+        if not isinstance(solutions, IkSolutions) or request is None:
+            return solutions
+        if len(solutions.targets.objects) == 1:
+            return self._plan_object(solutions, 0, request.q_posture)
+        return self._plan_together(solutions, request.q_posture)
+
+    def _calc(self, context: Context, output: AbstractValue) -> None:
+        output.set_value(self.plan(self._solutions.Eval(context), self._request.Eval(context)))
+
+    def _plan_object(self, solutions: IkSolutions, index: int, q_now: np.ndarray,
+                     arms: tuple[str, ...] | None = None) -> GraspPlan | PlanFailure:
+        """Object ``index``'s first candidate whose whole motion plans (at most MAX_CANDIDATES tried)."""
+        failures: list[PlanFailure] = []
+        candidates = solutions.candidates(index, q_now, arms)
+        while len(failures) < MAX_CANDIDATES:
+            candidate = next(candidates, None)
+            if candidate is None:
+                break
+            if candidate.target is None:
+                failures.append(PlanFailure("unreachable", candidate.ik.reason))
+                continue
+            plan = plan_grasp_motion(self._station, solutions.targets.scene, self._robot, candidate.target, q_now,
+                                     candidate.ik.q, self._options)
+            if isinstance(plan, GraspPlan):
+                return plan
+            failures.append(plan)
+        if not failures:
+            return PlanFailure("unreachable", "no grasp target")
+        first = failures[0]
+        more = f" ({len(failures) - 1} other candidates failed too)" if len(failures) > 1 else ""
+        return PlanFailure(first.outcome, first.reason + more, first.info)
+
+    def _plan_together(self, solutions: IkSolutions, q_now: np.ndarray) -> GraspPlan | PlanFailure:
+        """Each object by its own arm (the arms of its targets), planned one arm after the other with the first
+        standing at its grasp (where they would meet), in each order, then run together and checked."""
+        arms = [tuple(next(iter(alternatives)).keys()) for alternatives in solutions.targets.objects]
+        failures = []
+        for order in (list(range(len(arms))), list(range(len(arms)))[::-1]):
+            plan = self._plan_in_order(solutions, q_now, order, arms)
+            if isinstance(plan, GraspPlan):
+                plan.info["arm"] = "both" if len(arms) == 2 else "all"
+                return plan
+            failures.append(plan)
+        return failures[0]
+
+    def _plan_in_order(self, solutions: IkSolutions, q_now: np.ndarray, order: list[int],
+                       arms: list[tuple[str, ...]]) -> GraspPlan | PlanFailure:
+        station, scene, robot = self._station, solutions.targets.scene, self._robot
+        plans: dict[int, GraspPlan] = {}
+        q_start = q_now.copy()
+        _set_posture(station, scene, robot, q_start)
+        for index in order:
+            plan = self._plan_object(solutions, index, q_start, arms[index])
+            arm = arms[index][0]
+            if isinstance(plan, PlanFailure):
+                reason = plan.reason if plan.reason.startswith(f"{arm} arm") else f"{arm} arm: {plan.reason}"
+                return PlanFailure(plan.outcome, reason, {"arm": arm})
+            plans[index] = plan
+            rows = arm_scene(station, robot, plan.info["arm"]).arm_in_posture
+            q_start[rows] = plan.approach.value(plan.approach.end_time()).ravel()[rows]
+            _set_posture(station, scene, robot, q_start)
+        # Each plan starts from its own q_start; only its arm's entries are taken, so all start from q_now.
+        ordered = [plans[i] for i in range(len(arms))]
+        moving = [p.info["arm"] for p in ordered]
+        both = merge_plans(ordered, [arm_scene(station, robot, arm).arm_in_posture for arm in moving])
+        allowed = tuple(t.object for alternatives in solutions.targets.objects
+                        for t in next(iter(alternatives)).values())
+        for phase, clearance in TOGETHER_CLEARANCE.items():
+            distance, pair = check_arms_trajectory(station, scene, robot, moving, getattr(both, phase), clearance,
+                                                   () if phase == "to_pregrasp" else allowed)
+            if distance < clearance - DISTANCE_SLACK:
+                return PlanFailure("planning_failed", f"together, the arms' {phase} passes {pair} at "
+                                                      f"{distance * 1e3:.1f} mm", {"arm": "both"})
+        return both
+
+
+def _set_posture(station: Station, scene: Context, robot: str, q: np.ndarray) -> None:
+    """The robot's posture vector ``q`` into the planning scene."""
+    q_plant = station.plant.GetPositions(station.plant_context(scene))
+    q_plant[posture_indices(station, robot)] = q
+    station.plant.SetPositions(station.plant_context(scene), q_plant)
+
+
+class TrajectorySource(LeafSystem):
+    """Plays the plan the planner's ``mode`` input carries: ``position_command`` is the phase trajectory's
+    value (held at its end; the planner's hold posture between phases), ``velocity_command`` its derivative."""
+
+    def __init__(self, q_home: np.ndarray):
+        super().__init__()
+        self._q_home = np.asarray(q_home, float)
+        n = len(self._q_home)
+        self._mode = self.DeclareAbstractInputPort("mode", AbstractValue.Make(PlannerStatus(q_hold=self._q_home)))
+        self.DeclareVectorOutputPort("position_command", n, self._calc_position)
+        self.DeclareVectorOutputPort("velocity_command", n, self._calc_velocity)
+
+    def _calc_position(self, context: Context, output: BasicVector) -> None:
+        output.SetFromVector(commanded_posture(self._mode.Eval(context), context.get_time()))
+
+    def _calc_velocity(self, context: Context, output: BasicVector) -> None:
+        output.SetFromVector(commanded_velocity(self._mode.Eval(context), context.get_time()))
+
+
+class ChainedStrategy:
+    """The blocks' plan as one call, :class:`~drake_grasp.planning.planner.PlanStrategy`: grasp transform, IK,
+    trajectory optimisation in turn, the same code the diagram runs through its ports."""
+
+    def __init__(self, transform: GraspTransform, ik: IkSystem, motion: TrajectoryOptimizationSystem):
+        self._transform, self._ik, self._motion = transform, ik, motion
+
+    def plan(self, request: PlanRequest, task: object) -> GraspPlan | PlanFailure:
+        return self._motion.plan(self._ik.solutions(self._transform.targets(request, task)), request)
