@@ -18,8 +18,8 @@ from drake_grasp.cli.main import main
 from drake_grasp.errors import UserError
 from drake_grasp.experiments.campaign import ERRORS, RECORDS, Output, run_campaign
 from drake_grasp.experiments.reproduce import run_reproduce
-from drake_grasp.experiments.trained_grasp_experiment import EXPERIMENT, paper_design, summarise
 from drake_grasp.experiments.trained_grasp import TrialResult, TrialSpec
+from drake_grasp.experiments.trained_grasp_experiment import EXPERIMENT, paper_design, summarise
 
 VARYING = ("wall_time_s", "pid")  # what may differ between runs of one trial
 

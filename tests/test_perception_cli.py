@@ -28,17 +28,17 @@ def test_pose_estimator_system_beside_the_station():
     estimator = builder.AddSystem(PoseEstimatorSystem(ColorMarkerPoseEstimator(MarkerTool.for_object("wrench")), camera))
     for port, name in (("head.rgb_image", "color_image"), ("head.depth_image", "depth_image"), ("head.X_WC", "X_WC")):
         builder.Connect(station.diagram.GetOutputPort(port), estimator.GetInputPort(name))
-    builder.ExportOutput(estimator.GetOutputPort("X_WO"), "X_WO")
-    builder.ExportOutput(estimator.GetOutputPort("valid"), "valid")
+    builder.ExportOutput(estimator.GetOutputPort("estimate"), "estimate")
     diagram = builder.Build()
     simulator = Simulator(diagram)
     context = simulator.get_mutable_context()
     station.initialize(station.diagram.GetMyMutableContextFromRoot(context))
     simulator.AdvanceTo(0.25)  # the tripod holds the wrench still; frames at 0, 0.1, 0.2 s
-    assert diagram.GetOutputPort("valid").Eval(context)[0] == 1.0
+    estimate = diagram.GetOutputPort("estimate").Eval(context)
+    assert estimate.valid, estimate.reason
     hold = station.holds[0]
     X_WO_true = hold.object.CalcPoseInWorld(station.plant.GetMyContextFromRoot(context))
-    translation, rotation = pose_error(diagram.GetOutputPort("X_WO").Eval(context), X_WO_true, "x_half_turn")
+    translation, rotation = pose_error(estimate.X_WO, X_WO_true, "x_half_turn")
     assert translation < 0.003 and np.degrees(rotation) < 2.0
 
 

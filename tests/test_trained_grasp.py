@@ -4,7 +4,14 @@ import numpy as np
 import pytest
 
 from drake_grasp.experiments.teach import teach
-from drake_grasp.experiments.trained_grasp import TrialSpec, place_object, present, run_trial, symmetric_variants, trial_rig
+from drake_grasp.experiments.trained_grasp import (
+    TrialSpec,
+    place_object,
+    present,
+    run_trial,
+    symmetric_variants,
+    trial_rig,
+)
 from drake_grasp.grasping.demonstrations import demonstration
 from drake_grasp.poses import pose_error
 

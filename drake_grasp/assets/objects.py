@@ -57,12 +57,33 @@ from typing import Callable
 
 import numpy as np
 
+from drake_grasp.catalogue import (
+    BOOK_MASS,
+    BOOK_THICKNESS,
+    COVER_LIFT,
+    COVER_SIZES,
+    MARKER_HALF_SPAN,
+    MARKER_RADIUS,
+    cover_texture,
+)
 from drake_grasp.errors import UserError
 
-from .sdf import (IDENTITY, Box, CollisionFilter, Cylinder, Frame, Hydroelastic, Joint, Link, Mesh, Model, Pose, Rgba,
-                  Shape, Sphere)
-from drake_grasp.catalogue import (BOOK_MASS, BOOK_THICKNESS, COVER_LIFT, COVER_SIZES, MARKER_HALF_SPAN,
-                                   MARKER_RADIUS, cover_texture)
+from .sdf import (
+    IDENTITY,
+    Box,
+    CollisionFilter,
+    Cylinder,
+    Frame,
+    Hydroelastic,
+    Joint,
+    Link,
+    Mesh,
+    Model,
+    Pose,
+    Rgba,
+    Shape,
+    Sphere,
+)
 
 Vec3 = tuple[float, float, float]
 

@@ -14,8 +14,8 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import ModelInstanceIndex, PdControllerGains
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
-from drake_grasp.errors import UserError
 from drake_grasp.control.drivers import RobotDriver
+from drake_grasp.errors import UserError
 
 
 @dataclass(frozen=True)

@@ -12,8 +12,8 @@ from typing import Any
 
 from drake_grasp.errors import UserError
 from drake_grasp.experiments.campaign import RECORDS, load_records
-from drake_grasp.experiments.report import markdown_table
 from drake_grasp.experiments.pipelines import DesignOptions, names, pipeline
+from drake_grasp.experiments.report import markdown_table
 from drake_grasp.experiments.reproduce import TIMING_FIELDS, run_reproduce
 from drake_grasp.progress import progress
 from drake_grasp.scenarios.scenario import Scenario, load_scenario, shipped_scenarios

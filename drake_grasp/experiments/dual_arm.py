@@ -71,10 +71,11 @@ def run_dual_trial(spec: TrialSpec, seed: int, grasps: dict[tuple[str, str, str]
     if outcome.status.mode.value == "done":
         result.arm = "both"
         scores = [score_hold(rig.station, trial.context, i, ARMS[i], X_WO_true0[i], taught[i].X_OG,
-                             rig.methods[i].symmetry, outcome.touched[i], HOLDERS[i]) for i in range(2)]
+                             rig.methods[i].symmetry, outcome.contact) for i in range(2)]
         failed = [(arm, s) for arm, s in zip(ARMS, scores) if s[0] != "success"]
         result.outcome = failed[0][1][0] if failed else "success"
-        result.reason = "; ".join(f"{arm} arm: {s[1]}" for arm, s in failed)
+        result.reason = (str(outcome.contact) if outcome.contact is not None else
+                         "; ".join(f"{arm} arm: {s[1]}" for arm, s in failed))
         result.translation_error_mm = max(s[2] for s in scores)
         result.rotation_error_deg = max(s[3] for s in scores)
     if keep_frames:

@@ -35,8 +35,8 @@ from drake_grasp.grasping.demonstrations import demonstration
 from drake_grasp.grasping.taught import TaughtGrasp
 from drake_grasp.grasping.transforms import grasp_pose, pregrasp_pose, taught_relative_grasp
 from drake_grasp.planning.ik import IkOptions, IkResult, posture_indices, solve_arm_ik
-from drake_grasp.visualization.meshcat import draw_triad
 from drake_grasp.scenarios.station import Station
+from drake_grasp.visualization.meshcat import draw_triad
 
 
 def teaching_pose(object_name: str, arm: str) -> RigidTransform:

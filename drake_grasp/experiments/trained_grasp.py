@@ -28,7 +28,7 @@ from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.systems.framework import Context
 
 from drake_grasp.catalogue import ARMS, OBJECTS, Symmetry
-from drake_grasp.experiments.trials import TrialRig, TrialRun, build_trial_rig
+from drake_grasp.experiments.trials import Contact, TrialRig, TrialRun, build_trial_rig
 from drake_grasp.grasping.demonstrations import HOLD_POINTS
 from drake_grasp.grasping.targets import GraspTarget, GraspTargets, PlanFailure, PlanRequest
 from drake_grasp.grasping.taught import TaughtGrasp
@@ -165,7 +165,7 @@ def held_objects_rig(holders: tuple[str, ...], objects: tuple[str, ...], scenari
     station = build_station(scenario, meshcat=meshcat, source=f"{scenario_name} holding {', '.join(objects)}")
     methods = [make_method(OBJECTS[o].method, o) for o in objects]
     rig = build_trial_rig(station, robot=ROBOT, camera=CAMERA, estimators=[m.estimator for m in methods],
-                          transform=TaughtGraspTransform(station), motion=MOTION,
+                          transform=TaughtGraspTransform(station), targets=instances, motion=MOTION,
                           annotators=[m.annotate for m in methods], look_timeout=LOOK_TIMEOUT)
     return HeldObjectsRig(rig, methods, instances, list(holders))
 
@@ -415,7 +415,9 @@ def run_trial(spec: TrialSpec, seed: int, grasps: dict[tuple[str, str, str], Tau
         result.arm = outcome.status.plan.info["arm"]
         result.outcome, result.reason, result.translation_error_mm, result.rotation_error_deg = score_hold(
             station, trial.context, 0, result.arm, X_WO_true0, arm_grasps[result.arm].X_OG, rig.method.symmetry,
-            outcome.touched[0], spec.holder)
+            outcome.contact)
+    elif outcome.contact is not None and result.outcome == "timeout":
+        result.outcome, result.reason = "collision", str(outcome.contact)
     if keep_frames:
         result.frames = outcome.frames
     result.wall_time_s = time.perf_counter() - start
@@ -444,11 +446,12 @@ def _fill_common(result: TrialResult, status: PlannerStatus, X_WO_true0: list[Ri
 
 
 def score_hold(station: Station, context: Context, index: int, arm: str, X_WO_true0: RigidTransform,
-               X_OG_taught: RigidTransform, symmetry: Symmetry, touched_holder: str, holder: str
+               X_OG_taught: RigidTransform, symmetry: Symmetry, contact: Contact | None
                ) -> tuple[str, str, float, float]:
     """Outcome, reason and achieved-vs-taught error (mm, deg) of ``arm``'s grasp of held object ``index``
-    after the lift: success when still held and within SUCCESS_TOLERANCE of the taught X_OG (or an equivalent
-    under the object's symmetry)."""
+    after the lift: a ``collision`` if the contact monitor saw a robot link touch anything but the object at
+    its fingers, else success when still held and within SUCCESS_TOLERANCE of the taught X_OG (or an
+    equivalent under the object's symmetry)."""
     plant_context = station.plant_context(context)
     X_WO = station.holds[index].object.CalcPoseInWorld(plant_context)
     tool = station.scenario.robots[ROBOT].arms[arm].tool_frame
@@ -457,8 +460,8 @@ def score_hold(station: Station, context: Context, index: int, arm: str, X_WO_tr
     translation, rotation = min(errors, key=lambda e: e[0] / SUCCESS_TOLERANCE[0] + e[1] / SUCCESS_TOLERANCE[1])
     figures = (translation * 1000.0, float(np.degrees(rotation)))
     lifted = X_WO.translation()[2] - X_WO_true0.translation()[2]
-    if touched_holder:
-        return "collision", f"the gripper touched the {holder}'s {touched_holder}", *figures
+    if contact is not None:
+        return "collision", str(contact), *figures
     if lifted < 0.5 * LIFT_HEIGHT or np.linalg.norm(X_OG.translation()) > 0.15:
         return "dropped", f"object rose {lifted * 100:.1f} cm", *figures
     if translation > SUCCESS_TOLERANCE[0] or rotation > SUCCESS_TOLERANCE[1]:

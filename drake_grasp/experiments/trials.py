@@ -18,10 +18,12 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+from pydrake.common.value import AbstractValue
 from pydrake.geometry import Meshcat
+from pydrake.multibody.plant import ContactResults
 from pydrake.multibody.tree import BodyIndex
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import Context, Diagram, DiagramBuilder
+from pydrake.systems.framework import Context, Diagram, DiagramBuilder, LeafSystem, State
 
 from drake_grasp.grasping.systems import GraspTransformSystem
 from drake_grasp.grasping.targets import GraspTransform
@@ -36,8 +38,82 @@ from drake_grasp.scenarios.station import Station
 from drake_grasp.visualization.meshcat import draw_triad
 
 MAX_SIM_TIME = 14.0  # s per trial
+CONTACT_FORCE = 0.05  # N: a touch lighter than this (solver noise at a grazing contact) is not a contact
 CHUNK = 0.05  # s between the trial runner's checks (release, contacts, end)
 Annotate = Callable[[np.ndarray, Detection, CameraModel], np.ndarray]
+
+
+@dataclass(frozen=True)
+class Contact:
+    """The first forbidden contact of a trial: which robot body touched what, when, in which planner mode."""
+
+    robot_body: str
+    other_body: str
+    time: float
+    mode: str
+
+    def __str__(self) -> str:
+        return f"{self.robot_body} touched {self.other_body} at {self.time:.3f} s ({self.mode})"
+
+
+class ContactMonitor(LeafSystem):
+    """Watches the plant's contact results at every simulation step and keeps the first forbidden contact: any
+    robot link touching anything (a holder, a hand, the table, another object, the robot's other arm), except
+    the grasp targets touched by the fingers.
+
+    Inputs ``contact_results`` (the station's) and ``mode`` (the planner's status). State: the first
+    :class:`Contact` (None while there is none); :meth:`first_contact` reads it.
+    """
+
+    def __init__(self, station: Station, robot: str, targets: Sequence[str]):
+        super().__init__()
+        plant, inspector = station.plant, station.scene_graph.model_inspector()
+        model = station.robots[robot].model
+        self._robot_bodies = {int(b) for b in plant.GetBodyIndices(model)}
+        driver = station.scenario.robots[robot]
+        self._fingers = {int(plant.GetJointByName(j, model).child_body().index())
+                         for g in driver.grippers.values() for j in g.joints}
+        self._targets = {int(b) for name in targets
+                         for b in plant.GetBodyIndices(plant.GetModelInstanceByName(name))}
+        self._names = {i: plant.get_body(BodyIndex(i)).scoped_name().get_full() for i in range(plant.num_bodies())}
+        self._body_of_geometry = {g: int(plant.GetBodyFromFrameId(inspector.GetFrameId(g)).index())
+                                  for g in inspector.GetAllGeometryIds() if plant.GetBodyFromFrameId(
+                                      inspector.GetFrameId(g)) is not None}
+        self._contacts = self.DeclareAbstractInputPort("contact_results", AbstractValue.Make(ContactResults()))
+        self._mode = self.DeclareAbstractInputPort("mode", AbstractValue.Make(PlannerStatus()))
+        self._first = self.DeclareAbstractState(AbstractValue.Make(None))
+        self.DeclarePerStepUnrestrictedUpdateEvent(self._check)
+
+    def allowed(self, robot_body: int, other: int) -> bool:
+        """Whether robot body ``robot_body`` may touch body ``other``: a finger, a grasp target."""
+        return robot_body in self._fingers and other in self._targets
+
+    def _pairs(self, contacts: ContactResults) -> list[tuple[int, int]]:
+        pairs = []
+        for i in range(contacts.num_point_pair_contacts()):
+            info = contacts.point_pair_contact_info(i)
+            if np.linalg.norm(info.contact_force()) >= CONTACT_FORCE:
+                pairs.append((int(info.bodyA_index()), int(info.bodyB_index())))
+        for i in range(contacts.num_hydroelastic_contacts()):
+            info = contacts.hydroelastic_contact_info(i)
+            if np.linalg.norm(info.F_Ac_W().translational()) >= CONTACT_FORCE:
+                surface = info.contact_surface()
+                pairs.append((self._body_of_geometry[surface.id_M()], self._body_of_geometry[surface.id_N()]))
+        return pairs
+
+    def _check(self, context: Context, state: State) -> None:
+        if context.get_abstract_state(self._first).get_value() is not None:
+            return
+        for a, b in self._pairs(self._contacts.Eval(context)):
+            for mine, other in ((a, b), (b, a)):
+                if mine in self._robot_bodies and not self.allowed(mine, other):
+                    mode = self._mode.Eval(context).mode.value
+                    state.get_mutable_abstract_state(self._first).set_value(
+                        Contact(self._names[mine], self._names[other], context.get_time(), mode))
+                    return
+
+    def first_contact(self, context: Context) -> Contact | None:
+        return context.get_abstract_state(self._first).get_value()
 
 
 @dataclass
@@ -55,14 +131,16 @@ class TrialRig:
     ik: IkSystem
     trajectory_optimization: TrajectoryOptimizationSystem
     trajectory_source: TrajectorySource
+    contact_monitor: ContactMonitor
     annotators: list[Annotate] = field(default_factory=list)
 
 
 def build_trial_rig(station: Station, *, robot: str, camera: str, estimators: Sequence[PoseEstimator],
-                    transform: GraspTransform, motion: GraspMotionOptions | None = None,
+                    transform: GraspTransform, targets: Sequence[str], motion: GraspMotionOptions | None = None,
                     annotators: Sequence[Annotate] = (), look_timeout: float = 1.0) -> TrialRig:
     """The trial diagram around ``station``: one perception block per object seen by ``camera``, ``robot``
-    moved by the planning blocks."""
+    moved by the planning blocks, and a contact monitor for which the model instances ``targets`` are the
+    objects to grasp."""
     builder = DiagramBuilder()
     builder.AddSystem(station.diagram)
     context0 = station.diagram.CreateDefaultContext()
@@ -102,19 +180,22 @@ def build_trial_rig(station: Station, *, robot: str, camera: str, estimators: Se
     for gripper in layout.grippers:
         builder.Connect(planner.GetOutputPort(f"{gripper}_opening_command"),
                         station.diagram.GetInputPort(f"{robot}.{gripper}_opening_command"))
+    monitor = builder.AddNamedSystem("contact_monitor", ContactMonitor(station, robot, targets))
+    builder.Connect(port("contact_results"), monitor.GetInputPort("contact_results"))
+    builder.Connect(planner.GetOutputPort("mode"), monitor.GetInputPort("mode"))
     diagram = builder.Build()
     diagram.set_name("trial")
-    return TrialRig(station, diagram, robot, camera, systems, planner, grasp_transform, ik, trajopt, source,
+    return TrialRig(station, diagram, robot, camera, systems, planner, grasp_transform, ik, trajopt, source, monitor,
                     list(annotators))
 
 
 @dataclass
 class TrialOutcome:
-    """What a simulated trial leaves for its scorer: the planner's last status, per hold the first holder body
-    a gripper touched (and when; "" for none), and with ``keep_frames`` the annotated camera frames."""
+    """What a simulated trial leaves for its scorer: the planner's last status, the first forbidden contact
+    (None: none), and with ``keep_frames`` the annotated camera frames."""
 
     status: PlannerStatus
-    touched: list[str]
+    contact: Contact | None
     frames: dict[str, np.ndarray]
 
 
@@ -137,8 +218,8 @@ class TrialRun:
 
     def run(self, q_home: np.ndarray, looks: list[np.ndarray], keep_frames: bool = False) -> TrialOutcome:
         """Simulate until the planner is done or failed (at most MAX_SIM_TIME s), having looked from
-        ``looks`` in turn while an object was not found: the holders let go in the planner's RELEASE_HOLD, and
-        a gripper touching a holder is noted."""
+        ``looks`` in turn while an object was not found: the holders let go in the planner's RELEASE_HOLD; the
+        contact monitor watches every step."""
         rig, station, context = self.rig, self.rig.station, self.context
         station.initialize(context)
         planner_context = rig.diagram.GetMutableSubsystemContext(rig.planner, self.root)
@@ -146,9 +227,7 @@ class TrialRun:
         self.simulator.Initialize()
         if station.visualizer is not None:
             station.visualizer.StartRecording()
-        plant = station.plant
-        holders = [{int(i) for i in plant.GetBodyIndices(h.holder.model_instance())} for h in station.holds]
-        released, touched, frames, drawn = False, [""] * len(holders), {}, False
+        released, frames, drawn = False, {}, False
         while self.root.get_time() < MAX_SIM_TIME:
             self.simulator.AdvanceTo(self.root.get_time() + CHUNK)
             status = rig.planner.status(planner_context)
@@ -169,11 +248,6 @@ class TrialRun:
                 for index in range(len(station.holds)):
                     station.release(context, index)
                 released = True
-            if status.mode in (Mode.PRE_GRASP, Mode.GRASP, Mode.CLOSE, Mode.RELEASE_HOLD, Mode.LIFT):
-                touches = _gripper_touches(station, context, rig.robot)
-                touched = [t or (f"{plant.get_body(BodyIndex(min(bodies & touches))).name()} in {status.mode.value} "
-                                 f"at {self.root.get_time():.2f} s" if bodies & touches else "")
-                           for t, bodies in zip(touched, holders)]
             if status.mode in (Mode.DONE, Mode.FAILED):
                 break
         if station.visualizer is not None:
@@ -181,7 +255,8 @@ class TrialRun:
             station.visualizer.PublishRecording()
         if keep_frames:
             frames["final"] = station.render(rig.camera, context)["rgb"]
-        return TrialOutcome(status, touched, frames)
+        monitor_context = rig.diagram.GetSubsystemContext(rig.contact_monitor, self.root)
+        return TrialOutcome(status, rig.contact_monitor.first_contact(monitor_context), frames)
 
 
 def _draw_plan(meshcat: Meshcat, status: PlannerStatus, t: float) -> None:
@@ -196,19 +271,4 @@ def _draw_plan(meshcat: Meshcat, status: PlannerStatus, t: float) -> None:
         meshcat.SetProperty(path, "visible", False, 0.0)
         meshcat.SetTransform(path, X, t)
         meshcat.SetProperty(path, "visible", True, t)
-
-
-def _gripper_touches(station: Station, context: Context, robot: str) -> set[int]:
-    """Indices of the bodies a gripper of the robot touches now."""
-    contacts = station.diagram.GetOutputPort("contact_results").Eval(context)
-    plant = station.plant
-    model = station.robots[robot].model
-    touched = set()
-    for i in range(contacts.num_point_pair_contacts()):
-        info = contacts.point_pair_contact_info(i)
-        a, b = plant.get_body(info.bodyA_index()), plant.get_body(info.bodyB_index())
-        for mine, other in ((a, b), (b, a)):
-            if mine.model_instance() == model and "gripper" in mine.name():
-                touched.add(int(other.index()))
-    return touched
 

@@ -20,7 +20,6 @@ Roll about x is not seen by two points. It is resolved per tool:
 from __future__ import annotations
 
 import itertools
-
 from dataclasses import dataclass
 
 import cv2
@@ -30,8 +29,8 @@ from pydrake.math import RigidTransform, RotationMatrix
 from drake_grasp.catalogue import MARKER_RADIUS, OBJECTS, Symmetry, object_spec, objects_seen_by
 from drake_grasp.errors import UserError
 from drake_grasp.perception.camera import CameraModel
-from drake_grasp.visualization.images import draw_frame, draw_text
 from drake_grasp.perception.detections import PoseEstimate
+from drake_grasp.visualization.images import draw_frame, draw_text
 
 MARKER_CANDIDATES = 3  # blobs of each colour considered (other tools in view may carry the same colours)
 

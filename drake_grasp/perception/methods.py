@@ -14,6 +14,7 @@ from drake_grasp.errors import UserError
 from drake_grasp.perception.camera import CameraModel
 from drake_grasp.perception.detections import PoseEstimate
 
+
 class PoseEstimator(Protocol):
     def estimate(self, rgb: np.ndarray, depth: np.ndarray, camera: CameraModel) -> PoseEstimate: ...
 

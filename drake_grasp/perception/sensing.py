@@ -14,8 +14,9 @@ A scenario's ``sensing`` is ``"ideal"`` (rendered images and the camera's true p
   differently each time) and per frame (+-2 %), and Gaussian read noise of 2 grey levels.
 * **Camera pose** (:class:`KinematicCameraPose`): the camera's pose as the robot knows it, forward kinematics
   of its measured joint positions with an encoder offset per joint on the way from the world to the camera
-  (0.2 deg standard deviation: the head's pan and tilt for the PR2), and a mounting calibration error (2 mm,
-  0.1 deg) per trial; a camera fixed to the world gets the mounting error alone.
+  (standard deviation 0.2 deg for a revolute joint: the PR2 head's pan and tilt; 0.5 mm for a prismatic one:
+  its torso lift), and a mounting calibration error of the camera's position (2 mm) per trial; a camera fixed
+  to the world gets the mounting error alone.
 
 The simulator's own images and pose stay available (``<camera>.X_WC_frame``) for scoring only.
 """
@@ -25,14 +26,14 @@ from __future__ import annotations
 import cv2
 import numpy as np
 from pydrake.common.value import AbstractValue, Value
-from pydrake.math import RigidTransform, RollPitchYaw
+from pydrake.math import RigidTransform
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Body, Joint
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
 SENSING_MODES = ("ideal", "realistic")
-ENCODER_SIGMA = np.radians(0.2)  # rad, per joint, per trial
-MOUNT_SIGMA = (0.002, np.radians(0.1))  # m, rad: the camera's mounting calibration, per trial
+ENCODER_SIGMA = {"revolute": np.radians(0.2), "prismatic": 0.0005}  # rad, m: per joint, per trial
+MOUNT_SIGMA = 0.002 / np.sqrt(3)  # m per axis (2 mm in all): the camera's mounting calibration, per trial
 EXPOSURE_RANGE = (0.85, 1.15)  # per-trial exposure gain
 FRAME_GAIN_SIGMA = 0.02  # per-frame gain jitter
 READ_NOISE = 2.0  # grey levels
@@ -156,12 +157,11 @@ class KinematicCameraPose(_SeededSystem):
     def _calc(self, context: Context, output: AbstractValue) -> None:
         rng = _trial_rng(self.seed(context), 4)
         q = self._state.Eval(context)[:self._plant.num_positions()].copy()
-        for joint, offset in zip(self._joints, rng.normal(0.0, ENCODER_SIGMA, len(self._joints))):
-            q[joint.position_start()] += offset
+        for joint, offset in zip(self._joints, rng.standard_normal(len(self._joints))):
+            q[joint.position_start()] += ENCODER_SIGMA[joint.type_name()] * offset
         self._plant.SetPositions(self._context, q)
         X_WB = self._body.EvalPoseInWorld(self._context)
-        mount = RigidTransform(RollPitchYaw(rng.normal(0.0, MOUNT_SIGMA[1], 3)), rng.normal(0.0, MOUNT_SIGMA[0], 3))
-        output.set_value(X_WB @ self._X_BC @ mount)
+        output.set_value(X_WB @ self._X_BC @ RigidTransform(rng.normal(0.0, MOUNT_SIGMA, 3)))
 
 
 def set_sensing_seed(diagram, context: Context, seed: tuple[int, int]) -> None:

@@ -1,4 +1,4 @@
-"""Perception as Drake LeafSystems: images and camera pose in; estimated pose, validity, quality out."""
+"""Perception as a Drake LeafSystem: images and camera pose in, the pose estimate out."""
 
 from __future__ import annotations
 
@@ -11,16 +11,15 @@ from pydrake.systems.framework import Context, LeafSystem, ValueProducer
 from pydrake.systems.sensors import ImageDepth32F, ImageRgba8U
 
 from drake_grasp.perception.camera import CameraModel
-from drake_grasp.perception.methods import PoseEstimator
 from drake_grasp.perception.detections import PoseEstimate
+from drake_grasp.perception.methods import PoseEstimator
 
 
 class PoseEstimatorSystem(LeafSystem):
     """Runs a pose estimator on a camera's images.
 
-    Inputs ``color_image`` (ImageRgba8U), ``depth_image`` (ImageDepth32F), ``X_WC``; outputs ``X_WO``
-    (identity while nothing is seen), ``valid`` and ``quality`` (1-vectors) and
-    ``estimate`` (the whole :class:`PoseEstimate`). The estimate is computed once per new input (the
+    Inputs ``color_image`` (ImageRgba8U), ``depth_image`` (ImageDepth32F), ``X_WC`` (the camera's pose as the
+    robot knows it); output ``estimate`` (a :class:`PoseEstimate`: ``valid``, ``X_WO``, ``quality``, ``reason``). The estimate is computed once per new input (the
     images change at the camera's frame rate) and cached; ``latency_s`` in its details is the time the
     estimator took.
     """
@@ -38,12 +37,6 @@ class PoseEstimatorSystem(LeafSystem):
                           calc=self._calc_estimate),
             {self.all_input_ports_ticket()},
         )
-        self.DeclareAbstractOutputPort("X_WO", lambda: Value(RigidTransform()), self._calc_X_WO,
-                                       {self._cache.ticket()})
-        self.DeclareVectorOutputPort("valid", 1, lambda c, o: o.SetAtIndex(0, float(self._estimate(c).valid)),
-                                     {self._cache.ticket()})
-        self.DeclareVectorOutputPort("quality", 1, lambda c, o: o.SetAtIndex(0, self._estimate(c).quality),
-                                     {self._cache.ticket()})
         self.DeclareAbstractOutputPort("estimate", lambda: AbstractValue.Make(PoseEstimate.invalid("")),
                                        lambda c, o: o.set_value(self._estimate(c)), {self._cache.ticket()})
 
@@ -58,7 +51,3 @@ class PoseEstimatorSystem(LeafSystem):
         estimate = self._estimator.estimate(rgb, np.where(depth > 0, depth, np.nan).astype(np.float32), camera)
         estimate.details["latency_s"] = time.perf_counter() - start
         value.set_value(estimate)
-
-    def _calc_X_WO(self, context: Context, output: AbstractValue) -> None:
-        estimate = self._estimate(context)
-        output.set_value(estimate.X_WO if estimate.valid else RigidTransform())

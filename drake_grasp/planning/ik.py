@@ -21,8 +21,18 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-from pydrake.geometry import (Box, Capsule, CollisionFilterDeclaration, Cylinder, GeometryId, GeometrySet, QueryObject,
-                              Role, Shape, Sphere)
+from pydrake.geometry import (
+    Box,
+    Capsule,
+    CollisionFilterDeclaration,
+    Cylinder,
+    GeometryId,
+    GeometrySet,
+    QueryObject,
+    Role,
+    Shape,
+    Sphere,
+)
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.inverse_kinematics import InverseKinematics
 from pydrake.multibody.tree import Body

@@ -13,8 +13,8 @@ scenario file; :func:`load_scenario` resolves it and checks that it exists.
 
 import dataclasses as dc
 import re
-from pathlib import Path
 import typing
+from pathlib import Path
 from typing import Any, Iterator
 
 import yaml
@@ -24,7 +24,7 @@ from pydrake.multibody.parsing import ModelDirective, PackageMap
 from pydrake.multibody.plant import MultibodyPlantConfig
 from pydrake.systems.sensors import CameraConfig
 
-from drake_grasp.control.drivers import ArmDriver, GripperDriver, RobotDriver
+from drake_grasp.control.drivers import RobotDriver
 from drake_grasp.errors import UserError
 from drake_grasp.paths import scenarios_dir, sdf_root
 

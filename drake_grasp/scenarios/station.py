@@ -24,10 +24,10 @@ from pydrake.common.value import AbstractValue, Value
 from pydrake.geometry import (
     CollisionFilterDeclaration,
     GeometrySet,
+    MakeRenderEngineVtk,
     Meshcat,
     MeshcatVisualizer,
     MeshcatVisualizerParams,
-    MakeRenderEngineVtk,
     RenderEngineVtkParams,
     SceneGraph,
 )
@@ -257,19 +257,20 @@ def _add_camera(builder: DiagramBuilder, plant: MultibodyPlant, scene_graph: Sce
         if enabled:
             shutter = builder.AddNamedSystem(f"{name}_{kind}_shutter", _Shutter(port.Allocate()))
             builder.Connect(port, shutter.GetInputPort("image"))
-            if realistic and kind != "label_image":
-                noise = builder.AddNamedSystem(f"{name}_{kind}_sensor", NoisyImage(
-                    kind.split("_")[0], port.Allocate(), config.fps, config.capture_offset))
-                builder.Connect(shutter.get_output_port(), noise.get_input_port())
-                shutter = noise
             if shutters == 0:
                 builder.ExportInput(shutter.GetInputPort("enabled"), f"{name}.enabled")
             else:
                 builder.ConnectInput(f"{name}.enabled", shutter.GetInputPort("enabled"))
             shutters += 1
+            frame_source = shutter.get_output_port()
+            if realistic and kind != "label_image":
+                noise = builder.AddNamedSystem(f"{name}_{kind}_sensor", NoisyImage(
+                    kind.split("_")[0], port.Allocate(), config.fps, config.capture_offset))
+                builder.Connect(frame_source, noise.get_input_port())
+                frame_source = noise.get_output_port()
             hold = builder.AddNamedSystem(f"{name}_{kind}_hold", ZeroOrderHold(
                 period_sec=1.0 / config.fps, abstract_model_value=port.Allocate(), offset_sec=config.capture_offset))
-            builder.Connect(shutter.get_output_port(), hold.get_input_port())
+            builder.Connect(frame_source, hold.get_input_port())
             builder.ExportOutput(hold.get_output_port(), f"{name}.{kind}")
     pose = builder.AddNamedSystem(f"{name}_pose", _CameraPose(config.X_BC.GetDeterministicValue()))
     builder.Connect(sensor.body_pose_in_world_output_port(), pose.get_input_port())

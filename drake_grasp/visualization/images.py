@@ -6,7 +6,6 @@ from typing import TYPE_CHECKING
 
 import cv2
 import numpy as np
-
 from pydrake.math import RigidTransform
 
 if TYPE_CHECKING:  # drawing needs only a camera's project(); perception imports this module

@@ -1,0 +1,70 @@
+"""Realistic sensing: noisy frames and a camera pose from the encoders, seeded per trial; ideal is the truth."""
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+
+from drake_grasp.perception.sensing import camera_colour, kinect_depth
+from drake_grasp.poses import pose_error
+from drake_grasp.scenarios.scenario import load_scenario
+from drake_grasp.scenarios.station import build_station
+
+
+@pytest.fixture(scope="module")
+def stations():
+    built = {}
+    for sensing in ("ideal", "realistic"):
+        scenario = load_scenario("pr2_tripod")
+        scenario.sensing = sensing
+        scenario.cameras["head"].label = False
+        built[sensing] = build_station(scenario)
+    return built
+
+
+def _frames(station, seed):
+    simulator = Simulator(station.diagram)
+    context = simulator.get_mutable_context()
+    station.initialize(context)
+    station.set_sensing_seed(context, seed)
+    simulator.Initialize()
+    simulator.AdvanceTo(0.15)
+    port = station.diagram.GetOutputPort
+    return (port("head.rgb_image").Eval(context).data[:, :, :3].copy(),
+            port("head.depth_image").Eval(context).data[:, :, 0].copy(),
+            port("head.X_WC_measured").Eval(context), port("head.X_WC_frame").Eval(context))
+
+
+def test_ideal_sensing_is_the_renderer_and_the_true_pose(stations):
+    rgb, depth, X_measured, X_true = _frames(stations["ideal"], (0, 0))
+    assert pose_error(X_measured, X_true) == (0.0, 0.0)
+
+
+def test_realistic_sensing_is_noisy_seeded_per_trial_and_near_the_truth(stations):
+    ideal_rgb, ideal_depth, _, _ = _frames(stations["ideal"], (0, 0))
+    rgb, depth, X_measured, X_true = _frames(stations["realistic"], (3, 1))
+    again = _frames(stations["realistic"], (3, 1))
+    other = _frames(stations["realistic"], (3, 2))
+    assert np.array_equal(rgb, again[0]) and np.array_equal(depth, again[1], equal_nan=True)  # a pure function
+    assert not np.array_equal(rgb, other[0])
+    both = (ideal_depth > 0) & (depth > 0) & np.isfinite(ideal_depth)
+    difference = np.abs(depth[both] - ideal_depth[both])
+    assert 0.0005 < np.median(difference) < 0.01  # mm-level noise at a metre
+    seen = np.isfinite(ideal_depth) & (ideal_depth > 0)
+    assert 0.002 < np.mean(depth[seen] == 0) < 0.1  # dropouts
+    assert 1.0 < np.abs(rgb.astype(float) - ideal_rgb).mean() < 40.0
+    translation, rotation = pose_error(X_measured, X_true)
+    assert 0.0 < translation < 0.015 and 0.0 < np.degrees(rotation) < 1.5  # 0.2 deg encoders, 2 mm mount
+    assert pose_error(other[2], X_measured)[0] > 0  # another trial, another calibration
+
+
+def test_the_sensor_models_alone():
+    rng = np.random.default_rng(0)
+    depth = np.full((40, 40), 1.0, np.float32)
+    depth[:, 20:] = 2.0  # a depth edge
+    noisy = kinect_depth(depth, rng)
+    assert np.isnan(noisy[:, 19:21]).mean() > 0.2  # the edge loses returns
+    steps = np.unique(np.round(noisy[np.isfinite(noisy) & (depth == 1.0)], 6))
+    assert len(steps) < 10  # quantised disparity: a few levels near 1 m, 2.9 mm apart
+    image = np.full((10, 10, 3), 100, np.uint8)
+    assert not np.array_equal(camera_colour(image, rng, 1.1), image)
+    assert camera_colour(np.full((10, 10, 3), 250, np.uint8), rng, 1.15).max() == 255  # saturates, no wrap

@@ -1,0 +1,103 @@
+"""The trial diagram is the design card's, and its contact monitor catches any robot link touching anything."""
+
+import numpy as np
+import pytest
+from pydrake.math import RigidTransform
+
+from drake_grasp.experiments.trained_grasp import pose_holder, trial_rig
+from drake_grasp.experiments.trials import TrialRun
+
+
+def _connections(diagram):
+    """(source system, output port) -> [(destination system, input port)] of a diagram."""
+    edges = {}
+    for (destination, input_index), (source, output_index) in diagram.connection_map().items():
+        key = (source.get_name(), source.get_output_port(output_index).get_name())
+        edges.setdefault(key, []).append((destination.get_name(), destination.get_input_port(input_index).get_name()))
+    return edges
+
+
+def test_the_trial_diagram_wires_perception_transform_ik_trajectories_and_planner():
+    rig = trial_rig("tripod", "wrench", sensing="realistic").trial
+    systems = {s.get_name() for s in rig.diagram.GetSystems()}
+    assert systems == {"station", "perception_0", "planner", "grasp_transform", "ik", "trajectory_optimization",
+                       "trajectory_source", "contact_monitor"}
+    edges = _connections(rig.diagram)
+    expected = {
+        ("station", "head.rgb_image"): ("perception_0", "color_image"),
+        ("station", "head.depth_image"): ("perception_0", "depth_image"),
+        ("station", "head.X_WC_measured"): ("perception_0", "X_WC"),
+        ("perception_0", "estimate"): ("planner", "estimate"),
+        ("planner", "request"): ("grasp_transform", "request"),
+        ("grasp_transform", "targets"): ("ik", "targets"),
+        ("ik", "solutions"): ("trajectory_optimization", "solutions"),
+        ("trajectory_optimization", "plan"): ("planner", "plan"),
+        ("planner", "mode"): ("trajectory_source", "mode"),
+        ("trajectory_source", "position_command"): ("station", "pr2.position_command"),
+        ("trajectory_source", "velocity_command"): ("station", "pr2.velocity_command"),
+        ("station", "contact_results"): ("contact_monitor", "contact_results"),
+    }
+    for source, destination in expected.items():
+        assert destination in edges.get(source, []), (source, destination)
+    # Every input port of the blocks is connected (the station's camera shutter is the trial runner's).
+    for system in rig.diagram.GetSystems():
+        if system.get_name() == "station":
+            continue
+        for i in range(system.num_input_ports()):
+            port = system.get_input_port(i)
+            assert any(d == (system.get_name(), port.get_name()) for ds in edges.values() for d in ds), port.get_name()
+    # Every output port of the blocks feeds something.
+    for system in rig.diagram.GetSystems():
+        if system.get_name() in ("station", "contact_monitor"):
+            continue
+        for i in range(system.num_output_ports()):
+            assert (system.get_name(), system.get_output_port(i).get_name()) in edges, system.get_output_port(i)
+    dot = rig.diagram.GetGraphvizString(max_depth=1)
+    assert "grasp_transform" in dot and "trajectory_optimization" in dot
+
+
+def _stage(holder: str, object_name: str, robot_link: str, p_L: list[float], holder_body: str, lift: float = 0.0):
+    """A trial rig with the holder's ``holder_body`` put at point ``p_L`` of the PR2's ``robot_link`` (at home),
+    simulated for 20 ms: the monitor's first contact."""
+    rig = trial_rig(holder, object_name, sensing="ideal")
+    station, plant = rig.station, rig.station.plant
+    trial = TrialRun(rig.trial)
+    plant_context = station.plant_context(trial.context)
+    p = plant.GetBodyByName(robot_link).EvalPoseInWorld(plant_context) @ np.array(p_L)
+    hold = station.holds[0]
+    model = hold.holder.model_instance()
+    pose_holder(station, plant_context, hold.X_HO)
+    X_WH = hold.holder.CalcPoseInWorld(plant_context)
+    p_HB = X_WH.inverse() @ plant.GetBodyByName(holder_body, model).EvalPoseInWorld(plant_context).translation()
+    pose_holder(station, plant_context, RigidTransform(p - p_HB + [0.0, 0.0, lift]) @ hold.X_HO)
+    planner = rig.trial.planner
+    planner.reset(rig.trial.diagram.GetMutableSubsystemContext(planner, trial.root), planner.q_home, [])
+    station.initialize(trial.context)
+    trial.simulator.Initialize()
+    trial.simulator.AdvanceTo(0.02)
+    monitor = rig.trial.contact_monitor
+    return monitor.first_contact(rig.trial.diagram.GetSubsystemContext(monitor, trial.root))
+
+
+@pytest.mark.parametrize("holder, object_name, robot_link, p_L, holder_body, lift, robot_part, holder_part", [
+    ("tripod", "wrench", "r_forearm_roll_link", [0.2, 0.0, 0.0], "column", 0.05, "forearm", "tripod::column"),
+    ("hand", "screwdriver", "r_gripper_palm_link", [0.11, 0.0, 0.0], "palm", 0.0, "gripper_palm", "hand::palm"),
+])
+def test_a_robot_link_touching_the_holder_is_caught_at_once(holder, object_name, robot_link, p_L, holder_body, lift,
+                                                           robot_part, holder_part):
+    contact = _stage(holder, object_name, robot_link, p_L, holder_body, lift)
+    assert contact is not None and robot_part in contact.robot_body and holder_part in contact.other_body
+    assert contact.time <= 0.002  # at the first steps, not at a sampler's 50 ms
+    assert "touched" in str(contact) and contact.mode == "home"
+
+
+def test_nothing_is_touched_at_home():
+    rig = trial_rig("tripod", "wrench", sensing="ideal")
+    trial = TrialRun(rig.trial)
+    planner = rig.trial.planner
+    planner.reset(rig.trial.diagram.GetMutableSubsystemContext(planner, trial.root), planner.q_home, [])
+    rig.station.initialize(trial.context)
+    trial.simulator.Initialize()
+    trial.simulator.AdvanceTo(0.05)
+    monitor = rig.trial.contact_monitor
+    assert monitor.first_contact(rig.trial.diagram.GetSubsystemContext(monitor, trial.root)) is None
