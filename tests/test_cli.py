@@ -94,6 +94,12 @@ def test_demo_writes_the_contract_files(tmp_path, argv):
     if "--trials" in argv:  # trained-grasp: real trials, one record each
         assert report["trials"] == 1 and len((out / "trials.jsonl").read_text().splitlines()) == 1
         assert {"object", "grasp", "scenario", "arm", "trials", "successes"} <= set(report["rows"][0])
+        assert report["sensing"] == "realistic" and json.loads((out / "trials.jsonl").read_text())["sensing"] == "realistic"
+        assert set(report["estimate_error"]) >= {"translation_mm_median", "translation_mm_p95", "rotation_deg_median",
+                                                 "rotation_deg_p95"}
+        dot = (out / "diagram.dot").read_text()
+        for block in ("perception_0", "grasp_transform", "ik", "trajectory_optimization", "planner"):
+            assert block in dot
 
 
 def test_outputs_are_written_atomically_with_normal_permissions(tmp_path):

@@ -36,6 +36,6 @@ def test_a_dual_arm_trial_grasps_both_objects():
     spec = dual_design(1)[0]
     result = run_dual_trial(spec, 11, grasps)
     record = result.record()
-    assert record["scenario"] == "dual-arm" and record["arm"] == "both"
+    assert record["setting"] == "dual-arm" and record["scenario"] == "pr2_dual" and record["arm"] == "both"
     assert result.outcome == "success", result.reason
     assert result.translation_error_mm < 10 and result.rotation_error_deg < 10

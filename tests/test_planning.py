@@ -34,7 +34,7 @@ def _set_posture(station, context, robot, q):
     layout = station.robots[robot]
     plant, plant_context = station.plant, station.plant_context(context)
     q_model = plant.GetPositions(plant_context, layout.model)
-    q_model[layout.position_slices[layout.posture_indices()]] = q
+    q_model[layout.position_slices[layout.posture_actuator_indices()]] = q
     plant.SetPositions(plant_context, layout.model, q_model)
 
 

@@ -92,7 +92,7 @@ def _solve_ik(station, X_WG: RigidTransform) -> np.ndarray:
     result = Solve(ik.prog())
     assert result.is_success()
     q = result.GetSolution(ik.q())
-    return plant.GetPositionsFromArray(layout.model, q)[layout.position_slices[layout.posture_indices()]]
+    return plant.GetPositionsFromArray(layout.model, q)[layout.position_slices[layout.posture_actuator_indices()]]
 
 
 def test_a_camera_with_its_shutter_closed_stops_rendering():

@@ -32,7 +32,8 @@ class RobotLayout:
     position_slices: np.ndarray  # index of each actuated joint in the model instance's q vector
     velocity_slices: np.ndarray  # ... and in its v vector
 
-    def posture_indices(self) -> list[int]:
+    def posture_actuator_indices(self) -> list[int]:
+        """Where each posture joint sits in the actuator order (``planning.ik.posture_indices``: in the plant's q)."""
         return [self.actuated_joints.index(j) for j in self.posture_joints]
 
 
@@ -89,7 +90,7 @@ class JointCommandMux(LeafSystem):
     def __init__(self, layout: RobotLayout):
         super().__init__()
         self._layout = layout
-        self._posture = layout.posture_indices()
+        self._posture = layout.posture_actuator_indices()
         n = len(layout.actuated_joints)
         self._position = self.DeclareVectorInputPort("position", len(self._posture))
         self._velocity = self.DeclareVectorInputPort("velocity", len(self._posture))
@@ -120,7 +121,7 @@ class RobotStateDemux(LeafSystem):
         super().__init__()
         self._layout = layout
         self._nq = num_positions
-        posture = layout.posture_indices()
+        posture = layout.posture_actuator_indices()
         self._q_index = layout.position_slices[posture]
         self._v_index = layout.velocity_slices[posture]
         self._state = self.DeclareVectorInputPort("state", num_positions + num_velocities)

@@ -57,7 +57,7 @@ def run_dual_trial(spec: TrialSpec, seed: int, grasps: dict[tuple[str, str, str]
     if missing:
         return TrialResult(spec, seed, "no_taught_grasp", sensing, reason=f"no taught grasp for {', '.join(missing)}")
     taught = [grasps[(o, g, arm)] for o, g, arm in zip(objects, kinds, ARMS)]
-    rig = held_objects_rig(HOLDERS, tuple(objects), "pr2_dual", meshcat, sensing)
+    rig = held_objects_rig(HOLDERS, tuple(objects), spec.scenario, meshcat, sensing)
     rng = np.random.default_rng([seed, spec.trial])
     trial = TrialRun(rig.trial, (seed, spec.trial))
     q_home = look_at(rig.station, trial.context, "both")

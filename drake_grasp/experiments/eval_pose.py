@@ -24,7 +24,7 @@ from drake_grasp.errors import UserError
 from drake_grasp.experiments.pose_scenes import sample_pose
 from drake_grasp.experiments.report import markdown_table
 from drake_grasp.io import atomic_write_text, write_png
-from drake_grasp.perception.depth_noise import kinect_noise
+from drake_grasp.perception.sensing import kinect_noise
 from drake_grasp.perception.methods import PoseMethod, make_method
 from drake_grasp.poses import pose_error
 from drake_grasp.progress import progress

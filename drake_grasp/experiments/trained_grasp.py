@@ -56,6 +56,7 @@ LOOK_TIMEOUT = 1.0  # s of simulated time a look may take to find every object
 LOOK_OFFSETS = ((0.25, 0.0), (-0.25, 0.0), (0.0, 0.2))  # rad (pan, tilt) of the search looks
 HOLDER_SIDE = 0.01  # m: how far towards the gripper the holder's gripping link may sit
 LATERAL = (0.10, 0.35)  # m: how far to the side of the robot's centre a single object is presented
+SCENARIOS = {"tripod": "pr2_tripod", "hand": "pr2_hand", "tripod+hand": "pr2_dual"}  # by holder(s)
 
 
 @dataclass(frozen=True)
@@ -69,9 +70,14 @@ class TrialSpec:
     side: str  # "right" | "left" ("both")
 
     @property
-    def scenario(self) -> str:
-        """The paper's name for the trial's setting."""
+    def setting(self) -> str:
+        """The paper's name for the trial's setting: general (a tripod), human (a hand), dual-arm (both)."""
         return {"tripod": "general", "hand": "human"}.get(self.holder, "dual-arm")
+
+    @property
+    def scenario(self) -> str:
+        """The shipped scenario the trial runs in."""
+        return SCENARIOS[self.holder]
 
 
 @dataclass
@@ -94,7 +100,8 @@ class TrialResult:
 
     def record(self) -> dict[str, Any]:
         return {"trial": self.spec.trial, "seed": self.seed, "object": self.spec.object, "grasp": self.spec.grasp,
-                "scenario": self.spec.scenario, "holder": self.spec.holder, "sensing": self.sensing,
+                "scenario": self.spec.scenario, "setting": self.spec.setting, "holder": self.spec.holder,
+                "sensing": self.sensing,
                 "side": self.spec.side, "arm": self.arm, "outcome": self.outcome, "reason": self.reason,
                 "perception_s": _round(self.perception_s), "planning_s": _round(self.planning_s),
                 "grasp_done_after_pose_s": _round(self.grasp_done_after_pose_s),
@@ -138,8 +145,7 @@ class HeldObjectsRig:
 def trial_rig(holder: str, object_name: str, meshcat: Meshcat | None = None, sensing: str = "realistic"
               ) -> HeldObjectsRig:
     """The rig of one object held by ``holder`` ("tripod" or "hand") in front of the PR2."""
-    return held_objects_rig((holder,), (object_name,), "pr2_tripod" if holder == "tripod" else "pr2_hand", meshcat,
-                            sensing)
+    return held_objects_rig((holder,), (object_name,), SCENARIOS[holder], meshcat, sensing)
 
 
 @cache

@@ -76,7 +76,7 @@ class TrainedGraspExperiment:
 
     def trial(self, spec: TrialSpec, options: TrialOptions) -> Output:
         """One trial (single- or dual-arm); with ``keep_files`` its Meshcat recording and annotated frames."""
-        run = run_dual_trial if spec.scenario == "dual-arm" else run_trial
+        run = run_dual_trial if spec.setting == "dual-arm" else run_trial
         if not options.keep_files:
             return Output(run(spec, options.seed, shipped_grasps(), sensing=options.sensing).record())
         meshcat = options.live or Meshcat()
@@ -93,9 +93,8 @@ class TrainedGraspExperiment:
 
     def diagram_dot(self, spec: TrialSpec, sensing: str) -> str:
         """The Graphviz of ``spec``'s trial diagram (the station as one box)."""
-        if spec.scenario == "dual-arm":
-            objects = tuple(spec.object.split("+"))
-            rig = held_objects_rig(HOLDERS, objects, "pr2_dual", None, sensing)
+        if spec.setting == "dual-arm":
+            rig = held_objects_rig(HOLDERS, tuple(spec.object.split("+")), spec.scenario, None, sensing)
         else:
             rig = trial_rig(spec.holder, spec.object, None, sensing)
         return rig.trial.diagram.GetGraphvizString(max_depth=1)
@@ -117,16 +116,24 @@ def _percentile(values: list[float | None], q: float) -> float | None:
     return round(float(np.percentile(values, q)), 4) if values else None
 
 
+def _setting(record: dict[str, Any]) -> str:
+    """The paper's setting of a record (version 0.1.0 wrote it as "scenario")."""
+    return record.get("setting") or record["scenario"]
+
+
 def summarise(records: list[dict[str, Any]], out: Path) -> tuple[dict[str, Any], str]:
     """The report from the records alone: the paper's design, and the dual-arm trials apart."""
-    dual = [r for r in records if r["scenario"] == "dual-arm"]
-    records = [r for r in records if r["scenario"] != "dual-arm"]
-    keys = sorted({(r["object"], r["grasp"], r["scenario"], r["arm"]) for r in records},
-                  key=lambda k: (k[2], k[0], k[1], str(k[3])))
-    rows = [{"object": o, "grasp": g, "scenario": s, "arm": a,
-             "trials": sum(1 for r in records if (r["object"], r["grasp"], r["scenario"], r["arm"]) == (o, g, s, a)),
-             "successes": sum(1 for r in records if (r["object"], r["grasp"], r["scenario"], r["arm"]) == (o, g, s, a)
-                              and r["outcome"] == "success")} for o, g, s, a in keys]
+    dual = [r for r in records if _setting(r) == "dual-arm"]
+    records = [r for r in records if _setting(r) != "dual-arm"]
+
+    def key(r: dict[str, Any]) -> tuple:
+        return r["object"], r["grasp"], _setting(r), r["arm"]
+
+    keys = sorted({key(r) for r in records}, key=lambda k: (k[2], k[0], k[1], str(k[3])))
+    rows = [{"object": o, "grasp": g, "setting": s, "scenario": next(r["scenario"] for r in records if key(r) == k),
+             "arm": a, "trials": sum(1 for r in records if key(r) == k),
+             "successes": sum(1 for r in records if key(r) == k and r["outcome"] == "success")}
+            for k in keys for o, g, s, a in [k]]
     successes = [r for r in records if r["outcome"] == "success"]
     detected = [r for r in records if r.get("estimate_error_mm") is not None]
     fields = {
@@ -155,11 +162,12 @@ def summarise(records: list[dict[str, Any]], out: Path) -> tuple[dict[str, Any],
                      "outcomes": dict(Counter(r["outcome"] for r in dual)),
                      "planning_median_s": _median([r["planning_s"] for r in dual])},
     }
-    labels = [f"{r['scenario']}: {r['object']} {r['grasp']} ({r['arm']})" for r in rows]
+    labels = [f"{r['setting']}: {r['object']} {r['grasp']} ({r['arm']})" for r in rows]
     bar_chart(out / "successes.png", labels, [r["trials"] for r in rows], [r["successes"] for r in rows])
-    table = markdown_table(["scenario", "object", "grasp", "arm", "trials", "successes"],
-                           [[r["scenario"], r["object"], r["grasp"], r["arm"], r["trials"], r["successes"]] for r in rows])
-    failures = [f"trial {r['trial']} ({r['object']} {r['grasp']}, {r['scenario']}): {r['outcome']} - {r['reason']}"
+    table = markdown_table(["setting", "scenario", "object", "grasp", "arm", "trials", "successes"],
+                           [[r["setting"], r["scenario"], r["object"], r["grasp"], r["arm"], r["trials"], r["successes"]]
+                            for r in rows])
+    failures = [f"trial {r['trial']} ({r['object']} {r['grasp']}, {_setting(r)}): {r['outcome']} - {r['reason']}"
                 for r in records if r["outcome"] != "success"]
     timing = fields["timing_s"]
     error = fields["estimate_error"]
