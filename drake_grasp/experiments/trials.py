@@ -238,8 +238,10 @@ class TrialRun:
                     _draw_plan(station.meshcat, status, self.root.get_time())
                 drawn = True
             if keep_frames and "perceived" not in frames and status.estimates:
-                image = station.render(rig.camera, context)["rgb"]
-                camera = station.camera_model(rig.camera, context)
+                # The frame as the camera delivered it, drawn with the pose the robot believed it was taken from.
+                image = station.diagram.GetOutputPort(f"{rig.camera}.rgb_image").Eval(context).data[:, :, :3].copy()
+                camera = station.camera_model(rig.camera, context).with_pose(
+                    station.diagram.GetOutputPort(f"{rig.camera}.X_WC_measured").Eval(context))
                 for annotate, estimate in zip(rig.annotators, status.estimates):
                     image = annotate(image, estimate, camera)
                 frames["perceived"] = image
