@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 
-from drake_grasp.assets.objects import BOOK_THICKNESS
+from drake_grasp.catalogue import BOOK_THICKNESS
 from drake_grasp.errors import UserError
 from drake_grasp.experiments.pose_scenes import sample_pose
 from drake_grasp.perception.camera import CameraModel
@@ -84,6 +84,58 @@ def test_user_registered_photo(tmp_path):
     assert estimate.valid, estimate.reason
     translation, angle = pose_error(estimate.X_WO, X_WC @ X_CO)
     assert translation < 0.001 and np.degrees(angle) < 0.3
+
+
+def _photograph(seed: int) -> np.ndarray:
+    """A photograph-like picture: smooth shading, soft-edged shapes, faint grain and a few thin strokes; few
+    corners, so far and dim the first pass alone finds too few features on it."""
+    rng = np.random.default_rng(seed)
+    h, w = 450, 600
+    image = cv2.resize(rng.uniform(30, 200, (3, 4, 3)), (w, h), interpolation=cv2.INTER_CUBIC)
+    for _ in range(14):
+        shape = np.zeros((h, w), np.float32)
+        centre = (int(rng.integers(0, w)), int(rng.integers(0, h)))
+        axes = (int(rng.integers(15, 90)), int(rng.integers(15, 90)))
+        cv2.ellipse(shape, centre, axes, float(rng.uniform(0, 180)), 0, 360, 1.0, -1, cv2.LINE_AA)
+        shape = cv2.GaussianBlur(shape, (0, 0), float(rng.uniform(1, 6)))[..., None]
+        image = image * (1 - shape) + shape * rng.uniform(20, 235, 3)
+    image += 6 * cv2.GaussianBlur(rng.normal(0, 1, (h, w)).astype(np.float32), (0, 0), 1.5)[..., None]
+    for _ in range(6):
+        a, b = rng.integers(0, [w, h], size=(2, 2))
+        cv2.line(image, (int(a[0]), int(a[1])), (int(b[0]), int(b[1])), tuple(float(c) for c in rng.uniform(0, 255, 3)),
+                 1, cv2.LINE_AA)
+    return np.clip(image, 0, 255).astype(np.uint8)
+
+
+@functools.cache
+def _photo_estimator() -> HomographyPoseEstimator:
+    return HomographyPoseEstimator(PlanarTarget("photo", _photograph(1), 0.20, 0.15, plane_offset_m=0.002))
+
+
+def _dim_view(target: PlanarTarget, X_CO: RigidTransform) -> tuple[np.ndarray, np.ndarray]:
+    """The target in view under a quarter of the light (like the station's 'head_dim' camera)."""
+    rgb, depth = _synthetic_view(target, CAMERA, X_CO)
+    return (rgb * 0.25).astype(np.uint8), depth
+
+
+@pytest.mark.parametrize("pose", [(1.1, 40.0, 30.0), (1.0, 50.0, 200.0), (0.9, 55.0, -60.0)])
+def test_dim_far_photograph(pose):
+    """A registered photograph, 0.9-1.1 m away, tilted and dim: found (by the rescue pass) and accurate."""
+    X_CO = _pose_C(*pose)
+    rgb, depth = _dim_view(_photo_estimator().target, X_CO)
+    estimate = _photo_estimator().estimate(rgb, depth, CAMERA)
+    assert estimate.valid, estimate.reason
+    translation, angle = pose_error(estimate.X_WO, X_WC @ X_CO)
+    assert translation < 0.002 and np.degrees(angle) < 1.0
+
+
+def test_dim_photograph_not_taken_for_another():
+    """Another photograph in the same dim views is not taken for the registered one."""
+    other = PlanarTarget("other", _photograph(2), 0.20, 0.15, plane_offset_m=0.002)
+    for pose in [(1.1, 40.0, 30.0), (1.0, 50.0, 200.0), (0.7, 20.0, 100.0)]:
+        rgb, depth = _dim_view(other, _pose_C(*pose))
+        estimate = _photo_estimator().estimate(rgb, depth, CAMERA)
+        assert not estimate.valid and estimate.reason
 
 
 def test_refuses_black_and_empty_frames_and_missing_depth():

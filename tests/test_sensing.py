@@ -68,3 +68,29 @@ def test_the_sensor_models_alone():
     image = np.full((10, 10, 3), 100, np.uint8)
     assert not np.array_equal(camera_colour(image, rng, 1.1), image)
     assert camera_colour(np.full((10, 10, 3), 250, np.uint8), rng, 1.15).max() == 255  # saturates, no wrap
+
+
+def test_the_floor_corrects_the_believed_cameras_tilt_and_height(stations):
+    from drake_grasp.perception.camera_pose import ReferencePlane, refine_camera_pose
+
+    station = stations["realistic"]
+    camera = station.camera_model("head", station.diagram.CreateDefaultContext())
+
+    def tilt_and_height(X, X_true):
+        rotation = (X.rotation() @ X_true.rotation().inverse()).ToAngleAxis()
+        v = rotation.axis() * rotation.angle()
+        return np.degrees(np.linalg.norm(v[:2])), abs(X.translation()[2] - X_true.translation()[2])
+
+    for trial in range(3):
+        _, depth, X_measured, X_true = _frames(station, (8, trial))
+        refined = refine_camera_pose(np.where(depth > 0, depth, np.nan), camera.with_pose(X_measured), ReferencePlane())
+        assert refined.refined and refined.points > 1000
+        tilt, height = tilt_and_height(refined.X_WC, X_true)
+        assert tilt < 0.03 and height < 0.001, (tilt, height)
+        heading_before = (X_measured.rotation() @ X_true.rotation().inverse()).ToAngleAxis()
+        heading_after = (refined.X_WC.rotation() @ X_true.rotation().inverse()).ToAngleAxis()
+        # What a plane cannot tell (the heading) is left as it was.
+        assert abs((heading_after.axis() * heading_after.angle())[2]
+                   - (heading_before.axis() * heading_before.angle())[2]) < np.radians(0.02)
+    nothing = np.full_like(depth, np.nan)
+    assert not refine_camera_pose(nothing, camera.with_pose(X_measured), ReferencePlane()).refined

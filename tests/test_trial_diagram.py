@@ -20,24 +20,26 @@ def _connections(diagram):
 def test_the_trial_diagram_wires_perception_transform_ik_trajectories_and_planner():
     rig = trial_rig("tripod", "wrench", sensing="realistic").trial
     systems = {s.get_name() for s in rig.diagram.GetSystems()}
-    assert systems == {"station", "perception_0", "planner", "grasp_transform", "ik", "trajectory_optimization",
-                       "trajectory_source", "contact_monitor"}
+    assert systems == {"station", "camera_pose", "perception_0", "planner", "grasp_transform", "ik",
+                       "trajectory_optimization", "trajectory_source", "contact_monitor"}
     edges = _connections(rig.diagram)
-    expected = {
-        ("station", "head.rgb_image"): ("perception_0", "color_image"),
-        ("station", "head.depth_image"): ("perception_0", "depth_image"),
-        ("station", "head.X_WC_measured"): ("perception_0", "X_WC"),
-        ("perception_0", "estimate"): ("planner", "estimate"),
-        ("planner", "request"): ("grasp_transform", "request"),
-        ("grasp_transform", "targets"): ("ik", "targets"),
-        ("ik", "solutions"): ("trajectory_optimization", "solutions"),
-        ("trajectory_optimization", "plan"): ("planner", "plan"),
-        ("planner", "mode"): ("trajectory_source", "mode"),
-        ("trajectory_source", "position_command"): ("station", "pr2.position_command"),
-        ("trajectory_source", "velocity_command"): ("station", "pr2.velocity_command"),
-        ("station", "contact_results"): ("contact_monitor", "contact_results"),
-    }
-    for source, destination in expected.items():
+    expected = [
+        (("station", "head.rgb_image"), ("perception_0", "color_image")),
+        (("station", "head.depth_image"), ("perception_0", "depth_image")),
+        (("station", "head.X_WC_measured"), ("camera_pose", "X_WC")),
+        (("station", "head.depth_image"), ("camera_pose", "depth_image")),
+        (("camera_pose", "X_WC"), ("perception_0", "X_WC")),
+        (("perception_0", "estimate"), ("planner", "estimate")),
+        (("planner", "request"), ("grasp_transform", "request")),
+        (("grasp_transform", "targets"), ("ik", "targets")),
+        (("ik", "solutions"), ("trajectory_optimization", "solutions")),
+        (("trajectory_optimization", "plan"), ("planner", "plan")),
+        (("planner", "mode"), ("trajectory_source", "mode")),
+        (("trajectory_source", "position_command"), ("station", "pr2.position_command")),
+        (("trajectory_source", "velocity_command"), ("station", "pr2.velocity_command")),
+        (("station", "contact_results"), ("contact_monitor", "contact_results")),
+    ]
+    for source, destination in expected:
         assert destination in edges.get(source, []), (source, destination)
     # Every input port of the blocks is connected (the station's camera shutter is the trial runner's).
     for system in rig.diagram.GetSystems():

@@ -21,7 +21,7 @@ from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.multibody.tree import Frame
 from pydrake.systems.framework import Context
 
-from drake_grasp.catalogue import OBJECTS
+from drake_grasp.catalogue import ARMS, OBJECTS
 from drake_grasp.errors import UserError
 from drake_grasp.experiments.trained_grasp import (
     CAMERA,
@@ -101,8 +101,8 @@ def set_up_teaching(object_name: str, grasp: str, arm: str, meshcat: Meshcat | N
     head camera; with ``meshcat``, the station draws there."""
     if object_name not in OBJECTS or OBJECTS[object_name].method is None:
         raise UserError(f"unknown object '{object_name}' (known: {', '.join(o for o in OBJECTS if OBJECTS[o].method)})")
-    if arm not in ("right", "left"):
-        raise UserError(f"--arm must be right or left (got '{arm}')")
+    if arm not in ARMS:
+        raise UserError(f"--arm must be {' or '.join(ARMS)} (got '{arm}')")
     X_OG_demo = demonstration(object_name, grasp)
     rig = trial_rig("tripod", object_name, meshcat, sensing="ideal")  # teaching renders the sensor directly
     station = rig.station

@@ -34,6 +34,7 @@ from drake_grasp.grasping.targets import GraspTarget, GraspTargets, PlanFailure,
 from drake_grasp.grasping.taught import TaughtGrasp
 from drake_grasp.grasping.transforms import grasp_pose, pregrasp_pose
 from drake_grasp.perception.camera import CameraModel
+from drake_grasp.perception.camera_pose import ReferencePlane
 from drake_grasp.perception.methods import PoseMethod, make_method
 from drake_grasp.planning.grasp_motion import GraspMotionOptions
 from drake_grasp.planning.planner import Mode, PlannerStatus
@@ -57,6 +58,7 @@ LOOK_OFFSETS = ((0.25, 0.0), (-0.25, 0.0), (0.0, 0.2))  # rad (pan, tilt) of the
 HOLDER_SIDE = 0.01  # m: how far towards the gripper the holder's gripping link may sit
 LATERAL = (0.10, 0.35)  # m: how far to the side of the robot's centre a single object is presented
 SCENARIOS = {"tripod": "pr2_tripod", "hand": "pr2_hand", "tripod+hand": "pr2_dual"}  # by holder(s)
+FLOOR = ReferencePlane(height=0.0)  # the PR2 stands on it (z = 0): its head camera's tilt and height follow
 
 
 @dataclass(frozen=True)
@@ -172,7 +174,8 @@ def held_objects_rig(holders: tuple[str, ...], objects: tuple[str, ...], scenari
     methods = [make_method(OBJECTS[o].method, o) for o in objects]
     rig = build_trial_rig(station, robot=ROBOT, camera=CAMERA, estimators=[m.estimator for m in methods],
                           transform=TaughtGraspTransform(station), targets=instances, motion=MOTION,
-                          annotators=[m.annotate for m in methods], look_timeout=LOOK_TIMEOUT)
+                          annotators=[m.annotate for m in methods], look_timeout=LOOK_TIMEOUT,
+                          reference_plane=FLOOR)
     return HeldObjectsRig(rig, methods, instances, list(holders))
 
 

@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.geometry import Meshcat
+from pydrake.math import RigidTransform
 from pydrake.multibody.plant import ContactResults
 from pydrake.multibody.tree import BodyIndex
 from pydrake.systems.analysis import Simulator
@@ -28,6 +29,7 @@ from pydrake.systems.framework import Context, Diagram, DiagramBuilder, LeafSyst
 from drake_grasp.grasping.systems import GraspTransformSystem
 from drake_grasp.grasping.targets import GraspTransform
 from drake_grasp.perception.camera import CameraModel
+from drake_grasp.perception.camera_pose import CameraPoseRefinement, ReferencePlane
 from drake_grasp.perception.detections import Detection
 from drake_grasp.perception.methods import PoseEstimator
 from drake_grasp.perception.systems import PoseEstimatorSystem
@@ -132,15 +134,25 @@ class TrialRig:
     trajectory_optimization: TrajectoryOptimizationSystem
     trajectory_source: TrajectorySource
     contact_monitor: ContactMonitor
+    camera_pose: CameraPoseRefinement | None = None  # the plane refinement of the believed camera pose
     annotators: list[Annotate] = field(default_factory=list)
+
+    def believed_camera_pose(self, root: Context) -> RigidTransform:
+        """The camera pose perception and planning use (the robot's belief, refined), in the trial's ``root``."""
+        if self.camera_pose is not None:
+            return self.camera_pose.GetOutputPort("X_WC").Eval(self.diagram.GetSubsystemContext(self.camera_pose, root))
+        station_context = self.diagram.GetSubsystemContext(self.station.diagram, root)
+        return self.station.diagram.GetOutputPort(f"{self.camera}.X_WC_measured").Eval(station_context)
 
 
 def build_trial_rig(station: Station, *, robot: str, camera: str, estimators: Sequence[PoseEstimator],
                     transform: GraspTransform, targets: Sequence[str], motion: GraspMotionOptions | None = None,
-                    annotators: Sequence[Annotate] = (), look_timeout: float = 1.0) -> TrialRig:
+                    annotators: Sequence[Annotate] = (), look_timeout: float = 1.0,
+                    reference_plane: ReferencePlane | None = None) -> TrialRig:
     """The trial diagram around ``station``: one perception block per object seen by ``camera``, ``robot``
     moved by the planning blocks, and a contact monitor for which the model instances ``targets`` are the
-    objects to grasp."""
+    objects to grasp. Under realistic sensing a ``reference_plane`` (the floor, a table) refines the camera pose
+    the robot believes before perception and planning use it (:mod:`drake_grasp.perception.camera_pose`)."""
     builder = DiagramBuilder()
     builder.AddSystem(station.diagram)
     context0 = station.diagram.CreateDefaultContext()
@@ -152,19 +164,26 @@ def build_trial_rig(station: Station, *, robot: str, camera: str, estimators: Se
         num_robot_positions=plant.num_positions(layout.model), camera=camera_model, timeout=look_timeout,
         objects=len(estimators)))
     port = station.diagram.GetOutputPort
+    believed = port(f"{camera}.X_WC_measured")  # the camera pose the robot believes
+    refinement = None
+    if reference_plane is not None and station.scenario.sensing == "realistic":
+        refinement = builder.AddNamedSystem("camera_pose", CameraPoseRefinement(camera_model, reference_plane))
+        builder.Connect(port(f"{camera}.depth_image"), refinement.GetInputPort("depth_image"))
+        builder.Connect(believed, refinement.GetInputPort("X_WC"))
+        believed = refinement.GetOutputPort("X_WC")
     systems = []
     for i, estimator in enumerate(estimators):
         system = builder.AddNamedSystem(f"perception_{i}", PoseEstimatorSystem(estimator, camera_model))
-        for output, name in ((f"{camera}.rgb_image", "color_image"), (f"{camera}.depth_image", "depth_image"),
-                             (f"{camera}.X_WC_measured", "X_WC")):
-            builder.Connect(port(output), system.GetInputPort(name))
+        for output, name in ((port(f"{camera}.rgb_image"), "color_image"), (port(f"{camera}.depth_image"), "depth_image"),
+                             (believed, "X_WC")):
+            builder.Connect(output, system.GetInputPort(name))
         builder.Connect(system.GetOutputPort("estimate"),
                         planner.GetInputPort("estimate" if len(estimators) == 1 else f"estimate_{i}"))
         systems.append(system)
     builder.Connect(port(f"{robot}.position_measured"), planner.GetInputPort("position_measured"))
     builder.Connect(port(f"{robot}.state"), planner.GetInputPort("robot_state"))
     builder.Connect(port(f"{camera}.depth_image"), planner.GetInputPort("depth_image"))
-    builder.Connect(port(f"{camera}.X_WC_measured"), planner.GetInputPort("X_WC"))
+    builder.Connect(believed, planner.GetInputPort("X_WC"))
     grasp_transform = builder.AddNamedSystem("grasp_transform", GraspTransformSystem(transform))
     ik = builder.AddNamedSystem("ik", IkSystem(station, robot))
     trajopt = builder.AddNamedSystem("trajectory_optimization", TrajectoryOptimizationSystem(station, robot, motion))
@@ -186,7 +205,7 @@ def build_trial_rig(station: Station, *, robot: str, camera: str, estimators: Se
     diagram = builder.Build()
     diagram.set_name("trial")
     return TrialRig(station, diagram, robot, camera, systems, planner, grasp_transform, ik, trajopt, source, monitor,
-                    list(annotators))
+                    refinement, list(annotators))
 
 
 @dataclass
@@ -240,8 +259,7 @@ class TrialRun:
             if keep_frames and "perceived" not in frames and status.estimates:
                 # The frame as the camera delivered it, drawn with the pose the robot believed it was taken from.
                 image = station.diagram.GetOutputPort(f"{rig.camera}.rgb_image").Eval(context).data[:, :, :3].copy()
-                camera = station.camera_model(rig.camera, context).with_pose(
-                    station.diagram.GetOutputPort(f"{rig.camera}.X_WC_measured").Eval(context))
+                camera = station.camera_model(rig.camera, context).with_pose(rig.believed_camera_pose(self.root))
                 for annotate, estimate in zip(rig.annotators, status.estimates):
                     image = annotate(image, estimate, camera)
                 frames["perceived"] = image

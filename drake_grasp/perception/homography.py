@@ -14,6 +14,13 @@ A *planar target* is a reference image of a flat face (a book cover) with its ph
    OpenCV's sub-pixel offsets, which alone are worth a millimetre;
 3. fits the homography from the target plane (metres) to the image with MAGSAC and checks the warped
    cover quadrilateral (in front of the camera, convex, not mirrored, not tiny);
+   when this finds no pose on the strongest candidate (small, dim or weakly textured covers: photographs),
+   a rescue pass searches it again: the candidate merged with the blobs overlapping it and trimmed, enlarged
+   to a larger size, its exposure evened out (a log curve lifts a dark cover before CLAHE), SIFT at a lower
+   contrast threshold and a looser ratio test; a homography seeded by a few inliers then gathers the matches
+   it predicts (guided matching), and a hypothesis reaching out of its crop is searched once more around
+   itself. A pose the ratio-tested matches alone do not support must also pass a photometric check: the
+   frame rectified by the homography must correlate with the reference image;
 4. fits the plane of the cover to the depth pixels inside the quadrilateral (robustly), intersects the
    rays of the inlier keypoints with it and solves the rigid transform X_CO from the reference points on
    the plane by Kabsch with Huber reweighting; the sides of the quadrilateral measured on that plane must
@@ -35,13 +42,12 @@ import cv2
 import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 
-from drake_grasp.assets.objects import COVER_LIFT
-from drake_grasp.assets.textures import COVER_SIZES, cover_filename
+from drake_grasp.catalogue import COVER_LIFT, COVER_SIZES, cover_texture
 from drake_grasp.errors import UserError
 from drake_grasp.paths import sdf_root
 from drake_grasp.perception.camera import CameraModel, read_rgb
-from drake_grasp.perception.draw import draw_frame, draw_polygon, draw_text
-from drake_grasp.perception.pose import PoseEstimate
+from drake_grasp.perception.detections import PoseEstimate
+from drake_grasp.visualization.images import draw_frame, draw_polygon, draw_text
 
 Roi = tuple[int, int, int, int]  # x0, y0, x1, y1 (exclusive) in frame pixels
 
@@ -89,7 +95,7 @@ class PlanarTarget:
         if name not in COVER_SIZES:
             raise UserError(f"no planar target for '{name}'; known: {', '.join(sorted(COVER_SIZES))}")
         width, height = COVER_SIZES[name]
-        return cls.from_file(sdf_root() / "textures" / cover_filename(name), width, height, name, COVER_LIFT)
+        return cls.from_file(sdf_root() / "textures" / cover_texture(name), width, height, name, COVER_LIFT)
 
     @property
     def corners_xy(self) -> np.ndarray:
@@ -111,7 +117,7 @@ class HomographyConfig:
 
     feature: Literal["sift", "orb"] = "sift"
     ratio: float = 0.8  # Lowe's ratio test
-    min_inliers: int = 12
+    min_inliers: int = 12  # homography inliers among ratio-tested matches that make a pose credible by themselves
     ransac_threshold_px: float = 3.0
     ransac_iterations: int = 2000
     reference_sizes_px: tuple[int, ...] = (320, 160)  # long side of each reference scale
@@ -130,12 +136,41 @@ class HomographyConfig:
     min_quad_area_px: float = 400.0
     size_tolerance: float = 0.2  # relative error allowed in the cover's sides measured on the depth plane
     min_depth_fraction: float = 0.3  # of the pixels inside the quadrilateral
+    sift_contrast: float = 0.03  # SIFT's contrast threshold in the first pass
+    # The rescue pass (SIFT only; see the module docstring), run on the strongest candidate when the first pass
+    # finds no pose there. Its crop is enlarged or reduced to rescue_px; a homography seeded by min_seed_inliers
+    # gathers the reference features it maps within guided_radius_px of a frame feature (guided matching). A pose
+    # that the ratio-tested matches alone do not support (fewer than min_inliers) needs min_verified_inliers and
+    # the cover's image, rectified by the homography, must correlate with the reference by min_appearance.
+    rescue: bool = True
+    rescue_px: int = 240
+    rescue_trim: float = 0.14  # of the crop's long side, off each margin (the candidate map's blur and padding)
+    rescue_contrast: float = 0.015
+    rescue_ratio: float = 0.85
+    exposure_knee: float = 16.0  # grey level where the log curve turns (smaller: dark covers lifted more; 0: none)
+    guided_radius_px: float = 5.0
+    guided_ratio: float = 0.85
+    min_seed_inliers: int = 6
+    min_verified_inliers: int = 8
+    min_appearance: float = 0.6
     threads: int | None = None  # cv2.setNumThreads during a call (None: OpenCV's, by default all cores)
 
     @classmethod
     def orb(cls, **overrides) -> HomographyConfig:
         """ORB features (binary, LSH matching): crops enlarged to 320 px, as ORB has no upsampled octave."""
         return cls(**{"feature": "orb", "roi_max_px": 320, "roi_min_px": 320, "full_frame_px": 640, **overrides})
+
+
+@dataclass(frozen=True)
+class _Pass:
+    """How one attempt detects and matches features in a crop."""
+
+    detector: cv2.Feature2D
+    min_px: int  # the crop's long side is scaled into [min_px, max_px]
+    max_px: int
+    equalise: Callable[[np.ndarray], np.ndarray]
+    ratio: float
+    rescue: bool  # seeds from fewer matches, guided matching and the appearance check
 
 
 @dataclass
@@ -155,11 +190,25 @@ class HomographyPoseEstimator:
         # Local contrast equalisation, so a dim cover beside a bright background keeps its keypoints.
         self._equalise = cv2.createCLAHE(clipLimit=config.contrast_clip, tileGridSize=(4, 4)).apply
         self._equalise_dim = cv2.createCLAHE(clipLimit=config.dim_contrast_clip, tileGridSize=(4, 4)).apply
-        self._reference = self._reference_features()
+        rescue = config.rescue and config.feature == "sift"
+        contrast = min(config.sift_contrast, config.rescue_contrast) if rescue else config.sift_contrast
+        self._reference = self._reference_features(contrast)
         if len(self._reference.xy) < config.min_inliers:
             raise UserError(f"{target.name}: the reference image has too little texture "
                             f"({len(self._reference.xy)} features)")
-        self._frame_detector = self._detector(config.max_frame_keypoints)
+        self._reference_gray = cv2.cvtColor(target.image, cv2.COLOR_RGB2GRAY)
+        detector = self._detector(config.max_frame_keypoints, config.sift_contrast)
+        self._first = _Pass(detector, config.roi_min_px, config.roi_max_px, self._equalise, config.ratio, False)
+        self._dim = _Pass(detector, config.roi_min_px, config.roi_max_px, self._equalise_dim, config.ratio, False)
+        self._whole = _Pass(detector, config.roi_min_px, config.full_frame_px, self._equalise, config.ratio, False)
+        self._rescue: _Pass | None = None
+        if rescue:
+            exposure = _exposure_curve(config.exposure_knee)
+            self._rescue = _Pass(self._detector(config.max_frame_keypoints, config.rescue_contrast), config.rescue_px,
+                                 config.rescue_px, lambda crop: self._equalise(cv2.LUT(crop, exposure)),
+                                 config.rescue_ratio, True)
+            # The reference points on the plane, to find those a homography maps near a frame feature.
+            self._plane_index = cv2.flann_Index(self._reference.xy.astype(np.float32), {"algorithm": 1, "trees": 1})
         if config.feature == "sift":
             self._index = cv2.flann_Index(self._reference.descriptors, {"algorithm": 1, "trees": 4})
             self._search = {"checks": config.flann_checks}
@@ -170,9 +219,9 @@ class HomographyPoseEstimator:
 
     # ------------------------------------------------------------------------------------ reference
 
-    def _detector(self, max_keypoints: int) -> cv2.Feature2D:
+    def _detector(self, max_keypoints: int, contrast: float) -> cv2.Feature2D:
         if self.config.feature == "sift":
-            return cv2.SIFT_create(nfeatures=max_keypoints, contrastThreshold=0.03)
+            return cv2.SIFT_create(nfeatures=max_keypoints, contrastThreshold=contrast)
         return cv2.ORB_create(nfeatures=max_keypoints, scaleFactor=_ORB_SCALE, nlevels=6, edgeThreshold=19,
                               patchSize=19, fastThreshold=12)
 
@@ -186,10 +235,10 @@ class HomographyPoseEstimator:
         f = _ORB_SCALE ** np.array([k.octave for k in keypoints], dtype=float)
         return uv + 0.5 * (f - 1.0)[:, None]
 
-    def _reference_features(self) -> _Features:
+    def _reference_features(self, contrast: float) -> _Features:
         """Features of every simulated view, their positions mapped back onto the plane."""
         config = self.config
-        detector = self._detector(config.max_reference_keypoints)
+        detector = self._detector(config.max_reference_keypoints, contrast)
         gray = self._equalise(cv2.cvtColor(self.target.image, cv2.COLOR_RGB2GRAY))
         xy, descriptors = [], []
         for long_px in config.reference_sizes_px:
@@ -231,47 +280,67 @@ class HomographyPoseEstimator:
         gray = cv2.cvtColor(np.ascontiguousarray(rgb[:, :, :3]), cv2.COLOR_RGB2GRAY)
         config = self.config
         rois = _candidate_rois(gray, config.max_candidates)
-        attempts = [(roi, config.roi_max_px, self._equalise) for roi in rois]
+        attempts = [(roi, self._first) for roi in rois]
+        if rois and self._rescue is not None:
+            attempts.insert(1, (_rescue_roi(rois, config.rescue_trim), self._rescue))
         if rois and config.dim_contrast_clip > 0:
-            attempts.append((rois[0], config.roi_max_px, self._equalise_dim))
+            attempts.append((rois[0], self._dim))
         if config.full_frame_px > 0 and gray.std() > 1.0:  # a blank frame has nothing to find
-            attempts.append(((0, 0, gray.shape[1], gray.shape[0]), config.full_frame_px, self._equalise))
+            attempts.append(((0, 0, gray.shape[1], gray.shape[0]), self._whole))
         best = PoseEstimate.invalid("no textured region in view", matches=0, inliers=0)
-        for roi, max_px, equalise in attempts:
-            estimate = self._estimate_in(gray, depth, camera, roi, max_px, equalise)
+        retry = self._rescue is not None
+        while attempts:
+            roi, how = attempts.pop(0)
+            estimate = self._estimate_in(gray, depth, camera, roi, how)
             if estimate.valid:
                 return estimate
             if _progress(estimate) > _progress(best):
                 best = estimate
+            # Once: a hypothesis that reaches out of its crop (a cover split into several blobs, or only partly
+            # textured) is searched again in a crop around it.
+            hypothesis = estimate.details.get("hypothesis_uv")
+            if retry and hypothesis is not None:
+                around = _quad_roi(np.asarray(hypothesis), gray.shape)
+                if around is not None and _coverage(roi, around) < 0.9:
+                    attempts.insert(0, (around, self._rescue))
+                    retry = False
         return best
 
-    def _estimate_in(self, gray: np.ndarray, depth: np.ndarray, camera: CameraModel, roi: Roi, max_px: int,
-                     equalise: Callable[[np.ndarray], np.ndarray]) -> PoseEstimate:
-        """Match, fit and check inside one crop of the frame, scaled down to at most ``max_px``."""
+    def _estimate_in(self, gray: np.ndarray, depth: np.ndarray, camera: CameraModel, roi: Roi,
+                     how: _Pass) -> PoseEstimate:
+        """Match, fit and check inside one crop of the frame."""
         config = self.config
-        frame = self._frame_features(gray, roi, max_px, equalise)
-        xy, uv = self._match(frame)
+        frame = self._frame_features(gray, roi, how)
+        xy, uv, index, distance = self._match(frame, how.ratio)
         details = {"roi": list(roi), "matches": len(uv), "inliers": 0}
-        if len(uv) < config.min_inliers:
-            return PoseEstimate.invalid(f"too few feature matches ({len(uv)} < {config.min_inliers})", **details)
-        # USAC rejects minimal samples whose orientation flips; image rows run along -y of the plane.
-        flip = np.diag([1.0, -1.0, 1.0])
-        try:
-            H, mask = cv2.findHomography(xy * np.float32([1, -1]), uv, cv2.USAC_MAGSAC, config.ransac_threshold_px,
-                                         maxIters=config.ransac_iterations, confidence=0.999)
-        except cv2.error:  # degenerate point sets
-            H = None
+        seed = min(config.min_seed_inliers, config.min_inliers) if how.rescue else config.min_inliers
+        if len(uv) < seed:
+            return PoseEstimate.invalid(f"too few feature matches ({len(uv)} < {seed})", **details)
+        H, inliers = self._fit(xy, uv)
         if H is None:
             return PoseEstimate.invalid("no homography fits the matches", **details)
-        H = H @ flip
-        inliers = mask.ravel().astype(bool)
+        supported = inliers.sum() >= config.min_inliers  # by the ratio-tested matches alone
+        corners_uv, problem = _warp_quad(H, self.target.corners_xy, config.min_quad_area_px)
+        if not problem and inliers.sum() >= min(config.min_seed_inliers, config.min_inliers):
+            details["hypothesis_uv"] = corners_uv.tolist()
+            if how.rescue:
+                g_xy, g_uv = self._guided(frame, index, distance, H)
+                g_H, g_inliers = self._fit(g_xy, g_uv) if len(g_uv) >= seed else (None, None)
+                if g_H is not None and g_inliers.sum() > inliers.sum():
+                    H, inliers, xy, uv = g_H, g_inliers, g_xy, g_uv
+                    details["matches"] = len(uv)
         details["inliers"] = int(inliers.sum())
-        if details["inliers"] < config.min_inliers:
-            return PoseEstimate.invalid(f"too few homography inliers ({details['inliers']} < {config.min_inliers})",
-                                        **details)
+        needed = config.min_inliers if supported else config.min_verified_inliers
+        if details["inliers"] < needed:
+            return PoseEstimate.invalid(f"too few homography inliers ({details['inliers']} < {needed})", **details)
         corners_uv, problem = _warp_quad(H, self.target.corners_xy, config.min_quad_area_px)
         if problem:
             return PoseEstimate.invalid(f"implausible cover quadrilateral: {problem}", **details)
+        if not supported:
+            details["appearance"] = round(self._appearance(gray, H, corners_uv), 3)
+            if details["appearance"] < config.min_appearance:
+                return PoseEstimate.invalid(f"the cover's image does not match the reference (correlation "
+                                            f"{details['appearance']:.2f} < {config.min_appearance})", **details)
         details["corners_uv"] = corners_uv.tolist()
         plane, problem = _depth_plane(depth, camera, corners_uv, uv[inliers], config.min_depth_fraction)
         if problem:
@@ -285,19 +354,31 @@ class HomographyPoseEstimator:
         details["residual_m"] = rms
         ratio = details["inliers"] / details["matches"]
         quality = ratio * min(1.0, details["inliers"] / (4.0 * config.min_inliers))
-        return PoseEstimate(True, camera.X_WC @ X_CO, float(quality), "", details)
+        return PoseEstimate(valid=True, X_WO=camera.X_WC @ X_CO, quality=float(quality), details=details)
 
-    def _frame_features(self, gray: np.ndarray, roi: Roi, max_px: int,
-                        equalise: Callable[[np.ndarray], np.ndarray]) -> _Features:
-        """Features of one crop, its long side scaled into [roi_min_px, max_px]; positions in frame pixels."""
+    def _fit(self, xy: np.ndarray, uv: np.ndarray) -> tuple[np.ndarray | None, np.ndarray]:
+        """The homography H from the plane (metres) to the frame fitted to matches by MAGSAC, and its inliers."""
+        config = self.config
+        # USAC rejects minimal samples whose orientation flips; image rows run along -y of the plane.
+        try:
+            H, mask = cv2.findHomography(xy * np.float32([1, -1]), uv, cv2.USAC_MAGSAC, config.ransac_threshold_px,
+                                         maxIters=config.ransac_iterations, confidence=0.999)
+        except cv2.error:  # degenerate point sets
+            H = None
+        if H is None:
+            return None, np.zeros(len(uv), bool)
+        return H @ np.diag([1.0, -1.0, 1.0]), mask.ravel().astype(bool)
+
+    def _frame_features(self, gray: np.ndarray, roi: Roi, how: _Pass) -> _Features:
+        """Features of one crop, its long side scaled into [min_px, max_px]; positions in frame pixels."""
         x0, y0, x1, y1 = roi
         crop = gray[y0:y1, x0:x1]
         long_side = max(crop.shape)
-        scale = min(max_px / long_side, max(1.0, self.config.roi_min_px / long_side))
+        scale = min(how.max_px / long_side, max(1.0, how.min_px / long_side))
         if scale != 1.0:
             size = (max(1, round(crop.shape[1] * scale)), max(1, round(crop.shape[0] * scale)))
             crop = cv2.resize(crop, size, interpolation=cv2.INTER_AREA if scale < 1 else cv2.INTER_LINEAR)
-        keypoints, descriptors = self._frame_detector.detectAndCompute(equalise(crop), None)
+        keypoints, descriptors = how.detector.detectAndCompute(how.equalise(crop), None)
         if descriptors is None or not keypoints:
             return _Features(np.zeros((0, 2)), self._reference.descriptors[:0])
         sx, sy = crop.shape[1] / (x1 - x0), crop.shape[0] / (y1 - y0)
@@ -305,11 +386,12 @@ class HomographyPoseEstimator:
         uv = np.column_stack([(uv[:, 0] + 0.5) / sx - 0.5 + x0, (uv[:, 1] + 0.5) / sy - 0.5 + y0])
         return _Features(uv, descriptors)
 
-    def _match(self, frame: _Features) -> tuple[np.ndarray, np.ndarray]:
-        """Ratio-tested matches as (plane points (N, 2) m, frame pixels (N, 2)), float32."""
+    def _match(self, frame: _Features, ratio: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Ratio-tested matches as (plane points (N, 2) m, frame pixels (N, 2)), float32; and the nearest
+        neighbours of every frame feature (reference indices (M, k), descriptor distances (M, k))."""
         k = min(self.config.neighbours, len(self._reference.xy))
         if len(frame.xy) == 0 or k < 2:
-            return np.zeros((0, 2), np.float32), np.zeros((0, 2), np.float32)
+            return np.zeros((0, 2), np.float32), np.zeros((0, 2), np.float32), np.zeros((0, 2), int), np.zeros((0, 2))
         index, distance = self._index.knnSearch(frame.descriptors, k, params=self._search)
         distance = np.sqrt(np.maximum(distance, 0)) if self.config.feature == "sift" else distance.astype(float)
         ref = self._reference.xy
@@ -318,8 +400,60 @@ class HomographyPoseEstimator:
         apart = np.linalg.norm(ref[index[:, 1:]] - ref[index[:, :1]], axis=2) > radius
         first = np.argmax(apart, axis=1)
         rival = np.where(apart.any(axis=1), distance[np.arange(len(index)), first + 1], np.inf)
-        keep = (index[:, 0] >= 0) & (distance[:, 0] < self.config.ratio * rival)
-        return ref[index[keep, 0]].astype(np.float32), frame.xy[keep].astype(np.float32)
+        keep = (index[:, 0] >= 0) & (distance[:, 0] < ratio * rival)
+        return ref[index[keep, 0]].astype(np.float32), frame.xy[keep].astype(np.float32), index, distance
+
+    def _guided(self, frame: _Features, index: np.ndarray, distance: np.ndarray,
+                H: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Matches guided by a homography H: for each frame feature, the nearest descriptor among the reference
+        features that H maps within guided_radius_px of it, kept when it is nearer than guided_ratio times the
+        nearest descriptor of the reference features mapped elsewhere (farther than two radii)."""
+        config, ref = self.config, self._reference
+        radius = config.guided_radius_px
+        on_plane = _apply_homography(np.linalg.inv(H), frame.xy).astype(np.float32)
+        k = min(32, len(ref.xy))
+        near, _ = self._plane_index.knnSearch(on_plane, k, params={"checks": 64})
+        near = near.astype(int)
+        offset = _apply_homography(H, ref.xy[near.ravel()]).reshape(*near.shape, 2) - frame.xy[:, None]
+        d = np.linalg.norm(ref.descriptors[near] - frame.descriptors[:, None], axis=2)
+        d = np.where(np.linalg.norm(offset, axis=2) < radius, d, np.inf)
+        best = np.argmin(d, axis=1)
+        d_best = d[np.arange(len(d)), best]
+        offset = _apply_homography(H, ref.xy[index.ravel()]).reshape(*index.shape, 2) - frame.xy[:, None]
+        far = np.linalg.norm(offset, axis=2) > 2 * radius
+        # When all k nearest descriptors are mapped near, the nearest one elsewhere is at least as far as the last.
+        rival = np.where(far.any(axis=1), distance[np.arange(len(index)), np.argmax(far, axis=1)], distance[:, -1])
+        keep = np.isfinite(d_best) & (d_best < config.guided_ratio * rival)
+        return ref.xy[near[keep, best[keep]]].astype(np.float32), frame.xy[keep].astype(np.float32)
+
+    def _appearance(self, gray: np.ndarray, H: np.ndarray, corners_uv: np.ndarray) -> float:
+        """How well the frame, rectified by H at the cover's apparent size (24-48 px wide, blurred), correlates with
+        the reference image after aligning the two by a small shift (ECC): near 1 for the cover itself whatever
+        its lighting, low for a wrong homography; 0 when the shift exceeds 15 % of the width."""
+        t = self.target
+        area = abs(cv2.contourArea(corners_uv.astype(np.float32)))
+        w = int(np.clip(np.sqrt(area * t.width_m / t.height_m), 24, 48))
+        h = max(8, round(w * t.height_m / t.width_m))
+        # Rectified pixel centres -> plane metres -> frame pixels.
+        M = np.array([[t.width_m / w, 0, 0.5 * t.width_m / w - t.width_m / 2],
+                      [0, -t.height_m / h, t.height_m / 2 - 0.5 * t.height_m / h], [0, 0, 1]])
+        flags = cv2.WARP_INVERSE_MAP | cv2.INTER_LINEAR
+        inside = cv2.warpPerspective(np.full(gray.shape, 255, np.uint8), H @ M, (w, h), flags=flags) == 255
+        if inside.sum() < 0.5 * w * h:  # mostly outside the frame
+            return 0.0
+        sigma = w / 24
+        rect = cv2.GaussianBlur(cv2.warpPerspective(gray, H @ M, (w, h), flags=flags).astype(np.float32), (0, 0), sigma)
+        ref = cv2.resize(self._reference_gray, (w, h), interpolation=cv2.INTER_AREA).astype(np.float32)
+        ref = cv2.GaussianBlur(ref, (0, 0), sigma)
+        shift = np.eye(2, 3, dtype=np.float32)
+        try:
+            score, shift = cv2.findTransformECC(ref, rect, shift, cv2.MOTION_TRANSLATION,
+                                                (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 30, 1e-4),
+                                                inside.astype(np.uint8), 1)
+        except cv2.error:  # the iteration diverged: the correlation without a shift
+            a, b = rect[inside] - rect[inside].mean(), ref[inside] - ref[inside].mean()
+            return float(a @ b / (np.sqrt((a @ a) * (b @ b)) + 1e-9))
+        return float(score) if np.abs(shift[:, 2]).max() <= 0.15 * w else 0.0
 
     def _check_size(self, camera: CameraModel, plane: np.ndarray, corners_uv: np.ndarray) -> str:
         """'' when the quadrilateral's sides, measured on the depth plane, match the plane's size."""
@@ -365,6 +499,52 @@ def _target_problem(image: np.ndarray, width_m: float, height_m: float, plane_of
     if not np.isfinite(plane_offset_m):
         return f"the plane offset must be finite (got {plane_offset_m} m)"
     return ""
+
+
+def _exposure_curve(knee: float) -> np.ndarray:
+    """A 256-entry lookup table: the log curve log(1 + g / knee), scaled to 0-255; identity for knee <= 0."""
+    g = np.arange(256, dtype=float)
+    if knee <= 0:
+        return g.astype(np.uint8)
+    return np.round(255.0 * np.log1p(g / knee) / np.log1p(255.0 / knee)).astype(np.uint8)
+
+
+def _apply_homography(H: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """Points (N, 2) mapped by the 3x3 homography H."""
+    q = np.column_stack([p, np.ones(len(p))]) @ H.T
+    return q[:, :2] / q[:, 2:]
+
+
+def _quad_roi(quad: np.ndarray, shape: tuple[int, ...]) -> Roi | None:
+    """A crop around a hypothesised cover quadrilateral (padded by 10 %); None when it lies mostly outside the frame."""
+    h, w = shape[:2]
+    low, high = quad.min(axis=0), quad.max(axis=0)
+    pad = 4 + 0.1 * (high - low).max()
+    x0, y0 = np.maximum(np.floor(low - pad), 0).astype(int)
+    x1, y1 = np.minimum(np.ceil(high + pad), [w, h]).astype(int)
+    if x1 - x0 < 16 or y1 - y0 < 16 or (x1 - x0) * (y1 - y0) < 0.5 * np.prod(high - low):
+        return None
+    return int(x0), int(y0), int(x1), int(y1)
+
+
+def _rescue_roi(rois: list[Roi], trim: float) -> Roi:
+    """The rescue pass's crop: the strongest candidate merged with the candidates overlapping it (one cover
+    split into several blobs by smooth regions), its margins trimmed by ``trim`` of its long side."""
+    x0, y0, x1, y1 = rois[0]
+    for r in rois[1:]:
+        if r[0] < x1 and r[2] > x0 and r[1] < y1 and r[3] > y0:
+            x0, y0, x1, y1 = min(x0, r[0]), min(y0, r[1]), max(x1, r[2]), max(y1, r[3])
+    m = int(trim * max(x1 - x0, y1 - y0))
+    if m > 0 and min(x1 - x0, y1 - y0) > 2 * m + 16:
+        x0, y0, x1, y1 = x0 + m, y0 + m, x1 - m, y1 - m
+    return x0, y0, x1, y1
+
+
+def _coverage(roi: Roi, other: Roi) -> float:
+    """The fraction of crop ``other`` inside crop ``roi``."""
+    dx = min(roi[2], other[2]) - max(roi[0], other[0])
+    dy = min(roi[3], other[3]) - max(roi[1], other[1])
+    return max(0, dx) * max(0, dy) / max(1, (other[2] - other[0]) * (other[3] - other[1]))
 
 
 def _simulated_views(base: np.ndarray, tilts_deg: tuple[float, ...],

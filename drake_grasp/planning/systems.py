@@ -31,7 +31,15 @@ from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
 from drake_grasp.grasping.targets import GraspTarget, GraspTargets, GraspTransform, PlanFailure, PlanRequest
 from drake_grasp.planning.grasp_motion import GraspMotionOptions, plan_grasp_motion
-from drake_grasp.planning.ik import DISTANCE_SLACK, IkOptions, IkResult, arm_scene, posture_indices, solve_ik_any_arm
+from drake_grasp.planning.ik import (
+    DISTANCE_SLACK,
+    IkOptions,
+    IkResult,
+    arm_scene,
+    posture_indices,
+    solve_arm_ik,
+    solve_ik_any_arm,
+)
 from drake_grasp.planning.planner import GraspPlan, PlannerStatus, commanded_posture, commanded_velocity, merge_plans
 from drake_grasp.planning.trajectory import check_arms_trajectory
 from drake_grasp.scenarios.station import Station
@@ -63,8 +71,10 @@ class IkSolutions:
     def candidates(self, index: int, q_seed: np.ndarray, arms: tuple[str, ...] | None = None
                    ) -> Iterator[IkCandidate]:
         """Object ``index``'s candidates in the planning scene as it stands when each is asked for: for each
-        alternative, the arm that reaches its pre-grasp (``arms`` only), then, if the consumer asks again, the
-        next arm; an alternative no arm reaches yields one failed candidate and the next alternative follows."""
+        alternative, the arm that reaches its pre-grasp (``arms`` only); if the consumer asks again (the motion
+        from there failed), the same arm's pre-grasp worked back from a posture at the grasp itself (another IK
+        branch, from which the straight approach can run), then the next arm; an alternative no arm reaches
+        yields one failed candidate and the next alternative follows."""
         scene = self.targets.scene
         for k, alternative in enumerate(self.targets.objects[index]):
             remaining = {arm: t for arm, t in alternative.items() if arms is None or arm in arms}
@@ -77,8 +87,14 @@ class IkSolutions:
                 if not ik.success:
                     yield IkCandidate(k, None, ik)
                     break
-                yield IkCandidate(k, remaining[ik.arm], ik)
-                del remaining[ik.arm]
+                target = remaining.pop(ik.arm)
+                yield IkCandidate(k, target, ik)
+                at_grasp = solve_arm_ik(self.station, scene, (self.robot, ik.arm), target.X_WG, options, q_seed)
+                if at_grasp.success:
+                    back = solve_arm_ik(self.station, scene, (self.robot, ik.arm), target.X_WG_pregrasp, options,
+                                        at_grasp.q)
+                    if back.success and not np.allclose(back.q, ik.q, atol=1e-3):
+                        yield IkCandidate(k, target, back)
 
 
 class IkSystem(LeafSystem):

@@ -41,6 +41,10 @@ MIN_CHECK_SAMPLES = 200
 REPORTED_DISTANCE = 0.1  # m: a dense check reports clearances up to this (inf beyond)
 _MIN_DURATION = 0.1  # s
 _RETIME_MARGIN = 1.02  # a spline slowed to its sampled peak speed, and a little more for the peak between samples
+# rad/s^2: the arm joints' largest planned acceleration. The joint PD lags a trajectory by about its inertia times
+# the acceleration over its stiffness: an arm braking at 20 rad/s^2 overshoots by 10 mrad, a centimetre at the
+# hand, more than the clearance kept.
+ACCELERATION_LIMIT = 4.0
 # A clear path matters, not the last digit of its cost: at SNOPT's default optimality tolerance (1e-6) the
 # clearance-constrained stage can run for tens of seconds; at 1e-3 it takes a fraction of one.
 _KTO_OPTIONS = SolverOptions()
@@ -51,6 +55,7 @@ _KTO_OPTIONS.SetOption(SnoptSolver.id(), "Major iterations limit", 200)
 @dataclass
 class TrajectoryOptions(CollisionOptions):
     velocity_scale: float = 1.0  # of the joints' velocity limits (the SDF's)
+    acceleration_limit: float = ACCELERATION_LIMIT  # rad/s^2 for every arm joint
     num_control_points: int = 10
     collision_samples: int = 25  # path parameters s at which the second stage constrains the clearance
     # The second stage asks for min_distance + margin at its samples, so that the path between them keeps
@@ -67,6 +72,7 @@ class ToolMotionOptions:
     tool_angular_speed: float = 0.5  # rad/s about the rotation axis
     max_joint_step: float = 0.2  # rad: a joint's largest change from one step to the next
     velocity_scale: float = 1.0  # of the joints' velocity limits
+    acceleration_limit: float = ACCELERATION_LIMIT  # rad/s^2 for every arm joint
 
 
 @dataclass
@@ -161,8 +167,9 @@ def plan_collision_free(station: Station, context: Context, robot: str, arm: str
             distance, pair = scene.min_distance(scene.with_arm(q_plant, q_arm), REPORTED_DISTANCE)
             if options.min_distance is not None and distance < options.min_distance - DISTANCE_SLACK:
                 return _result(start, None, distance, "", f"{name} in collision: {pair} {distance * 1e3:.1f} mm")
-        # A cubic s(t) at rest at both ends peaks at 1.5 times the mean speed.
-        duration = max(_MIN_DURATION, 1.5 * float(np.max(np.abs(q1 - q0) / v_max)))
+        # A cubic s(t) at rest at both ends peaks at 1.5 times the mean speed and at 6 dq / T^2 acceleration.
+        duration = max(_MIN_DURATION, 1.5 * float(np.max(np.abs(q1 - q0) / v_max)),
+                       float(np.sqrt(6.0 * np.max(np.abs(q1 - q0)) / options.acceleration_limit)))
         direct = PiecewisePolynomial.CubicHermite(
             [0.0, duration], np.column_stack([q_start, q_goal]), np.zeros((len(q_start), 2)))
         keep = (options.min_distance or 0.0) - DISTANCE_SLACK
@@ -171,7 +178,7 @@ def plan_collision_free(station: Station, context: Context, robot: str, arm: str
             return _result(start, direct, distance, "direct")
         waypoints = [np.asarray(q, dtype=float)[scene.arm_in_posture] for q in (via() if via else [])]
         if waypoints:
-            through = _spline_through(scene, q_start, [q0, *waypoints, q1], v_max)
+            through = _spline_through(scene, q_start, [q0, *waypoints, q1], v_max, options.acceleration_limit)
             distance_via, pair_via, _ = _dense_check(scene, q_plant, through, keep)
             if distance_via >= keep:
                 return _result(start, through, distance_via, "via")
@@ -183,26 +190,47 @@ def plan_collision_free(station: Station, context: Context, robot: str, arm: str
         return result
 
 
-def _spline_through(scene: ArmScene, q_start: np.ndarray, q_arm: list[np.ndarray], v_max: np.ndarray
-                    ) -> PiecewisePolynomial:
+def _spline_through(scene: ArmScene, q_start: np.ndarray, q_arm: list[np.ndarray], v_max: np.ndarray,
+                    a_max: float) -> PiecewisePolynomial:
     """The C2 cubic posture spline through arm postures ``q_arm`` (the other joints at ``q_start``), at rest at
-    both ends, timed within ``v_max``."""
+    both ends, timed within ``v_max`` and ``a_max``."""
     embed = _posture_path(scene, q_start)
     legs = [max(_MIN_DURATION, 1.5 * float(np.max(np.abs(b - a) / v_max))) for a, b in itertools.pairwise(q_arm)]
     return _timed_spline(scene, np.column_stack([embed(q) for q in q_arm]),
-                         np.concatenate([[0.0], np.cumsum(legs)]), v_max)
+                         np.concatenate([[0.0], np.cumsum(legs)]), v_max, a_max)
 
 
-def _timed_spline(scene: ArmScene, samples: np.ndarray, times: np.ndarray, v_max: np.ndarray
-                  ) -> PiecewisePolynomial:
+def _slowdown(scene: ArmScene, trajectory: Trajectory, v_max: np.ndarray, a_max: float) -> float:
+    """The factor by which ``trajectory``'s duration must grow for the arm's joints to stay within ``v_max`` and
+    ``a_max`` (velocities scale as 1 / factor, accelerations as 1 / factor^2), 1 when they do."""
+    times = np.linspace(trajectory.start_time(), trajectory.end_time(), MIN_CHECK_SAMPLES)
+    rows = scene.arm_in_posture
+    speed = max(float(np.max(np.abs(trajectory.EvalDerivative(t, 1)[rows, 0]) / v_max)) for t in times)
+    acceleration = max(float(np.max(np.abs(trajectory.EvalDerivative(t, 2)[rows, 0]))) for t in times) / a_max
+    factor = max(speed, np.sqrt(acceleration))
+    return 1.0 if factor <= 1.0 else factor * _RETIME_MARGIN
+
+
+def _timed_spline(scene: ArmScene, samples: np.ndarray, times: np.ndarray, v_max: np.ndarray,
+                  a_max: float = ACCELERATION_LIMIT) -> PiecewisePolynomial:
     """The C2 cubic spline through posture ``samples`` at knot ``times``, at rest at both ends; the same path
-    slowed down (velocities scale as 1 / duration) where the arm's joints would pass ``v_max``."""
+    slowed down where the arm's joints would pass ``v_max`` or ``a_max``."""
     zero = np.zeros(samples.shape[0])
     spline = PiecewisePolynomial.CubicWithContinuousSecondDerivatives(times, samples, zero, zero)
-    speed = max(float(np.max(np.abs(spline.EvalDerivative(t)[scene.arm_in_posture, 0]) / v_max))
-                for t in np.linspace(0.0, times[-1], MIN_CHECK_SAMPLES))
-    return spline if speed <= 1.0 else PiecewisePolynomial.CubicWithContinuousSecondDerivatives(
-        times * speed * _RETIME_MARGIN, samples, zero, zero)
+    factor = _slowdown(scene, spline, v_max, a_max)
+    return spline if factor == 1.0 else PiecewisePolynomial.CubicWithContinuousSecondDerivatives(
+        times * factor, samples, zero, zero)
+
+
+def _slowed_bspline(scene: ArmScene, trajectory: BsplineTrajectory, v_max: np.ndarray, a_max: float
+                    ) -> BsplineTrajectory:
+    """The same B-spline path with its knots stretched so the arm stays within ``v_max`` and ``a_max``."""
+    factor = _slowdown(scene, trajectory, v_max, a_max)
+    if factor == 1.0:
+        return trajectory
+    basis = trajectory.basis()
+    return BsplineTrajectory(BsplineBasis(basis.order(), [k * factor for k in basis.knots()]),
+                             trajectory.control_points())
 
 
 def _optimize(scene: ArmScene, q_plant: np.ndarray, q_start: np.ndarray, q0: np.ndarray, q1: np.ndarray,
@@ -248,7 +276,8 @@ def _optimize(scene: ArmScene, q_plant: np.ndarray, q_start: np.ndarray, q0: np.
                                        [embed(c)[:, np.newaxis] for c in arm_trajectory.control_points()])
         distance, pair, samples = _dense_check(scene, q_plant, trajectory, keep)
         if distance >= keep:
-            return _result(start, trajectory, distance, "kto")
+            return _result(start, _slowed_bspline(scene, trajectory, v_max, options.acceleration_limit), distance,
+                           "kto")
         path_parameters = _worst_of_each_run(samples, keep) / trajectory.end_time()
     return _result(start, None, distance, "kto",
                    f"clearance short after {options.refinements} refinements: {pair} {distance * 1e3:.1f} mm")
@@ -325,7 +354,8 @@ def straight_line_tool_motion(station: Station, context: Context, robot: str, ar
         duration = max(_MIN_DURATION, length / options.tool_speed, angle / options.tool_angular_speed)
         embed = _posture_path(scene, q_start)
         trajectory = _timed_spline(scene, np.column_stack([embed(q) for q in q_arm]),
-                                   np.linspace(0.0, duration, steps + 1), options.velocity_scale * scene.velocity_limit)
+                                   np.linspace(0.0, duration, steps + 1), options.velocity_scale * scene.velocity_limit,
+                                   options.acceleration_limit)
         keep = (options.ik.min_distance or 0.0) - DISTANCE_SLACK
         distance, pair, _ = _dense_check(scene, q_plant, trajectory, keep)
     if options.ik.min_distance is not None and distance < keep:
