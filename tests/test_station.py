@@ -15,9 +15,10 @@ def test_exported_ports(shipped_station):
     station = shipped_station("pr2_tripod")
     inputs = {station.diagram.get_input_port(i).get_name() for i in range(station.diagram.num_input_ports())}
     outputs = {station.diagram.get_output_port(i).get_name() for i in range(station.diagram.num_output_ports())}
-    assert inputs == {"pr2.position_command", "pr2.velocity_command", "pr2.right_opening_command",
-                      "pr2.left_opening_command", "head.enabled"}
-    assert {"head.rgb_image", "head.depth_image", "head.label_image", "head.X_WC", "pr2.position_measured",
+    assert inputs == {"pr2.position_command", "pr2.velocity_command", "pr2.acceleration_command",
+                      "pr2.right_opening_command", "pr2.left_opening_command", "head.enabled"}
+    assert {"head.rgb_image", "head.depth_image", "head.label_image", "head.X_WC", "head.X_WC_frame",
+            "head.X_WC_measured", "pr2.position_measured",
             "pr2.right_opening_measured", "body_poses", "query_object"} <= outputs
     layout = station.robots["pr2"]
     assert len(layout.posture_joints) == 17  # torso, head pan/tilt, two 7-DOF arms
@@ -161,3 +162,46 @@ def test_holder_holds_then_lets_go(shipped_station):
     station.release(context)
     simulator.AdvanceTo(1.0)
     assert hold.object.CalcPoseInWorld(plant_context).translation()[2] < X_WO_held.translation()[2] - 0.01
+
+
+def test_inverse_dynamics_feedforward_keeps_a_braking_arm_on_its_path():
+    """A fast swing of the shoulder: with the commanded acceleration's torques added the arm tracks within a
+    few milliradians at 19 rad/s^2; on the PD alone (velocity feedforward only) it lags three times more."""
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import Demultiplexer, TrajectorySource
+    from pydrake.trajectories import PiecewisePolynomial
+
+    from drake_grasp.scenarios.scenario import load_scenario
+    from drake_grasp.scenarios.station import build_station
+
+    worst = {}
+    for feedforward in (True, False):
+        station = build_station(load_scenario("pr2_tripod"))
+        layout = station.robots["pr2"]
+        joint = layout.posture_joints.index("r_shoulder_pan_joint")
+        goal = layout.home.copy()
+        goal[joint] -= 0.8
+        trajectory = PiecewisePolynomial.CubicHermite([0.0, 0.5], np.column_stack([layout.home, goal]),
+                                                      np.zeros((layout.home.size, 2)))
+        builder = DiagramBuilder()
+        builder.AddSystem(station.diagram)
+        n = layout.home.size
+        source = builder.AddSystem(TrajectorySource(trajectory, output_derivative_order=2))
+        split = builder.AddSystem(Demultiplexer([n, n, n]))
+        builder.Connect(source.get_output_port(), split.get_input_port())
+        commands = ["position_command", "velocity_command"] + (["acceleration_command"] if feedforward else [])
+        for k, name in enumerate(commands):
+            builder.Connect(split.get_output_port(k), station.diagram.GetInputPort(f"pr2.{name}"))
+        builder.ExportOutput(station.diagram.GetOutputPort("pr2.position_measured"), "measured")
+        diagram = builder.Build()
+        simulator = Simulator(diagram)
+        context = simulator.get_mutable_context()
+        station.initialize(station.diagram.GetMyMutableContextFromRoot(context))
+        lag = 0.0
+        for t in np.arange(0.01, 0.7, 0.01):
+            simulator.AdvanceTo(t)
+            measured = diagram.GetOutputPort("measured").Eval(context)
+            lag = max(lag, abs(measured[joint] - trajectory.value(min(t, 0.5)).ravel()[joint]))
+        worst[feedforward] = lag
+    assert worst[True] < 0.003 and worst[True] < 0.4 * worst[False], worst

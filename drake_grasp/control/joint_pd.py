@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import MultibodyForces
 from pydrake.multibody.tree import ModelInstanceIndex, PdControllerGains
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
@@ -140,3 +141,38 @@ class RobotStateDemux(LeafSystem):
 
     def _calc_velocity(self, context: Context, output: BasicVector) -> None:
         output.SetFromVector(self._state.Eval(context)[self._nq + self._v_index])
+
+
+class InverseDynamicsFeedforward(LeafSystem):
+    """The torques that make a robot follow a commanded acceleration: tau = M(q) qdd + C(q, v) v (inverse
+    dynamics of the robot's own links; it is gravity-compensated), on its actuators, added to the joint PD's
+    output by the plant, so that the PD corrects only what the model misses and the arm keeps to its path while
+    it brakes. Inputs ``state`` (the model instance's q and v) and ``acceleration`` (the posture joints'
+    commanded accelerations; optional, zero torques when not connected); output ``actuation``."""
+
+    def __init__(self, plant: MultibodyPlant, layout: RobotLayout):
+        super().__init__()
+        self._plant, self._layout = plant, layout
+        self._context = plant.CreateDefaultContext()
+        self._forces = MultibodyForces(plant)
+        actuators = [plant.get_joint_actuator(i) for i in plant.GetJointActuatorIndices(layout.model)]
+        self._actuator_velocity = np.array([a.joint().velocity_start() for a in actuators])
+        self._posture = layout.posture_actuator_indices()
+        nq, nv = plant.num_positions(layout.model), plant.num_velocities(layout.model)
+        self._nq = nq
+        self._state = self.DeclareVectorInputPort("state", nq + nv)
+        self._acceleration = self.DeclareVectorInputPort("acceleration", len(self._posture))
+        self.DeclareVectorOutputPort("actuation", len(actuators), self._calc)
+
+    def _calc(self, context: Context, output: BasicVector) -> None:
+        if not self._acceleration.HasValue(context):
+            output.SetFromVector(np.zeros(len(self._actuator_velocity)))
+            return
+        state = self._state.Eval(context)
+        plant, model = self._plant, self._layout.model
+        plant.SetPositions(self._context, model, state[:self._nq])
+        plant.SetVelocities(self._context, model, state[self._nq:])
+        vdot = np.zeros(plant.num_velocities())
+        vdot[self._actuator_velocity[self._posture]] = self._acceleration.Eval(context)
+        tau = plant.CalcInverseDynamics(self._context, vdot, self._forces)
+        output.SetFromVector(tau[self._actuator_velocity])

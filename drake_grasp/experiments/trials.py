@@ -194,7 +194,7 @@ def build_trial_rig(station: Station, *, robot: str, camera: str, estimators: Se
     builder.Connect(planner.GetOutputPort("request"), trajopt.GetInputPort("request"))
     builder.Connect(trajopt.GetOutputPort("plan"), planner.GetInputPort("plan"))
     builder.Connect(planner.GetOutputPort("mode"), source.GetInputPort("mode"))
-    for command in ("position_command", "velocity_command"):
+    for command in ("position_command", "velocity_command", "acceleration_command"):
         builder.Connect(source.GetOutputPort(command), station.diagram.GetInputPort(f"{robot}.{command}"))
     for gripper in layout.grippers:
         builder.Connect(planner.GetOutputPort(f"{gripper}_opening_command"),

@@ -118,12 +118,13 @@ def commanded_posture(status: PlannerStatus, t: float) -> np.ndarray:
     return status.q_hold
 
 
-def commanded_velocity(status: PlannerStatus, t: float) -> np.ndarray:
-    """The playing trajectory's derivative at ``t`` (zero at rest and after its end)."""
+def commanded_velocity(status: PlannerStatus, t: float, order: int = 1) -> np.ndarray:
+    """The playing trajectory's derivative of ``order`` (1: velocity, 2: acceleration) at ``t`` (zero at rest
+    and after its end)."""
     trajectory, elapsed = playing(status), t - status.mode_start
     if trajectory is None or elapsed >= trajectory.end_time():
         return np.zeros(len(status.q_hold))
-    return trajectory.EvalDerivative(max(elapsed, 0.0), 1).ravel()
+    return trajectory.EvalDerivative(max(elapsed, 0.0), order).ravel()
 
 
 class GraspPlanner(LeafSystem):

@@ -219,7 +219,8 @@ def _set_posture(station: Station, scene: Context, robot: str, q: np.ndarray) ->
 
 class TrajectorySource(LeafSystem):
     """Plays the plan the planner's ``mode`` input carries: ``position_command`` is the phase trajectory's
-    value (held at its end; the planner's hold posture between phases), ``velocity_command`` its derivative."""
+    value (held at its end; the planner's hold posture between phases), ``velocity_command`` and
+    ``acceleration_command`` its derivatives (feedforward for the station's PD and inverse dynamics)."""
 
     def __init__(self, q_home: np.ndarray):
         super().__init__()
@@ -228,12 +229,16 @@ class TrajectorySource(LeafSystem):
         self._mode = self.DeclareAbstractInputPort("mode", AbstractValue.Make(PlannerStatus(q_hold=self._q_home)))
         self.DeclareVectorOutputPort("position_command", n, self._calc_position)
         self.DeclareVectorOutputPort("velocity_command", n, self._calc_velocity)
+        self.DeclareVectorOutputPort("acceleration_command", n, self._calc_acceleration)
 
     def _calc_position(self, context: Context, output: BasicVector) -> None:
         output.SetFromVector(commanded_posture(self._mode.Eval(context), context.get_time()))
 
     def _calc_velocity(self, context: Context, output: BasicVector) -> None:
         output.SetFromVector(commanded_velocity(self._mode.Eval(context), context.get_time()))
+
+    def _calc_acceleration(self, context: Context, output: BasicVector) -> None:
+        output.SetFromVector(commanded_velocity(self._mode.Eval(context), context.get_time(), order=2))
 
 
 class ChainedStrategy:

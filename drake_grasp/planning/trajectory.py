@@ -41,10 +41,10 @@ MIN_CHECK_SAMPLES = 200
 REPORTED_DISTANCE = 0.1  # m: a dense check reports clearances up to this (inf beyond)
 _MIN_DURATION = 0.1  # s
 _RETIME_MARGIN = 1.02  # a spline slowed to its sampled peak speed, and a little more for the peak between samples
-# rad/s^2: the arm joints' largest planned acceleration. The joint PD lags a trajectory by about its inertia times
-# the acceleration over its stiffness: an arm braking at 20 rad/s^2 overshoots by 10 mrad, a centimetre at the
-# hand, more than the clearance kept.
-ACCELERATION_LIMIT = 4.0
+# rad/s^2: the arm joints' largest planned acceleration, within what their effort limits give an extended arm.
+# (Tracking is the station's inverse-dynamics feedforward's: without it the PD alone lagged a PR2 arm braking at
+# 20 rad/s^2 by 10 mrad, a centimetre at the hand, more than the clearance kept; with it, by 0.6 mrad.)
+ACCELERATION_LIMIT = 15.0
 # A clear path matters, not the last digit of its cost: at SNOPT's default optimality tolerance (1e-6) the
 # clearance-constrained stage can run for tens of seconds; at 1e-3 it takes a fraction of one.
 _KTO_OPTIONS = SolverOptions()

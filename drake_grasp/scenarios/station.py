@@ -9,7 +9,9 @@ Exported ports (``name`` is a robot, gripper or camera name from the scenario):
   frames were taken: the truth, for scoring), ``<camera>.X_WC_measured`` (where the robot believes they were
   taken: from its encoders under realistic sensing, the truth under ideal);
   ``<camera>.enabled`` (in, optional: 0 stops the camera rendering; its frames go blank)
-* ``<robot>.position_command`` (in), ``<robot>.velocity_command`` (in, optional feedforward), ``<robot>.<gripper>_opening_command`` (in, metres),
+* ``<robot>.position_command`` (in), ``<robot>.velocity_command`` (in, optional feedforward),
+  ``<robot>.acceleration_command`` (in, optional: inverse-dynamics torques added to the PD's),
+  ``<robot>.<gripper>_opening_command`` (in, metres),
   ``<robot>.position_measured``, ``<robot>.velocity_estimated``, ``<robot>.<gripper>_opening_measured``,
   ``<robot>.state``
 * ``body_poses``, ``query_object``, ``contact_results``
@@ -40,7 +42,13 @@ from pydrake.systems.framework import Context, Diagram, DiagramBuilder, LeafSyst
 from pydrake.systems.primitives import ZeroOrderHold
 from pydrake.systems.sensors import CameraConfig, RgbdSensor
 
-from drake_grasp.control.joint_pd import JointCommandMux, RobotLayout, RobotStateDemux, configure_robot
+from drake_grasp.control.joint_pd import (
+    InverseDynamicsFeedforward,
+    JointCommandMux,
+    RobotLayout,
+    RobotStateDemux,
+    configure_robot,
+)
 from drake_grasp.errors import UserError
 from drake_grasp.perception.camera import CameraModel
 from drake_grasp.perception.sensing import KinematicCameraPose, NoisyImage, set_sensing_seed
@@ -188,6 +196,10 @@ def build_station(scenario: Scenario, *, meshcat: Meshcat | None = None, source:
         builder.ExportInput(mux.GetInputPort("velocity"), f"{name}.velocity_command")
         for gripper in layout.grippers:
             builder.ExportInput(mux.GetInputPort(f"{gripper}_opening"), f"{name}.{gripper}_opening_command")
+        feedforward = builder.AddNamedSystem(f"{name}_feedforward", InverseDynamicsFeedforward(plant, layout))
+        builder.Connect(plant.get_state_output_port(layout.model), feedforward.GetInputPort("state"))
+        builder.ExportInput(feedforward.GetInputPort("acceleration"), f"{name}.acceleration_command")
+        builder.Connect(feedforward.get_output_port(), plant.get_actuation_input_port(layout.model))
         demux = builder.AddNamedSystem(
             f"{name}_state",
             RobotStateDemux(layout, plant.num_positions(layout.model), plant.num_velocities(layout.model)),
