@@ -103,3 +103,34 @@ def test_nothing_is_touched_at_home():
     trial.simulator.AdvanceTo(0.05)
     monitor = rig.trial.contact_monitor
     assert monitor.first_contact(rig.trial.diagram.GetSubsystemContext(monitor, trial.root)) is None
+
+
+def test_the_chained_strategy_plans_what_the_blocks_plan():
+    """The blocks as one call (PlanStrategy): a request -> the same grasp transform, IK and trajectory
+    optimisation code the diagram runs, for the rig's own task."""
+    from drake_grasp.experiments.trained_grasp import TaughtTask, look_at, present
+    from drake_grasp.experiments.trained_grasp_experiment import shipped_grasps
+    from drake_grasp.grasping.targets import PlanRequest
+    from drake_grasp.planning.planner import GraspPlan
+    from drake_grasp.planning.systems import ChainedStrategy
+
+    rig = trial_rig("tripod", "wrench", sensing="ideal")
+    station = rig.station
+    trial = TrialRun(rig.trial)
+    look_at(station, trial.context, "right")
+    grasps = {arm: shipped_grasps()[("wrench", "top", arm)] for arm in ("right", "left")}
+    present(rig, trial, 0, np.random.default_rng(3), "wrench", "right", grasps["right"].X_OG)
+    station.initialize(trial.context)
+    images = station.render("head", trial.context)
+    camera = station.camera_model("head", trial.context)
+    estimate = rig.method.estimator.estimate(images["rgb"], images["depth"], camera)
+    assert estimate.valid, estimate.reason
+    model = station.robots["pr2"].model
+    q_posture = station.diagram.GetOutputPort("pr2.position_measured").Eval(trial.context)
+    request = PlanRequest([estimate], station.plant.GetPositions(station.plant_context(trial.context), model),
+                          q_posture, np.where(images["depth"] > 0, images["depth"], np.nan), camera, 0.0)
+    strategy = ChainedStrategy(rig.trial.grasp_transform.transform, rig.trial.ik, rig.trial.trajectory_optimization)
+    plan = strategy.plan(request, TaughtTask([grasps], [rig.method.symmetry], [rig.instances[0]], "right"))
+    assert isinstance(plan, GraspPlan) and plan.info["arm"] in ("right", "left") and plan.release_hold
+    assert plan.to_pregrasp.end_time() > 0 and plan.approach.end_time() > 0 and plan.lift.end_time() > 0
+    assert strategy.plan(request, None).outcome == "planning_failed"  # no task, no plan: said, not raised
