@@ -164,6 +164,19 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_calibrate(args: argparse.Namespace) -> int:
+    from drake_grasp.experiments.calibrate import run_calibration
+    from drake_grasp.experiments.report import write_report
+
+    started = time.perf_counter()
+    out = _out(args, "calibrate")
+    fields, body = run_calibration(args.scenario, args.camera, out, views=args.views, seed=args.seed,
+                                   board_frame=args.board_frame)
+    write_report(out, "calibrate", args.seed, started, fields, body)
+    print(body)
+    return 0
+
+
 def _live_meshcat():
     from pydrake.geometry import Meshcat
 
@@ -248,6 +261,14 @@ def build_parser() -> argparse.ArgumentParser:
     campaign_options(p)
     p.add_argument("--report-only", action="store_true",
                    help="run nothing: rebuild the report from the records in OUT/trials.jsonl")
+
+    p = command("calibrate", cmd_calibrate, "Zhang calibration of a scenario's camera from rendered checkerboard "
+                "views; writes camera.yaml (the perceive --camera format) and a report against the truth")
+    p.add_argument("scenario", help="scenario YAML file, or the name of a shipped scenario")
+    p.add_argument("--camera", required=True, help="the scenario's camera to calibrate")
+    p.add_argument("--views", type=int, default=30, help="board views for the intrinsics (default 30)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--board-frame", help="the frame the extrinsics board lies on (default table::top or bench::top)")
 
     p = command("bench", cmd_bench, "performance benchmarks: real-time factor of each station (cameras on vs off), "
                 "campaign trials a minute against worker count")

@@ -1,0 +1,175 @@
+"""Camera calibration by Zhang's method (Z. Zhang, "A flexible new technique for camera calibration", PAMI 2000),
+as pose-class's paper calibrates its camera and grasp-rectangle its overhead one.
+
+A checkerboard of known squares is seen in several poses; OpenCV finds its inner corners
+(``findChessboardCornersSB``, else ``findChessboardCorners`` refined by ``cornerSubPix``) and ``calibrateCamera`` fits the intrinsics (focal
+lengths, principal point, radial and tangential distortion) to all views. The extrinsics come from one more
+view of a board lying at a known pose X_WB (on the table): ``solvePnP`` gives X_CB, so X_WC = X_WB X_CB^-1.
+
+The board's inner-corner grid is ``columns x rows``; with an odd number of squares one way and an even number
+the other, its top-left and bottom-right squares differ in colour, so a view tells which way round the board
+is (:func:`find_corners` puts the corners in the board's own order, which ``solvePnP`` needs).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+from pydrake.common.eigen_geometry import Quaternion
+from pydrake.math import RigidTransform, RotationMatrix
+
+from drake_grasp.perception.camera import CameraModel
+
+_SUBPIX = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 40, 1e-4)
+
+
+@dataclass(frozen=True)
+class Checkerboard:
+    """Inner corners ``columns`` x ``rows``, squares of ``square`` metres, a white margin of ``margin`` squares.
+
+    Board frame B: its centre, +x along the columns (image right), +y towards the image's top row, +z out of the
+    printed face (the cover frame of :func:`drake_grasp.assets.objects.planar_object`)."""
+
+    columns: int = 9
+    rows: int = 6
+    square: float = 0.03
+    margin: int = 1
+    pixels_per_square: int = 64
+
+    def __post_init__(self) -> None:
+        if (self.columns + self.rows) % 2 == 0:
+            raise ValueError("a checkerboard needs an odd number of squares one way and an even number the other "
+                             f"(inner corners {self.columns} x {self.rows})")
+
+    @property
+    def squares(self) -> tuple[int, int]:
+        return self.columns + 1 + 2 * self.margin, self.rows + 1 + 2 * self.margin
+
+    @property
+    def size(self) -> tuple[float, float]:
+        """Width and height (m), margin included."""
+        return self.squares[0] * self.square, self.squares[1] * self.square
+
+    def image(self) -> np.ndarray:
+        """The printed board (HxWx3 uint8): black squares, the top-left one black, on white."""
+        columns, rows = self.squares
+        p = self.pixels_per_square
+        image = np.full((rows * p, columns * p, 3), 255, np.uint8)
+        for j in range(self.margin, rows - self.margin):
+            for i in range(self.margin, columns - self.margin):
+                if (i + j) % 2 == 0:
+                    image[j * p:(j + 1) * p, i * p:(i + 1) * p] = 0
+        return image
+
+    def corners_B(self, lift: float = 0.0) -> np.ndarray:
+        """(columns * rows, 3) inner corners in B, row by row from the top-left, ``lift`` above the face's plane."""
+        width, height = self.size
+        i, j = np.meshgrid(np.arange(self.columns), np.arange(self.rows))
+        x = -width / 2 + (self.margin + 1 + i.ravel()) * self.square
+        y = height / 2 - (self.margin + 1 + j.ravel()) * self.square
+        return np.column_stack([x, y, np.full(x.size, lift)])
+
+
+def find_corners(rgb: np.ndarray, board: Checkerboard) -> np.ndarray | None:
+    """The board's inner corners in the image (N, 2), in :meth:`Checkerboard.corners_B`'s order, or None."""
+    gray = cv2.cvtColor(np.ascontiguousarray(rgb[:, :, :3]), cv2.COLOR_RGB2GRAY)
+    pattern = (board.columns, board.rows)
+    # The sector-based detector first: on a rendered (aliased) board its corners are 2-4x nearer the truth than
+    # cornerSubPix's saddle fit; the classic detector when it finds nothing.
+    found, corners = cv2.findChessboardCornersSB(gray, pattern, cv2.CALIB_CB_ACCURACY | cv2.CALIB_CB_NORMALIZE_IMAGE)
+    if found:
+        corners = corners.reshape(-1, 2).astype(np.float64)
+    else:
+        found, corners = cv2.findChessboardCorners(gray, pattern,
+                                                   cv2.CALIB_CB_ADAPTIVE_THRESH | cv2.CALIB_CB_NORMALIZE_IMAGE)
+        if not found:
+            return None
+        corners = cv2.cornerSubPix(gray, corners, (5, 5), (-1, -1), _SUBPIX).reshape(-1, 2).astype(np.float64)
+    grid = corners.reshape(board.rows, board.columns, 2)
+    along, down = grid[0, 1] - grid[0, 0], grid[1, 0] - grid[0, 0]
+
+    def shade(p: np.ndarray) -> int:
+        u, v = np.clip(np.rint(p).astype(int), 0, [gray.shape[1] - 1, gray.shape[0] - 1])
+        return int(gray[v, u])
+
+    # Of the squares at the first corner, the one diagonally outwards is black on this board (the top-left one)
+    # and its neighbour along the first row white; the other way round, OpenCV started at the far end.
+    if shade(grid[0, 0] - 0.5 * along - 0.5 * down) > shade(grid[0, 0] + 0.5 * along - 0.5 * down):
+        corners = corners[::-1].copy()
+    return corners
+
+
+@dataclass
+class Intrinsics:
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+    skew: float = 0.0
+    distortion: list[float] = field(default_factory=list)  # k1, k2, p1, p2, k3 (OpenCV's order)
+    reprojection_rms_px: float = float("nan")
+    views: int = 0
+
+    @property
+    def K(self) -> np.ndarray:
+        return np.array([[self.fx, self.skew, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
+
+
+# Radial distortion k1, k2 fitted; tangential distortion and k3 held at zero (with a distortion-free camera and
+# views that do not reach the image corners, freeing them trades principal-point accuracy for nothing).
+CALIBRATION_FLAGS = cv2.CALIB_ZERO_TANGENT_DIST | cv2.CALIB_FIX_K3
+OUTLIER_VIEW = 2.5  # a view whose reprojection RMS passes this many times the median is dropped, and the fit redone
+
+
+def calibrate_intrinsics(views: list[np.ndarray], board: Checkerboard, image_size: tuple[int, int],
+                         flags: int = CALIBRATION_FLAGS) -> Intrinsics:
+    """Zhang's calibration from the corners found in ``views`` (each (N, 2)) of ``board``; ``image_size`` is
+    (width, height). Needs at least 3 views (15 or more for a good fit). Views whose corners reproject much
+    worse than the others' (a misdetected corner) are dropped once and the fit redone."""
+    if len(views) < 3:
+        raise ValueError(f"calibration needs at least 3 views of the board, got {len(views)}")
+    corners_B = board.corners_B().astype(np.float32)
+
+    def fit(subset: list[np.ndarray]):
+        image_points = [v.astype(np.float32).reshape(-1, 1, 2) for v in subset]
+        return cv2.calibrateCamera([corners_B] * len(subset), image_points, image_size, None, None, flags=flags)
+
+    rms, K, distortion, rvecs, tvecs = fit(views)
+    per_view = np.array([np.sqrt(np.mean(np.sum((cv2.projectPoints(corners_B, r, t, K, distortion)[0].reshape(-1, 2)
+                                                 - v) ** 2, axis=1))) for v, r, t in zip(views, rvecs, tvecs)])
+    kept = [v for v, e in zip(views, per_view) if e <= OUTLIER_VIEW * np.median(per_view)]
+    if 3 <= len(kept) < len(views):
+        rms, K, distortion, _, _ = fit(kept)
+    else:
+        kept = views
+    return Intrinsics(float(K[0, 0]), float(K[1, 1]), float(K[0, 2]), float(K[1, 2]), float(K[0, 1]),
+                      [float(d) for d in distortion.ravel()], float(rms), len(kept))
+
+
+def board_pose_in_camera(corners: np.ndarray, board: Checkerboard, intrinsics: Intrinsics, lift: float = 0.0
+                         ) -> RigidTransform:
+    """X_CB of a board whose corners were found at ``corners`` (PnP with the calibrated intrinsics)."""
+    ok, rvec, tvec = cv2.solvePnP(board.corners_B(lift).astype(np.float64), corners.astype(np.float64),
+                                  intrinsics.K, np.asarray(intrinsics.distortion, float), flags=cv2.SOLVEPNP_IPPE)
+    if not ok:
+        raise ValueError("solvePnP found no board pose")
+    R, _ = cv2.Rodrigues(rvec)
+    return RigidTransform(RotationMatrix(R), tvec.ravel())
+
+
+def calibrated_camera(intrinsics: Intrinsics, width: int, height: int, X_WB: RigidTransform, X_CB: RigidTransform
+                      ) -> CameraModel:
+    """The camera model ``perceive --camera`` reads: the calibrated pinhole and X_WC = X_WB X_CB^-1."""
+    return CameraModel(width, height, intrinsics.fx, intrinsics.fy, intrinsics.cx, intrinsics.cy, intrinsics.skew,
+                       X_WB @ X_CB.inverse())
+
+
+def mean_pose(poses: list[RigidTransform]) -> RigidTransform:
+    """The mean of nearby poses: the mean translation and the normalised mean of their (aligned) quaternions."""
+    quaternions = np.array([X.rotation().ToQuaternion().wxyz() for X in poses])
+    quaternions *= np.sign(quaternions @ quaternions[0])[:, None]  # q and -q are the same rotation
+    mean = quaternions.mean(axis=0)
+    return RigidTransform(RotationMatrix(Quaternion(mean / np.linalg.norm(mean))),
+                          np.mean([X.translation() for X in poses], axis=0))
