@@ -38,6 +38,20 @@ class Cover:
 
 
 @dataclass(frozen=True)
+class PoseClasses:
+    """An object's pose classes for pose-class (shared/DATA.md): lying on the table, ``lying`` classes of 30 deg of
+    yaw each, over a yaw period of ``lying`` x 30 deg (the rest folds by the object's symmetry); ``upright``: one
+    more class standing up (yaw free)."""
+
+    lying: int
+    upright: bool = False
+
+    @property
+    def period_deg(self) -> float:
+        return 30.0 * self.lying
+
+
+@dataclass(frozen=True)
 class ObjectSpec:
     """One catalogued object."""
 
@@ -48,17 +62,26 @@ class ObjectSpec:
     cover: Cover | None = None
     thickness: float | None = None  # m: books
     mass: float | None = None  # kg: books
+    pose_classes: PoseClasses | None = None  # pose-class's object-pose classes
     tags: tuple[str, ...] = field(default_factory=tuple)
 
 
 OBJECTS: dict[str, ObjectSpec] = {spec.name: spec for spec in (
     ObjectSpec("wrench", "x_half_turn", "color-markers", Markers(0.076, "body_plane"), tags=("tool",)),
-    ObjectSpec("screwdriver", "x_axis", "color-markers", Markers(0.116, "canonical"), tags=("tool",)),
+    ObjectSpec("screwdriver", "x_axis", "color-markers", Markers(0.116, "canonical"), pose_classes=PoseClasses(12),
+               tags=("tool",)),
     ObjectSpec("sticker_book", "none", "homography", cover=Cover((0.20, 0.27)), thickness=0.012, mass=0.35,
                tags=("book",)),
     ObjectSpec("cartoon_book", "none", "homography", cover=Cover((0.19, 0.24)), thickness=0.02, mass=0.5,
                tags=("book",)),
+    # Pose-class's objects (Yu et al.), in the order of their classes: box 6, screwdriver 12, pen 6, cup 12 lying
+    # + upright, coke bottle 6 lying + upright = 44.
+    ObjectSpec("box", pose_classes=PoseClasses(6)),
+    ObjectSpec("pen", pose_classes=PoseClasses(6)),
+    ObjectSpec("cup", pose_classes=PoseClasses(12, upright=True)),
+    ObjectSpec("coke_bottle", pose_classes=PoseClasses(6, upright=True)),
 )}
+POSE_CLASS_OBJECTS = ("box", "screwdriver", "pen", "cup", "coke_bottle")  # the order of the 44 classes
 
 
 def cover_texture(name: str) -> str:
