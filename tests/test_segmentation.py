@@ -56,3 +56,11 @@ def test_the_dictionary_saves_as_arrays_only(dictionary, tmp_path):
     (tmp_path / "bad.npz").write_bytes(b"not a zip")
     with pytest.raises(UserError, match="bad.npz"):
         ColourDictionary.load(tmp_path / "bad.npz")
+
+
+def test_the_pose_class_benchmark_segments_the_rendered_box():
+    from drake_grasp.experiments.bench import pose_class_rows
+
+    row = pose_class_rows(repeats=3)
+    assert row["segments_found"] == 1  # the station's box, from a dictionary fitted on its own crops
+    assert set(row) >= {"mpcnn_ms_per_crop_one_thread", "segmentation_ms_per_frame", "kmeans_ms_per_frame"}

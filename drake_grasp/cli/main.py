@@ -272,7 +272,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = command("bench", cmd_bench, "performance benchmarks: real-time factor of each station (cameras on vs off), "
                 "campaign trials a minute against worker count")
-    p.add_argument("--suite", choices=["all", "stations", "campaign"], default="all", help="which (default all)")
+    p.add_argument("--suite", choices=["all", "stations", "campaign", "pose-class"], default="all",
+                   help="which (default all)")
     p.add_argument("--duration", type=float, default=2.0, help="simulated seconds per station (default 2)")
     p.add_argument("--campaign-trials", type=int, default=4,
                    help="trials of `reproduce trained-grasp` per worker count (default 4)")

@@ -1,5 +1,7 @@
 """``drake-grasp bench``: performance figures, each beside a baseline run in the same process: the stations'
-real-time factor with cameras on against off, and campaign throughput against worker count."""
+real-time factor with cameras on against off, campaign throughput against worker count, and pose-class's
+perception (the MPCNN a crop on one thread, the colour-dictionary segmentation a frame, against K-means on the
+frame)."""
 
 from __future__ import annotations
 
@@ -9,6 +11,8 @@ import sys
 import time
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from drake_grasp.errors import UserError
 from drake_grasp.experiments.campaign import RECORDS, load_records
@@ -70,6 +74,52 @@ def campaign_rows(trials: int, workers: list[int], out: Path) -> list[dict[str, 
     return rows
 
 
+def pose_class_rows(repeats: int = 200) -> dict[str, Any]:
+    """Median milliseconds: the MPCNN's forward pass on one 46x46 crop (one thread), the segmentation of a
+    rendered 640x480 ``lwa4d_table`` frame (a dictionary fitted on its own object and background), and
+    ``cv2.kmeans`` (m = 30) on that frame, the baseline the dictionary replaces."""
+    import cv2
+    import torch
+
+    from drake_grasp.learning.mpcnn import MPCNN
+    from drake_grasp.perception.segmentation import ColourDictionary, segment
+
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        net = MPCNN().eval()
+        crop = torch.randn(1, 1, 46, 46)
+        with torch.no_grad():
+            mpcnn = _median_ms(lambda: net(crop), repeats)
+    finally:
+        torch.set_num_threads(threads)
+    station = build_station(load_scenario("lwa4d_table"))
+    context = station.diagram.CreateDefaultContext()
+    camera = next(iter(station.cameras))
+    images = station.render(camera, context, ("rgb", "label"))
+    rgb, label = images["rgb"], images["label"]
+    box = station.plant.GetBodyByName("body", station.plant.GetModelInstanceByName("box")).index()
+    ys, xs = np.nonzero(label == int(box))
+    crop_box = rgb[ys.min():ys.max() + 1, xs.min():xs.max() + 1]
+    dictionary = ColourDictionary.fit([crop_box], [rgb[:100, :100], rgb[-100:, -100:], rgb[:100, -100:]])
+    segmentation = _median_ms(lambda: segment(rgb, dictionary), max(20, repeats // 10))
+    pixels = rgb.reshape(-1, 3).astype(np.float32)
+    criteria = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 20, 1.0)
+    kmeans = _median_ms(lambda: cv2.kmeans(pixels, 30, None, criteria, 1, cv2.KMEANS_PP_CENTERS), 3)
+    return {"mpcnn_ms_per_crop_one_thread": round(mpcnn, 3), "segmentation_ms_per_frame": round(segmentation, 2),
+            "kmeans_ms_per_frame": round(kmeans, 1), "segments_found": len(segment(rgb, dictionary))}
+
+
+def _median_ms(run, repeats: int) -> float:
+    run()
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        run()
+        times.append(time.perf_counter() - start)
+    return 1000.0 * float(np.median(times))
+
+
 def run_bench(suite: str = "all", duration: float = 2.0, campaign_trials: int = 4,
               campaign_workers: list[int] | None = None, out: Path = Path("out/bench")) -> tuple[dict[str, Any], str]:
     """The benchmarks of ``suite`` (all, stations, campaign); returns report fields and markdown."""
@@ -83,6 +133,14 @@ def run_bench(suite: str = "all", duration: float = 2.0, campaign_trials: int = 
                  + markdown_table(["scenario", "RTF cameras on", "RTF cameras off", "ratio"],
                                   [[r["scenario"], r["realtime_factor_cameras_on"], r["realtime_factor_cameras_off"],
                                     r["ratio_on_to_off"]] for r in rows]))
+    if suite in ("all", "pose-class"):
+        row = pose_class_rows()
+        fields["pose_class"] = row
+        body += (("\n" if body else "") + "pose-class perception (median, this machine):\n\n"
+                 + markdown_table(["MPCNN, one crop, one thread (ms)", "segmentation, 640x480 (ms)",
+                                   "K-means on the frame (ms)"],
+                                  [[row["mpcnn_ms_per_crop_one_thread"], row["segmentation_ms_per_frame"],
+                                    row["kmeans_ms_per_frame"]]]))
     if suite in ("all", "campaign"):
         rows = campaign_rows(campaign_trials, campaign_workers or [1, 2], out)
         fields["campaign"] = rows
