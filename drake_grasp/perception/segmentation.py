@@ -11,6 +11,11 @@ levels a channel, built once, so a 640x480 frame costs a few milliseconds instea
 :func:`segment` then gives one crop per object: connected components of the foreground, with their row and
 column projection vectors (the mask summed along each axis, as the paper's Fig. 3 draws them).
 
+Beyond the paper, a dictionary may work on white-balanced frames (``white_balance``): each frame's channels
+scaled so that their means are mid-grey (the grey-world assumption), which takes out most of an illumination's
+intensity and colour temperature before the colours are compared. Its training images must then be cut from
+frames balanced the same way (:func:`grey_world`).
+
 The dictionary is saved as ``.npz`` (arrays only, loaded with ``allow_pickle=False``).
 """
 
@@ -27,6 +32,16 @@ from drake_grasp.io import atomic_write_bytes
 
 IMAGE_SIZE = 100  # px: each training image is resized to this square (the paper's 100x100)
 LEVELS = 64  # RGB quantisation of the look-up table, per channel
+GREY = 110.0  # the mean each channel of a white-balanced frame is scaled to
+
+
+def grey_world(rgb: np.ndarray) -> np.ndarray:
+    """``rgb`` (HxWx3+ uint8) with each channel scaled so its mean over the frame is GREY (a black frame is
+    left as it is)."""
+    colour = rgb[:, :, :3].astype(np.float32)
+    means = colour.reshape(-1, 3).mean(axis=0)
+    gains = np.where(means > 1.0, GREY / np.maximum(means, 1.0), 1.0)
+    return np.clip(colour * gains, 0, 255).astype(np.uint8)
 
 
 @dataclass
@@ -34,6 +49,7 @@ class ColourDictionary:
     centres: np.ndarray  # (m, 3) float32 RGB
     key: np.ndarray  # (m,) bool: foreground key features
     threshold: float = 30.0  # T
+    white_balance: bool = False  # frames balanced by grey_world before assignment (and the training images cut so)
     object_hits: np.ndarray | None = None  # (m,) o_k
     background_hits: np.ndarray | None = None  # (m,) b_k
 
@@ -46,8 +62,10 @@ class ColourDictionary:
 
     @classmethod
     def fit(cls, object_images: list[np.ndarray], background_images: list[np.ndarray], *, m: int = 30,
-            threshold: float = 30.0, epsilon: float = 0.01, seed: int = 0, attempts: int = 3) -> ColourDictionary:
-        """Algorithm 1 on RGB images (HxWx3 uint8, any size: resized to 100x100)."""
+            threshold: float = 30.0, epsilon: float = 0.01, seed: int = 0, attempts: int = 3,
+            white_balance: bool = False) -> ColourDictionary:
+        """Algorithm 1 on RGB images (HxWx3 uint8, any size: resized to 100x100); with ``white_balance`` they
+        must come from frames balanced by :func:`grey_world`."""
         if not object_images or not background_images:
             raise ValueError("the colour dictionary needs object images and background images")
         objects, background = _pixels(object_images), _pixels(background_images)
@@ -60,7 +78,7 @@ class ColourDictionary:
         object_hits = (_distances(objects, centres) < threshold).sum(axis=0)
         background_hits = (_distances(background, centres) < threshold).sum(axis=0)
         key = (object_hits > 0) & (background_hits < epsilon * object_hits)
-        return cls(centres, key, threshold, object_hits, background_hits)
+        return cls(centres, key, threshold, white_balance, object_hits, background_hits)
 
     def _lookup_table(self) -> np.ndarray:
         """(LEVELS, LEVELS, LEVELS) bool: whether a quantised colour is foreground."""
@@ -76,6 +94,8 @@ class ColourDictionary:
         """HxW bool foreground mask of an RGB frame (HxWx3 or HxWx4 uint8)."""
         if rgb.ndim != 3 or rgb.shape[2] < 3 or rgb.dtype != np.uint8:
             raise ValueError(f"foreground needs an HxWx3 uint8 image, got {rgb.shape} {rgb.dtype}")
+        if self.white_balance:
+            rgb = grey_world(rgb)
         q = rgb[:, :, :3] >> int(np.log2(256 // LEVELS))
         return self._table[q[:, :, 0], q[:, :, 1], q[:, :, 2]]
 
@@ -83,14 +103,16 @@ class ColourDictionary:
         import io
 
         buffer = io.BytesIO()
-        np.savez(buffer, centres=self.centres, key=self.key, threshold=np.float32(self.threshold))
+        np.savez(buffer, centres=self.centres, key=self.key, threshold=np.float32(self.threshold),
+                 white_balance=np.bool_(self.white_balance))
         return atomic_write_bytes(Path(path), buffer.getvalue())
 
     @classmethod
     def load(cls, path: str | Path) -> ColourDictionary:
         try:
             with np.load(path, allow_pickle=False) as data:
-                return cls(data["centres"], data["key"], float(data["threshold"]))
+                return cls(data["centres"], data["key"], float(data["threshold"]),
+                           bool(data["white_balance"]) if "white_balance" in data else False)
         except (OSError, KeyError, ValueError) as e:
             raise UserError(f"{path}: not a colour dictionary ({e})") from None
 

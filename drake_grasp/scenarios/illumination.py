@@ -1,0 +1,69 @@
+"""Illuminations: the same camera under other lights, for datasets that must not learn one light.
+
+Pose-class's paper trains under several illuminations and tests under others; so do its database here: five
+training lights and three different test lights, varying direction (overhead, from either side, from the
+camera, low and raking), intensity (0.45-1.3) and colour temperature (about 3200 K warm to 6500 K cool, as RGB
+tints). :func:`with_illuminations` adds, for each, a copy ``<camera>@<illumination>`` of a scenario's camera with
+its own ``RenderEngineVtk`` and lights, so one station renders a view under any of them (``Station.render``).
+"""
+
+from __future__ import annotations
+
+import copy
+
+from pydrake.geometry import LightParameter, RenderEngineVtkParams, Rgba
+
+from drake_grasp.errors import UserError
+from drake_grasp.scenarios.scenario import Scenario
+
+# Colour temperatures as light tints (normalised to the brightest channel).
+NEUTRAL = Rgba(1.0, 1.0, 1.0, 1.0)  # about 5500 K
+WARM = Rgba(1.0, 0.82, 0.62, 1.0)  # about 3200 K, tungsten
+SUNSET = Rgba(1.0, 0.74, 0.5, 1.0)  # about 2700 K
+COOL = Rgba(0.84, 0.91, 1.0, 1.0)  # about 6500 K, overcast daylight
+
+
+def _light(frame: str, intensity: float, direction: tuple[float, float, float], color: Rgba = NEUTRAL
+           ) -> LightParameter:
+    return LightParameter(type="directional", frame=frame, intensity=intensity, direction=list(direction),
+                          color=color)
+
+
+TRAINING: dict[str, list[LightParameter]] = {
+    "overhead": [_light("world", 1.0, (0.0, 0.0, -1.0))],
+    "left_warm": [_light("world", 0.9, (0.6, -0.8, -0.7), WARM), _light("camera", 0.2, (0.0, 0.0, 1.0))],
+    "right_cool": [_light("world", 1.0, (-0.7, -0.5, -0.6), COOL), _light("camera", 0.2, (0.0, 0.0, 1.0))],
+    "camera_dim": [_light("camera", 0.5, (0.0, 0.0, 1.0))],
+    "front_bright": [_light("camera", 1.1, (0.1, 0.1, 1.0)), _light("world", 0.3, (0.0, 0.0, -1.0))],
+}
+TEST: dict[str, list[LightParameter]] = {
+    "sunset_raking": [_light("world", 0.8, (0.3, 1.0, -0.35), SUNSET), _light("camera", 0.15, (0.0, 0.0, 1.0))],
+    "overhead_dim_cool": [_light("world", 0.55, (0.1, 0.2, -1.0), COOL)],
+    "mixed": [_light("camera", 0.6, (0.0, -0.2, 1.0)), _light("world", 0.6, (-0.8, 0.5, -0.6), WARM)],
+}
+ILLUMINATIONS = {**TRAINING, **TEST}
+
+
+def illuminated(camera: str, illumination: str) -> str:
+    """The name of ``camera``'s copy under ``illumination``."""
+    return f"{camera}@{illumination}"
+
+
+def with_illuminations(scenario: Scenario, camera: str, names: list[str] | None = None) -> Scenario:
+    """``scenario`` with a copy of ``camera`` under each illumination of ``names`` (default: all), each with its
+    own renderer; colour only (depth and labels from the original camera)."""
+    if camera not in scenario.cameras:
+        raise UserError(f"no camera '{camera}' to illuminate (cameras: {', '.join(scenario.cameras) or 'none'})")
+    unknown = [n for n in names or [] if n not in ILLUMINATIONS]
+    if unknown:
+        raise UserError(f"unknown illumination '{unknown[0]}' (known: {', '.join(ILLUMINATIONS)})")
+    cameras = dict(scenario.cameras)
+    for name in names or list(ILLUMINATIONS):
+        config = copy.deepcopy(scenario.cameras[camera])
+        config.renderer_name = f"vtk_{name}"
+        config.renderer_class = RenderEngineVtkParams(lights=ILLUMINATIONS[name])
+        config.depth = config.label = False
+        config.rgb = True
+        cameras[illuminated(camera, name)] = config
+    scenario.cameras = cameras
+    return scenario
