@@ -222,7 +222,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     def pose_method_options(p: argparse.ArgumentParser) -> None:
         p.add_argument("--method", required=True, choices=perception_methods())
-        p.add_argument("--object", help=f"shipped object ({', '.join(OBJECTS)})")
+        p.add_argument("--object", help=f"shipped object ({', '.join(o for o in OBJECTS if OBJECTS[o].method)})")
         p.add_argument("--texture", help="homography: a photograph of your planar object, registered as its cover")
         p.add_argument("--size", type=float, nargs=2, metavar=("W", "H"), help="--texture's size in metres")
 
