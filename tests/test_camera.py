@@ -65,3 +65,17 @@ def test_pixel_centres_follow_opencv(user_scenario):
     for c, r in [(c0 + dc, r0 + dr) for dc in (-8, 0, 8) for dr in (-6, 0, 6)]:
         ray = camera.deproject_camera([[c, r]], 1.0)[0]
         assert depth[r, c] == pytest.approx((n_C @ p_C) / (n_C @ ray) * ray[2], abs=2e-5)
+
+
+def test_rays_meet_the_table_where_the_points_are():
+    from pydrake.math import RigidTransform, RollPitchYaw
+
+    from drake_grasp.perception.camera import CameraModel
+
+    X_WC = RigidTransform(RollPitchYaw(np.radians(-125.0), 0.0, np.pi), [0.15, 0.74, 1.24])  # 35 deg above a table
+    camera = CameraModel(640, 480, 577.3, 577.3, 319.5, 239.5, 0.0, X_WC)
+    p_W = np.array([[0.15, 0.0, 0.72], [0.3, -0.1, 0.72], [0.0, 0.2, 0.72]])
+    uv, z = camera.project(p_W)
+    assert np.all(z > 0)
+    np.testing.assert_allclose(camera.ray_to_plane(uv, 0.72), p_W, atol=1e-9)
+    assert np.isnan(camera.ray_to_plane(np.array([[320.0, 0.0]]), 5.0)).all()  # the plane is behind that ray

@@ -107,6 +107,18 @@ class CameraModel:
         """Pixels with depth -> points in W (N, 3)."""
         return (self.X_WC.multiply(self.deproject_camera(uv, depth).T)).T
 
+    def ray_to_plane(self, uv: np.ndarray, height: float) -> np.ndarray:
+        """Where the rays through pixels ``uv`` (N, 2) meet the horizontal plane z = ``height`` in W (N, 3): the
+        position a colour camera alone gives of something lying on a table (pose-class). NaN for a ray that
+        runs parallel to the plane or away from it."""
+        directions = (self.X_WC.rotation().multiply(self.deproject_camera(uv, 1.0).T)).T
+        origin = self.X_WC.translation()
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (height - origin[2]) / directions[:, 2]
+        points = origin + t[:, None] * directions
+        points[~(np.isfinite(t) & (t > 0))] = np.nan
+        return points
+
 
 def _rigid_transform(value: Any, where: str) -> RigidTransform:
     try:
