@@ -177,6 +177,20 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_dataset(args: argparse.Namespace) -> int:
+    from drake_grasp.experiments.pipelines import pipeline
+    from drake_grasp.experiments.report import write_report
+
+    run_dataset = pipeline(args.pipeline).load_dataset()
+    started = time.perf_counter()
+    out = _out(args, f"dataset-{args.pipeline}")
+    fields, body = run_dataset(out, args.seed, workers=args.workers, backend=args.backend, resume=args.resume,
+                               limit=args.images)
+    write_report(out, "dataset", args.seed, started, fields, body)
+    print(body)
+    return 0
+
+
 def _live_meshcat():
     from pydrake.geometry import Meshcat
 
@@ -203,12 +217,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--duration", type=float, default=0.5, help="simulated seconds (default 0.5)")
     p.add_argument("--meshcat", action="store_true", help="also serve live Meshcat and print its URL")
 
-    def campaign_options(p: argparse.ArgumentParser) -> None:
+    def campaign_options(p: argparse.ArgumentParser, sensing: bool = True) -> None:
         p.add_argument("--workers", type=int, default=1,
                        help="trials run at once: processes (local) or actors (ray); default 1, in this process")
         p.add_argument("--backend", choices=["local", "ray"], default="local",
                        help="local processes, or a Ray cluster (RAY_ADDRESS, else a local one); default local")
         p.add_argument("--resume", action="store_true", help="keep the records in OUT/trials.jsonl, run the rest")
+        if not sensing:
+            return
         p.add_argument("--sensing", choices=SENSING, default="realistic",
                        help="realistic (sensor noise, camera pose from the robot's encoders; the default) or ideal "
                             "(rendered images and the true camera pose, for debugging)")
@@ -269,6 +285,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--views", type=int, default=30, help="board views for the intrinsics (default 30)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--board-frame", help="the frame the extrinsics board lies on (default table::top or bench::top)")
+
+    p = command("dataset", cmd_dataset, "generate a rendered dataset (pose-class: the 44-class pose database)")
+    p.add_argument("pipeline", choices=pipeline_names())
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--images", type=int, default=None, metavar="N", help="only N images spread over the design")
+    campaign_options(p, sensing=False)
 
     p = command("bench", cmd_bench, "performance benchmarks: real-time factor of each station (cameras on vs off), "
                 "campaign trials a minute against worker count")

@@ -63,6 +63,7 @@ class Pipeline:
     robot: str
     scenarios: tuple[str, ...]
     experiment: str | None = None  # "module:attribute" of its Experiment
+    dataset: str | None = None  # "module:attribute" of its dataset generator (out, seed, workers, backend, resume, limit)
     demo_trials: int = 3
     default_dual_arm: int = 0  # dual-arm trials a whole reproduce run adds
 
@@ -70,6 +71,13 @@ class Pipeline:
         if self.experiment is None:
             return None
         module, _, attribute = self.experiment.partition(":")
+        return getattr(importlib.import_module(module), attribute)
+
+    def load_dataset(self):
+        """The pipeline's dataset generator, or a user error naming the pipeline."""
+        if self.dataset is None:
+            raise UserError(f"dataset {self.name}: not implemented yet")
+        module, _, attribute = self.dataset.partition(":")
         return getattr(importlib.import_module(module), attribute)
 
     def load_or_fail(self, command: str) -> Experiment:
@@ -84,7 +92,7 @@ PIPELINES: dict[str, Pipeline] = {p.name: p for p in (
              "pr2", ("pr2_tripod", "pr2_hand", "pr2_dual"),
              experiment="drake_grasp.experiments.trained_grasp_experiment:EXPERIMENT", default_dual_arm=5),
     Pipeline("pose-class", "Yu et al.: K-means segmentation and an MPCNN over 44 pose classes", "lwa4d",
-             ("lwa4d_table",)),
+             ("lwa4d_table",), dataset="drake_grasp.experiments.pose_database:run_dataset"),
     Pipeline("grasp-rectangle", "a CNN's 5-D grasp rectangles on RG-D images, a low-cost 5-DOF arm", "arm5",
              ("arm5_bench",)),
 )}

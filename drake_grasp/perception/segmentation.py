@@ -130,11 +130,14 @@ class Segment:
     row_projection: np.ndarray
 
 
-def segment(rgb: np.ndarray, dictionary: ColourDictionary, min_pixels: int = 150, close_px: int = 3
-            ) -> list[Segment]:
+def segment(rgb: np.ndarray, dictionary: ColourDictionary, min_pixels: int = 150, close_px: int = 3,
+            roi: np.ndarray | None = None) -> list[Segment]:
     """The objects in a frame, largest first: connected components of the foreground (closed by ``close_px``
-    to bridge an object's specular highlights and thin parts) of at least ``min_pixels``."""
+    to bridge an object's specular highlights and thin parts) of at least ``min_pixels``, within the ``roi``
+    mask (HxW bool: e.g. the table's free area as the calibrated camera sees it) when one is given."""
     mask = dictionary.foreground(rgb).astype(np.uint8)
+    if roi is not None:
+        mask &= roi.astype(np.uint8)
     if close_px > 0:
         mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((close_px, close_px), np.uint8))
     count, labels, stats, centroids = cv2.connectedComponentsWithStats(mask, connectivity=8)
