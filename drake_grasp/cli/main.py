@@ -191,6 +191,42 @@ def cmd_dataset(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_train(args: argparse.Namespace) -> int:
+    from drake_grasp.experiments.pipelines import pipeline
+    from drake_grasp.experiments.report import write_report
+
+    learning = pipeline(args.pipeline).load_learning()
+    started = time.perf_counter()
+    out = Path(args.out) if args.out else Path("out") / f"train-{args.pipeline}" / "model.pt"
+    fields = learning.train(Path(args.data), out, epochs=args.epochs, optimizer=args.optimizer, lr=args.lr,
+                            seed=args.seed, resume=args.resume)
+    write_report(out.parent, "train", args.seed, started, fields,
+                 f"Trained on `{args.data}`: {fields}\n\nCurves: `{out.with_suffix('.curves.png').name}`.\n")
+    print(out)
+    return 0
+
+
+def cmd_evaluate(args: argparse.Namespace) -> int:
+    from drake_grasp.experiments.pipelines import pipeline
+    from drake_grasp.experiments.report import markdown_table, write_report
+
+    learning = pipeline(args.pipeline).load_learning()
+    started = time.perf_counter()
+    out = _out(args, f"evaluate-{args.pipeline}")
+    checkpoint = Path(args.checkpoint) if args.checkpoint else learning.SHIPPED
+    fields = learning.evaluate(Path(args.data), checkpoint, plots=out / "confusion.png")
+    rows = [[r["object"], r["classes"], r["test1_images"], r["test1_error_rate"], r["test2_images"],
+             r["test2_error_rate"]] for r in fields["per_object"]]
+    body = (f"Checkpoint `{checkpoint}` on `{args.data}`: test I error rate {fields['test1']['error_rate']} "
+            f"({fields['test1']['images']} images), test II {fields['test2']['error_rate']} "
+            f"({fields['test2']['images']}); the paper: 5.5 % and 1.1 %.\n\n"
+            + markdown_table(["object", "classes", "test I images", "test I error", "test II images", "test II error"],
+                             rows) + "\nConfusion matrix: `confusion.png`.\n")
+    write_report(out, "evaluate", None, started, {"checkpoint": str(checkpoint), **fields}, body)
+    print(body)
+    return 0
+
+
 def _live_meshcat():
     from pydrake.geometry import Meshcat
 
@@ -291,6 +327,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--images", type=int, default=None, metavar="N", help="only N images spread over the design")
     campaign_options(p, sensing=False)
+
+    p = command("train", cmd_train, "train a pipeline's model on a dataset (pose-class: the MPCNN)")
+    p.add_argument("pipeline", choices=pipeline_names())
+    p.add_argument("--data", required=True, help="the dataset folder (drake-grasp dataset)")
+    p.add_argument("--epochs", type=int, default=60)
+    p.add_argument("--optimizer", choices=["sgd", "adam"], default="sgd", help="sgd (the paper's, momentum 0.9)")
+    p.add_argument("--lr", type=float, default=0.01)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--resume", action="store_true", help="go on from the checkpoint at --out")
+    p.set_defaults(out=None)
+
+    p = command("evaluate", cmd_evaluate, "score a model on a dataset's test splits (pose-class: Table I)")
+    p.add_argument("pipeline", choices=pipeline_names())
+    p.add_argument("--data", required=True, help="the dataset folder (drake-grasp dataset)")
+    p.add_argument("--checkpoint", help="the model (default: the shipped one)")
 
     p = command("bench", cmd_bench, "performance benchmarks: real-time factor of each station (cameras on vs off), "
                 "campaign trials a minute against worker count")

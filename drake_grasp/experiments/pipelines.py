@@ -64,6 +64,7 @@ class Pipeline:
     scenarios: tuple[str, ...]
     experiment: str | None = None  # "module:attribute" of its Experiment
     dataset: str | None = None  # "module:attribute" of its dataset generator (out, seed, workers, backend, resume, limit)
+    learning: str | None = None  # the module of its model's train(), evaluate() and SHIPPED checkpoint
     demo_trials: int = 3
     default_dual_arm: int = 0  # dual-arm trials a whole reproduce run adds
 
@@ -80,6 +81,12 @@ class Pipeline:
         module, _, attribute = self.dataset.partition(":")
         return getattr(importlib.import_module(module), attribute)
 
+    def load_learning(self):
+        """The module that trains and evaluates the pipeline's model, or a user error naming the pipeline."""
+        if self.learning is None:
+            raise UserError(f"{self.name}: no model to train or evaluate yet")
+        return importlib.import_module(self.learning)
+
     def load_or_fail(self, command: str) -> Experiment:
         experiment = self.load()
         if experiment is None:
@@ -92,7 +99,8 @@ PIPELINES: dict[str, Pipeline] = {p.name: p for p in (
              "pr2", ("pr2_tripod", "pr2_hand", "pr2_dual"),
              experiment="drake_grasp.experiments.trained_grasp_experiment:EXPERIMENT", default_dual_arm=5),
     Pipeline("pose-class", "Yu et al.: K-means segmentation and an MPCNN over 44 pose classes", "lwa4d",
-             ("lwa4d_table",), dataset="drake_grasp.experiments.pose_database:run_dataset"),
+             ("lwa4d_table",), dataset="drake_grasp.experiments.pose_database:run_dataset",
+             learning="drake_grasp.learning.pose_training"),
     Pipeline("grasp-rectangle", "a CNN's 5-D grasp rectangles on RG-D images, a low-cost 5-DOF arm", "arm5",
              ("arm5_bench",)),
 )}
