@@ -40,7 +40,8 @@ from drake_grasp.scenarios.station import Station, build_station
 
 SCENARIO, CAMERA = "lwa4d_table", "workspace"
 CROP = 46  # px, the MPCNN's input
-PAD = 0.15  # of the segment's larger side, around it
+PAD = 0.15  # of the segment's larger side, around it (without a calibrated camera)
+WINDOW_M = 0.26  # m: the square of table a crop shows (the longest object, the screwdriver, is 0.23 m)
 FREE_AREA = ((0.0, 0.28), (-0.16, 0.16))  # m in table::top, in front of the arm, in the camera's view
 AWAY = RigidTransform([0.0, 0.0, -50.0])
 # Lying on the table: the object's long axis along the world's +x at yaw 0, and its height above the top.
@@ -95,14 +96,26 @@ def workspace_roi(camera: CameraModel, margin: float = 0.06) -> np.ndarray:
     return mask.astype(bool)
 
 
-@cache
-def _context():
-    return _station().diagram.CreateDefaultContext()
+def _context(illumination: str | None = None):
+    return _built_context(illumination)
+
+
+def _station(illumination: str | None = None) -> Station:
+    """The table with the five objects (parked out of sight), and the camera under ``illumination`` (one
+    renderer a station: a renderer updates every pose before it draws); built once a process."""
+    return _built_station(illumination)
 
 
 @cache
-def _station() -> Station:
-    scenario = with_illuminations(load_scenario(SCENARIO), CAMERA)
+def _built_context(illumination: str | None):
+    return _station(illumination).diagram.CreateDefaultContext()
+
+
+@cache
+def _built_station(illumination: str | None) -> Station:
+    scenario = load_scenario(SCENARIO)
+    if illumination is not None:
+        scenario = with_illuminations(scenario, CAMERA, [illumination])
     scenario.directives = [d for d in scenario.directives if d.add_model is None or d.add_model.name != "box"]
     for name in POSE_CLASS_OBJECTS:
         scenario.directives.append(ModelDirective(add_model=AddModel(
@@ -124,12 +137,30 @@ def _place(station: Station, context, object_name: str, upright: bool, yaw_deg: 
         plant.SetFreeBodyPose(station.plant_context(context), body, X_WT @ X_TO)
 
 
+def line_of_sight_offset_deg(xy: np.ndarray) -> float:
+    """How far the camera's line of sight to the table point ``xy`` (table::top) turns from its line of sight to
+    the free area's centre (deg, about the vertical): a class is a yaw relative to the line of sight, what an
+    image can show, and equals the world yaw at the centre."""
+    station = _station()
+    plant, context = station.plant, station.plant_context(_context())
+    X_WT = plant.GetFrameByName("top", plant.GetModelInstanceByName("table")).CalcPoseInWorld(context)
+    p_WC = station.camera_model(CAMERA, _context()).X_WC.translation()
+    centre = np.array([np.mean(FREE_AREA[0]), np.mean(FREE_AREA[1]), 0.0])
+
+    def bearing(p_T: np.ndarray) -> float:
+        d = X_WT @ p_T - p_WC
+        return float(np.degrees(np.arctan2(d[1], d[0])))
+
+    return bearing(np.array([xy[0], xy[1], 0.0])) - bearing(centre)
+
+
 def render(spec_object: str, upright: bool, yaw_deg: float, illumination: str, rng: np.random.Generator,
            kinds: tuple[str, ...] = ("rgb",)) -> dict[str, np.ndarray]:
-    """One view of the object at a random spot of the free area, through the colour sensor model."""
-    station, context = _station(), _context()
+    """One view of the object at a random spot of the free area, at ``yaw_deg`` from the camera's line of sight
+    (:func:`line_of_sight_offset_deg`), through the colour sensor model."""
+    station, context = _station(illumination), _context(illumination)
     xy = np.array([rng.uniform(*FREE_AREA[0]), rng.uniform(*FREE_AREA[1])])
-    _place(station, context, spec_object, upright, yaw_deg, xy)
+    _place(station, context, spec_object, upright, yaw_deg + line_of_sight_offset_deg(xy), xy)
     images = station.render(illuminated(CAMERA, illumination), context, ("rgb",))
     images["rgb"] = camera_colour(images["rgb"], rng, rng.uniform(*EXPOSURE_RANGE))
     if "label" in kinds:
@@ -152,9 +183,9 @@ def fit_dictionary(seed: int, camera: CameraModel | None = None, views_per_light
                 ys, xs = np.nonzero(images["label"] == body)
                 if len(ys):
                     objects.append(grey_world(images["rgb"])[ys.min():ys.max() + 1, xs.min():xs.max() + 1])
-    empty, context = _station(), _context()
-    _place(empty, context, "", False, 0.0, np.zeros(2))
     for light in TRAINING:
+        empty, context = _station(light), _context(light)
+        _place(empty, context, "", False, 0.0, np.zeros(2))
         frame = grey_world(camera_colour(empty.render(illuminated(CAMERA, light), context, ("rgb",))["rgb"], rng,
                                          rng.uniform(*EXPOSURE_RANGE)))
         r0, c0, h, w = 0, 0, frame.shape[0], frame.shape[1]
@@ -166,16 +197,23 @@ def fit_dictionary(seed: int, camera: CameraModel | None = None, views_per_light
     return ColourDictionary.fit(objects, background, seed=seed, white_balance=True)
 
 
-def crop(rgb: np.ndarray, dictionary: ColourDictionary, roi: np.ndarray | None = None
-         ) -> tuple[np.ndarray | None, dict[str, Any]]:
-    """The 46x46 grey crop of the frame's largest segment within ``roi`` (None when nothing is segmented)."""
+def crop(rgb: np.ndarray, dictionary: ColourDictionary, roi: np.ndarray | None = None,
+         camera: CameraModel | None = None, table_height: float | None = None) -> tuple[np.ndarray | None, dict[str, Any]]:
+    """The 46x46 grey crop of the frame's largest segment within ``roi`` (None when nothing is segmented): with
+    the calibrated ``camera`` and the table's height, a WINDOW_M square of the table about the segment's centre
+    (the same scale whatever part of the object a light lets the segmentation find), else the segment's box,
+    squared and padded."""
     segments = segment(rgb, dictionary, roi=roi)
     if not segments:
         return None, {"segments": 0}
     s = segments[0]
     x, y, w, h = s.box
-    side = int(np.ceil(max(w, h) * (1 + 2 * PAD)))
     cx, cy = x + w / 2, y + h / 2
+    side = int(np.ceil(max(w, h) * (1 + 2 * PAD)))
+    if camera is not None and table_height is not None:
+        p = camera.ray_to_plane(np.array([[cx, cy]]), table_height)[0]
+        if np.all(np.isfinite(p)):
+            side = int(np.ceil(camera.fx * WINDOW_M / np.linalg.norm(p - camera.X_WC.translation())))
     x0, y0 = int(round(cx - side / 2)), int(round(cy - side / 2))
     grey = cv2.cvtColor(np.ascontiguousarray(rgb[:, :, :3]), cv2.COLOR_RGB2GRAY)
     padded = cv2.copyMakeBorder(grey, side, side, side, side, cv2.BORDER_REPLICATE)
@@ -194,12 +232,25 @@ def _roi(camera_path: str) -> np.ndarray:
     return workspace_roi(CameraModel.from_yaml(camera_path))
 
 
+@cache
+def _camera(camera_path: str) -> CameraModel:
+    return CameraModel.from_yaml(camera_path)
+
+
+def table_height() -> float:
+    """The table top's height in the world (the rig's known furniture)."""
+    station = _station()
+    plant = station.plant
+    return float(plant.GetFrameByName("top", plant.GetModelInstanceByName("table")).CalcPoseInWorld(
+        station.plant_context(_context())).translation()[2])
+
+
 def image_task(spec: ImageSpec, seed: int, dictionary_path: str, camera_path: str) -> Output:
     """The campaign task of one database image: its manifest record and its crop (segmented within the free
     area as the calibrated camera ``camera_path`` sees it)."""
     rng = np.random.default_rng([seed, spec.trial])
     rgb = render(spec.object, spec.upright, spec.yaw_deg, spec.illumination, rng)["rgb"]
-    image, details = crop(rgb, _dictionary(dictionary_path), _roi(camera_path))
+    image, details = crop(rgb, _dictionary(dictionary_path), _roi(camera_path), _camera(camera_path), table_height())
     record = {"trial": spec.trial, "seed": seed, "split": spec.split, "object": spec.object,
               "class": spec.pose_class, "upright": spec.upright, "yaw_deg": spec.yaw_deg,
               "illumination": spec.illumination, "central": spec.central, "outcome": "missed" if image is None

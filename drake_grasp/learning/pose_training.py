@@ -98,8 +98,23 @@ def load_model(path: str | Path) -> MPCNN:
     return net.eval()
 
 
+def jitter(images: torch.Tensor, generator: torch.Generator, shift_px: float = 2.0, scale: float = 0.06
+           ) -> torch.Tensor:
+    """The crops shifted by up to ``shift_px`` and scaled by up to ``scale`` (a segmentation's box moves by that
+    much between views of one pose): a training augmentation beyond the paper's."""
+    n = len(images)
+    s = 1.0 + (torch.rand(n, generator=generator) * 2 - 1) * scale
+    t = (torch.rand(n, 2, generator=generator) * 2 - 1) * shift_px * 2.0 / images.shape[-1]
+    theta = torch.zeros(n, 2, 3)
+    theta[:, 0, 0] = theta[:, 1, 1] = s
+    theta[:, :, 2] = t
+    grid = nn.functional.affine_grid(theta, list(images.shape), align_corners=False)
+    return nn.functional.grid_sample(images, grid, padding_mode="border", align_corners=False)
+
+
 def train(data: Path, out: Path, *, epochs: int = 60, optimizer: str = "sgd", lr: float = 0.01,
-          momentum: float = 0.9, batch: int = 32, seed: int = 0, resume: bool = False) -> dict[str, Any]:
+          momentum: float = 0.9, batch: int = 32, seed: int = 0, resume: bool = False, augment: bool = True
+          ) -> dict[str, Any]:
     """Train the MPCNN on ``data``'s train split; ``out`` is the checkpoint (curves beside it)."""
     if epochs < 1:
         raise UserError(f"--epochs must be at least 1 (got {epochs})")
@@ -114,6 +129,8 @@ def train(data: Path, out: Path, *, epochs: int = 60, optimizer: str = "sgd", lr
     first = 0
     if resume and out.is_file():
         state = load_checkpoint(out)
+        if "optimizer" not in state:
+            raise UserError(f"{out}: a shipped model without its optimizer's state: train to another --out to resume")
         net.load_state_dict(state["model"])
         step.load_state_dict(state["optimizer"])
         history, first = state["history"], int(state["epoch"])
@@ -125,7 +142,8 @@ def train(data: Path, out: Path, *, epochs: int = 60, optimizer: str = "sgd", lr
         total, correct, count = 0.0, 0, 0
         for start in range(0, len(order), batch):
             index = order[start:start + batch]
-            logits = net(split.images[index])
+            images = jitter(split.images[index], generator) if augment else split.images[index]
+            logits = net(images)
             loss = loss_fn(logits, split.labels[index])
             step.zero_grad()
             loss.backward()
@@ -140,7 +158,7 @@ def train(data: Path, out: Path, *, epochs: int = 60, optimizer: str = "sgd", lr
     _curves(out.with_suffix(".curves.png"), history)
     return {"checkpoint": str(out), "epochs": epochs, "train_images": len(split.labels),
             "train_missed": len(split.missed), "final_loss": round(history["loss"][-1], 5),
-            "final_train_accuracy": round(history["accuracy"][-1], 5), "optimizer": optimizer}
+            "final_train_accuracy": round(history["accuracy"][-1], 5), "optimizer": optimizer, "augment": augment}
 
 
 def evaluate(data: Path, checkpoint: Path, *, plots: Path | None = None) -> dict[str, Any]:
