@@ -101,7 +101,8 @@ def load_model(path: str | Path) -> MPCNN:
 def jitter(images: torch.Tensor, generator: torch.Generator, shift_px: float = 2.0, scale: float = 0.06
            ) -> torch.Tensor:
     """The crops shifted by up to ``shift_px`` and scaled by up to ``scale`` (a segmentation's box moves by that
-    much between views of one pose): a training augmentation beyond the paper's."""
+    much between views of one pose) and tone-mapped by a random gamma (0.63-1.6): a training augmentation beyond
+    the paper's."""
     n = len(images)
     s = 1.0 + (torch.rand(n, generator=generator) * 2 - 1) * scale
     t = (torch.rand(n, 2, generator=generator) * 2 - 1) * shift_px * 2.0 / images.shape[-1]
@@ -109,7 +110,10 @@ def jitter(images: torch.Tensor, generator: torch.Generator, shift_px: float = 2
     theta[:, 0, 0] = theta[:, 1, 1] = s
     theta[:, :, 2] = t
     grid = nn.functional.affine_grid(theta, list(images.shape), align_corners=False)
-    return nn.functional.grid_sample(images, grid, padding_mode="border", align_corners=False)
+    moved = nn.functional.grid_sample(images, grid, padding_mode="border", align_corners=False)
+    # Another light is, to a first order, another tone curve: a random gamma per crop.
+    gamma = torch.exp((torch.rand(n, 1, 1, 1, generator=generator) * 2 - 1) * np.log(1.6))
+    return 255.0 * (moved.clamp(0, 255) / 255.0) ** gamma
 
 
 def train(data: Path, out: Path, *, epochs: int = 60, optimizer: str = "sgd", lr: float = 0.01,
