@@ -11,8 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import MultibodyForces
-from pydrake.multibody.tree import ModelInstanceIndex, PdControllerGains
+from pydrake.multibody.tree import ModelInstanceIndex, MultibodyForces, PdControllerGains
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
 from drake_grasp.control.drivers import RobotDriver

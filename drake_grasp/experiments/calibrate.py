@@ -61,13 +61,8 @@ def _cleared(scenario: Scenario) -> Scenario:
     return scenario
 
 
-def _board_outline(board: Checkerboard) -> np.ndarray:
-    width, height = board.size
-    return np.array([[sx * width / 2, sy * height / 2, COVER_LIFT] for sx in (-1, 1) for sy in (-1, 1)])
-
-
 def _in_view(camera: CameraModel, X_WB: RigidTransform, board: Checkerboard) -> bool:
-    uv, z = camera.project((X_WB.multiply(_board_outline(board).T)).T)
+    uv, z = camera.project((X_WB.multiply(board.outline_B(COVER_LIFT).T)).T)
     return bool(np.all(z > 0) and np.all(uv >= EDGE_PX) and np.all(uv[:, 0] <= camera.width - EDGE_PX)
                 and np.all(uv[:, 1] <= camera.height - EDGE_PX))
 

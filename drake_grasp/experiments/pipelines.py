@@ -69,29 +69,32 @@ class Pipeline:
     default_dual_arm: int = 0  # dual-arm trials a whole reproduce run adds
 
     def load(self) -> Experiment | None:
-        if self.experiment is None:
-            return None
-        module, _, attribute = self.experiment.partition(":")
-        return getattr(importlib.import_module(module), attribute)
+        return None if self.experiment is None else _resolve(self.experiment)
 
     def load_dataset(self):
         """The pipeline's dataset generator, or a user error naming the pipeline."""
         if self.dataset is None:
             raise UserError(f"dataset {self.name}: not implemented yet")
-        module, _, attribute = self.dataset.partition(":")
-        return getattr(importlib.import_module(module), attribute)
+        return _resolve(self.dataset)
 
     def load_learning(self):
         """The module that trains and evaluates the pipeline's model, or a user error naming the pipeline."""
         if self.learning is None:
             raise UserError(f"{self.name}: no model to train or evaluate yet")
-        return importlib.import_module(self.learning)
+        return _resolve(self.learning)
 
     def load_or_fail(self, command: str) -> Experiment:
         experiment = self.load()
         if experiment is None:
             raise UserError(f"{command} {self.name}: not implemented yet")
         return experiment
+
+
+def _resolve(reference: str) -> Any:
+    """"package.module:attribute" -> the attribute, "package.module" -> the module (imported now)."""
+    module, _, attribute = reference.partition(":")
+    imported = importlib.import_module(module)
+    return getattr(imported, attribute) if attribute else imported
 
 
 PIPELINES: dict[str, Pipeline] = {p.name: p for p in (

@@ -81,12 +81,29 @@ def design() -> list[ImageSpec]:
     return specs
 
 
-def workspace_roi(camera: CameraModel, margin: float = 0.06) -> np.ndarray:
-    """HxW bool: the table's free area (and ``margin`` around it) as ``camera`` (calibrated) sees it."""
+@cache
+def _table_top() -> RigidTransform:
+    """X_WT of the table's top (the rig's known furniture), the frame the objects lie in."""
     station = _station()
     plant = station.plant
-    X_WT = plant.GetFrameByName("top", plant.GetModelInstanceByName("table")).CalcPoseInWorld(
+    return plant.GetFrameByName("top", plant.GetModelInstanceByName("table")).CalcPoseInWorld(
         station.plant_context(_context()))
+
+
+@cache
+def _camera_position() -> np.ndarray:
+    """Where the camera stands (its set-up), for the line of sight the classes' yaws are taken from."""
+    return _station().camera_model(CAMERA, _context()).X_WC.translation()
+
+
+def table_height() -> float:
+    """The table top's height in the world."""
+    return float(_table_top().translation()[2])
+
+
+def workspace_roi(camera: CameraModel, margin: float = 0.06) -> np.ndarray:
+    """HxW bool: the table's free area (and ``margin`` around it) as ``camera`` (calibrated) sees it."""
+    X_WT = _table_top()
     (x0, x1), (y0, y1) = FREE_AREA
     corners_T = np.array([[x0 - margin, y0 - margin, 0.0], [x1 + margin, y0 - margin, 0.0],
                           [x1 + margin, y1 + margin, 0.0], [x0 - margin, y1 + margin, 0.0]])
@@ -124,9 +141,7 @@ def _built_station(illumination: str | None) -> Station:
 
 
 def _place(station: Station, context, object_name: str, upright: bool, yaw_deg: float, xy: np.ndarray) -> None:
-    plant = station.plant
-    X_WT = plant.GetFrameByName("top", plant.GetModelInstanceByName("table")).CalcPoseInWorld(
-        station.plant_context(context))
+    plant, X_WT = station.plant, _table_top()
     for name in POSE_CLASS_OBJECTS:
         body = plant.GetBodyByName("body", plant.GetModelInstanceByName(f"db_{name}"))
         if name != object_name:
@@ -141,10 +156,7 @@ def line_of_sight_offset_deg(xy: np.ndarray) -> float:
     """How far the camera's line of sight to the table point ``xy`` (table::top) turns from its line of sight to
     the free area's centre (deg, about the vertical): a class is a yaw relative to the line of sight, what an
     image can show, and equals the world yaw at the centre."""
-    station = _station()
-    plant, context = station.plant, station.plant_context(_context())
-    X_WT = plant.GetFrameByName("top", plant.GetModelInstanceByName("table")).CalcPoseInWorld(context)
-    p_WC = station.camera_model(CAMERA, _context()).X_WC.translation()
+    X_WT, p_WC = _table_top(), _camera_position()
     centre = np.array([np.mean(FREE_AREA[0]), np.mean(FREE_AREA[1]), 0.0])
 
     def bearing(p_T: np.ndarray) -> float:
@@ -183,15 +195,15 @@ def fit_dictionary(seed: int, camera: CameraModel | None = None, views_per_light
                 ys, xs = np.nonzero(images["label"] == body)
                 if len(ys):
                     objects.append(grey_world(images["rgb"])[ys.min():ys.max() + 1, xs.min():xs.max() + 1])
+    r0, c0, h, w = 0, 0, station.cameras[CAMERA].height, station.cameras[CAMERA].width
+    if camera is not None:
+        rows, cols = np.nonzero(workspace_roi(camera))
+        r0, c0, h, w = rows.min(), cols.min(), rows.max() - rows.min() + 1, cols.max() - cols.min() + 1
     for light in TRAINING:
         empty, context = _station(light), _context(light)
         _place(empty, context, "", False, 0.0, np.zeros(2))
         frame = grey_world(camera_colour(empty.render(illuminated(CAMERA, light), context, ("rgb",))["rgb"], rng,
                                          rng.uniform(*EXPOSURE_RANGE)))
-        r0, c0, h, w = 0, 0, frame.shape[0], frame.shape[1]
-        if camera is not None:
-            rows, cols = np.nonzero(workspace_roi(camera))
-            r0, c0, h, w = rows.min(), cols.min(), rows.max() - rows.min() + 1, cols.max() - cols.min() + 1
         background += [frame[r0 + i * h // 3:r0 + (i + 1) * h // 3, c0 + j * w // 3:c0 + (j + 1) * w // 3]
                        for i in range(3) for j in range(3)]
     return ColourDictionary.fit(objects, background, seed=seed, white_balance=True)
@@ -236,13 +248,6 @@ def _roi(camera_path: str) -> np.ndarray:
 def _camera(camera_path: str) -> CameraModel:
     return CameraModel.from_yaml(camera_path)
 
-
-def table_height() -> float:
-    """The table top's height in the world (the rig's known furniture)."""
-    station = _station()
-    plant = station.plant
-    return float(plant.GetFrameByName("top", plant.GetModelInstanceByName("table")).CalcPoseInWorld(
-        station.plant_context(_context())).translation()[2])
 
 
 def image_task(spec: ImageSpec, seed: int, dictionary_path: str, camera_path: str) -> Output:

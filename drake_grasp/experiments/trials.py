@@ -78,9 +78,8 @@ class ContactMonitor(LeafSystem):
         self._targets = {int(b) for name in targets
                          for b in plant.GetBodyIndices(plant.GetModelInstanceByName(name))}
         self._names = {i: plant.get_body(BodyIndex(i)).scoped_name().get_full() for i in range(plant.num_bodies())}
-        self._body_of_geometry = {g: int(plant.GetBodyFromFrameId(inspector.GetFrameId(g)).index())
-                                  for g in inspector.GetAllGeometryIds() if plant.GetBodyFromFrameId(
-                                      inspector.GetFrameId(g)) is not None}
+        bodies = {g: plant.GetBodyFromFrameId(inspector.GetFrameId(g)) for g in inspector.GetAllGeometryIds()}
+        self._body_of_geometry = {g: int(body.index()) for g, body in bodies.items() if body is not None}
         self._contacts = self.DeclareAbstractInputPort("contact_results", AbstractValue.Make(ContactResults()))
         self._mode = self.DeclareAbstractInputPort("mode", AbstractValue.Make(PlannerStatus()))
         self._first = self.DeclareAbstractState(AbstractValue.Make(None))

@@ -21,6 +21,7 @@ from typing import Any
 import cv2
 import numpy as np
 import torch
+from matplotlib.figure import Figure
 from torch import nn
 
 from drake_grasp.catalogue import POSE_CLASS_OBJECTS
@@ -28,9 +29,10 @@ from drake_grasp.errors import UserError
 from drake_grasp.experiments.campaign import RECORDS
 from drake_grasp.grasping.pose_classes import pose_classes
 from drake_grasp.io import atomic_write_bytes
-from drake_grasp.paths import models_root
 from drake_grasp.learning.mpcnn import CLASSES, MPCNN
+from drake_grasp.paths import models_root
 from drake_grasp.progress import progress
+from drake_grasp.visualization.plots import save_figure
 
 CHECKPOINT_FORMAT = "drake_grasp/mpcnn/1"
 SHIPPED = models_root() / "pose_class" / "mpcnn.pt"  # trained by `drake-grasp train pose-class` (README)
@@ -197,29 +199,19 @@ def evaluate(data: Path, checkpoint: Path, *, plots: Path | None = None) -> dict
 
 
 def _curves(path: Path, history: dict[str, list[float]]) -> None:
-    from matplotlib.figure import Figure
-
     fig = Figure(figsize=(7.0, 3.2), dpi=100)
     loss, accuracy = fig.subplots(1, 2)
     loss.plot(history["loss"])
     loss.set(xlabel="epoch", ylabel="cross-entropy", title="training loss")
     accuracy.plot(history["accuracy"])
     accuracy.set(xlabel="epoch", ylabel="accuracy", title="training accuracy", ylim=(0, 1.02))
-    fig.tight_layout()
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png")
-    atomic_write_bytes(path, buffer.getvalue())
+    save_figure(fig, path)
 
 
 def _confusion(path: Path, confusion: np.ndarray) -> None:
-    from matplotlib.figure import Figure
-
     fig = Figure(figsize=(6.4, 5.6), dpi=100)
     ax = fig.subplots()
     image = ax.imshow(confusion, cmap="Blues")
     ax.set(xlabel="predicted class", ylabel="true class", title="test I confusion (44 pose classes)")
     fig.colorbar(image, ax=ax)
-    fig.tight_layout()
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png")
-    atomic_write_bytes(path, buffer.getvalue())
+    save_figure(fig, path)

@@ -63,6 +63,11 @@ class Checkerboard:
                     image[j * p:(j + 1) * p, i * p:(i + 1) * p] = 0
         return image
 
+    def outline_B(self, lift: float = 0.0) -> np.ndarray:
+        """(4, 3) the board's outer corners in B, ``lift`` above the face's plane."""
+        width, height = self.size
+        return np.array([[sx * width / 2, sy * height / 2, lift] for sx in (-1, 1) for sy in (-1, 1)])
+
     def corners_B(self, lift: float = 0.0) -> np.ndarray:
         """(columns * rows, 3) inner corners in B, row by row from the top-left, ``lift`` above the face's plane."""
         width, height = self.size

@@ -133,6 +133,12 @@ def _rigid_transform(value: Any, where: str) -> RigidTransform:
     return RigidTransform(RotationMatrix.ProjectToRotationMatrix(R), matrix[:3, 3])
 
 
+def depth_with_gaps(depth: np.ndarray) -> np.ndarray:
+    """A rendered or sensed depth image (HxW metres, 0 where nothing returned) with NaN for no return, as every
+    estimator and the planning scene take it."""
+    return np.where(depth > 0, depth, np.nan).astype(np.float32)
+
+
 def read_rgb(path: str | Path) -> np.ndarray:
     """A colour image (PNG/JPEG) as HxWx3 uint8 RGB."""
     import cv2

@@ -23,7 +23,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import Context, LeafSystem
 from pydrake.systems.sensors import ImageDepth32F
 
-from drake_grasp.perception.camera import CameraModel
+from drake_grasp.perception.camera import CameraModel, depth_with_gaps
 
 
 @dataclass(frozen=True)
@@ -97,9 +97,8 @@ class CameraPoseRefinement(LeafSystem):
         self.DeclareAbstractOutputPort("X_WC", lambda: AbstractValue.Make(RigidTransform()), self._calc)
 
     def refinement(self, context: Context) -> Refinement:
-        depth = self._depth.Eval(context).data[:, :, 0]
-        return refine_camera_pose(np.where(depth > 0, depth, np.nan), self._camera.with_pose(self._X_WC.Eval(context)),
-                                  self._plane)
+        return refine_camera_pose(depth_with_gaps(self._depth.Eval(context).data[:, :, 0]),
+                                  self._camera.with_pose(self._X_WC.Eval(context)), self._plane)
 
     def _calc(self, context: Context, output: AbstractValue) -> None:
         output.set_value(self.refinement(context).X_WC)

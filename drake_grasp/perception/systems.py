@@ -4,13 +4,12 @@ from __future__ import annotations
 
 import time
 
-import numpy as np
 from pydrake.common.value import AbstractValue, Value
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import Context, LeafSystem, ValueProducer
 from pydrake.systems.sensors import ImageDepth32F, ImageRgba8U
 
-from drake_grasp.perception.camera import CameraModel
+from drake_grasp.perception.camera import CameraModel, depth_with_gaps
 from drake_grasp.perception.detections import PoseEstimate
 from drake_grasp.perception.methods import PoseEstimator
 
@@ -48,6 +47,6 @@ class PoseEstimatorSystem(LeafSystem):
         depth = self._depth.Eval(context).data[:, :, 0]
         camera = self._camera.with_pose(self._X_WC.Eval(context))
         start = time.perf_counter()
-        estimate = self._estimator.estimate(rgb, np.where(depth > 0, depth, np.nan).astype(np.float32), camera)
+        estimate = self._estimator.estimate(rgb, depth_with_gaps(depth), camera)
         estimate.details["latency_s"] = time.perf_counter() - start
         value.set_value(estimate)

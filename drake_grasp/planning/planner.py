@@ -35,7 +35,7 @@ from pydrake.systems.sensors import ImageDepth32F
 from pydrake.trajectories import PiecewisePolynomial, Trajectory
 
 from drake_grasp.grasping.targets import PlanFailure, PlanRequest
-from drake_grasp.perception.camera import CameraModel
+from drake_grasp.perception.camera import CameraModel, depth_with_gaps
 from drake_grasp.perception.detections import Detection
 
 _MERGE_SAMPLES = 30  # knots of a merged phase, at least
@@ -194,8 +194,7 @@ class GraspPlanner(LeafSystem):
             return
         depth = camera = None
         if self._depth.HasValue(context) and self._camera is not None:
-            depth = self._depth.Eval(context).data[:, :, 0]
-            depth = np.where(depth > 0, depth, np.nan).astype(np.float32)
+            depth = depth_with_gaps(self._depth.Eval(context).data[:, :, 0])
             camera = self._camera.with_pose(self._X_WC.Eval(context))
         q_robot = self._robot_state.Eval(context)[:self._num_robot_positions].copy()
         output.set_value(PlanRequest(detections, q_robot, self._measured.Eval(context).copy(), depth, camera,

@@ -23,7 +23,7 @@ in which every object is seen) and cached until its inputs change.
 from __future__ import annotations
 
 from collections.abc import Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -80,7 +80,7 @@ class IkSolutions:
             remaining = {arm: t for arm, t in alternative.items() if arms is None or arm in arms}
             while remaining:
                 first = next(iter(remaining.values()))
-                options = IkOptions(**{**self.options.__dict__, "allow_contact": (first.object,)})
+                options = replace(self.options, allow_contact=(first.object,))
                 ik = solve_ik_any_arm(self.station, scene, self.robot,
                                       {arm: t.X_WG_pregrasp for arm, t in remaining.items()}, options,
                                       preferred=self.targets.preferred, q_seed=q_seed)

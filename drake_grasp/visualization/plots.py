@@ -12,7 +12,8 @@ from matplotlib.figure import Figure
 from drake_grasp.io import atomic_write_bytes
 
 
-def _save(fig: Figure, path: Path) -> Path:
+def save_figure(fig: Figure, path: Path) -> Path:
+    """``fig`` laid out and written to ``path`` as PNG, atomically."""
     fig.tight_layout()
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png")
@@ -35,7 +36,7 @@ def histogram(path: Path, series: dict[str, list[float]], xlabel: str, bins: int
     ax.set_xlabel(xlabel)
     ax.set_ylabel("trials")
     ax.grid(alpha=0.3)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def bar_chart(path: Path, labels: list[str], totals: list[int], successes: list[int]) -> Path:
@@ -49,4 +50,4 @@ def bar_chart(path: Path, labels: list[str], totals: list[int], successes: list[
     ax.invert_yaxis()
     ax.set_xlabel("trials")
     ax.legend(fontsize=8, loc="lower right")
-    return _save(fig, path)
+    return save_figure(fig, path)
