@@ -283,7 +283,8 @@ def _pen() -> Model:
 
 
 def _box() -> Model:
-    size = (0.12, 0.08, 0.05)
+    # 6 cm across: the LWA 4D's gripper (76 mm spread, as the paper's) closes across it lying flat.
+    size = (0.12, 0.06, 0.05)
     faces: list[tuple[str, int, int, Rgba]] = [
         ("px", 0, 1, RED), ("nx", 0, -1, WHITE), ("py", 1, 1, BLUE),
         ("ny", 1, -1, BLACK), ("pz", 2, 1, PURPLE), ("nz", 2, -1, (0.1, 0.7, 0.8, 1.0)),
