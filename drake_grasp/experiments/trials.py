@@ -25,6 +25,7 @@ from pydrake.multibody.plant import ContactResults
 from pydrake.multibody.tree import BodyIndex
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Context, Diagram, DiagramBuilder, LeafSystem, State
+from pydrake.systems.primitives import ConstantValueSource
 
 from drake_grasp.grasping.systems import GraspTransformSystem
 from drake_grasp.grasping.targets import GraspTransform
@@ -64,7 +65,8 @@ class ContactMonitor(LeafSystem):
     the grasp targets touched by the fingers.
 
     Inputs ``contact_results`` (the station's) and ``mode`` (the planner's status). State: the first
-    :class:`Contact` (None while there is none); :meth:`first_contact` reads it.
+    :class:`Contact` (None while there is none); :meth:`first_contact` reads it. The grasp targets are a
+    parameter, ``targets`` at construction, another trial's with :meth:`set_targets`.
     """
 
     def __init__(self, station: Station, robot: str, targets: Sequence[str]):
@@ -75,8 +77,8 @@ class ContactMonitor(LeafSystem):
         driver = station.scenario.robots[robot]
         self._fingers = {int(plant.GetJointByName(j, model).child_body().index())
                          for g in driver.grippers.values() for j in g.joints}
-        self._targets = {int(b) for name in targets
-                         for b in plant.GetBodyIndices(plant.GetModelInstanceByName(name))}
+        self._plant = plant
+        self._targets = self.DeclareAbstractParameter(AbstractValue.Make(self._bodies(targets)))
         self._names = {i: plant.get_body(BodyIndex(i)).scoped_name().get_full() for i in range(plant.num_bodies())}
         bodies = {g: plant.GetBodyFromFrameId(inspector.GetFrameId(g)) for g in inspector.GetAllGeometryIds()}
         self._body_of_geometry = {g: int(body.index()) for g, body in bodies.items() if body is not None}
@@ -85,9 +87,17 @@ class ContactMonitor(LeafSystem):
         self._first = self.DeclareAbstractState(AbstractValue.Make(None))
         self.DeclarePerStepUnrestrictedUpdateEvent(self._check)
 
-    def allowed(self, robot_body: int, other: int) -> bool:
+    def _bodies(self, instances: Sequence[str]) -> frozenset[int]:
+        return frozenset(int(b) for name in instances
+                         for b in self._plant.GetBodyIndices(self._plant.GetModelInstanceByName(name)))
+
+    def set_targets(self, context: Context, instances: Sequence[str]) -> None:
+        """This trial's grasp targets (model instance names): the fingers may touch these only."""
+        context.get_mutable_abstract_parameter(int(self._targets)).set_value(self._bodies(instances))
+
+    def allowed(self, context: Context, robot_body: int, other: int) -> bool:
         """Whether robot body ``robot_body`` may touch body ``other``: a finger, a grasp target."""
-        return robot_body in self._fingers and other in self._targets
+        return robot_body in self._fingers and other in context.get_abstract_parameter(int(self._targets)).get_value()
 
     def _pairs(self, contacts: ContactResults) -> list[tuple[int, int]]:
         pairs = []
@@ -107,7 +117,7 @@ class ContactMonitor(LeafSystem):
             return
         for a, b in self._pairs(self._contacts.Eval(context)):
             for mine, other in ((a, b), (b, a)):
-                if mine in self._robot_bodies and not self.allowed(mine, other):
+                if mine in self._robot_bodies and not self.allowed(context, mine, other):
                     mode = self._mode.Eval(context).mode.value
                     state.get_mutable_abstract_state(self._first).set_value(
                         Contact(self._names[mine], self._names[other], context.get_time(), mode))
@@ -135,9 +145,19 @@ class TrialRig:
     contact_monitor: ContactMonitor
     camera_pose: CameraPoseRefinement | None = None  # the plane refinement of the believed camera pose
     annotators: list[Annotate] = field(default_factory=list)
+    calibration: CameraModel | None = None  # the calibrated camera perception and planning use, if any
+
+    def believed_camera(self, root: Context) -> CameraModel:
+        """The camera perception and planning use (intrinsics and the pose the robot believes), in ``root``."""
+        if self.calibration is not None:
+            return self.calibration
+        station_context = self.diagram.GetSubsystemContext(self.station.diagram, root)
+        return self.station.camera_model(self.camera, station_context).with_pose(self.believed_camera_pose(root))
 
     def believed_camera_pose(self, root: Context) -> RigidTransform:
         """The camera pose perception and planning use (the robot's belief, refined), in the trial's ``root``."""
+        if self.calibration is not None:
+            return self.calibration.X_WC
         if self.camera_pose is not None:
             return self.camera_pose.GetOutputPort("X_WC").Eval(self.diagram.GetSubsystemContext(self.camera_pose, root))
         station_context = self.diagram.GetSubsystemContext(self.station.diagram, root)
@@ -147,16 +167,19 @@ class TrialRig:
 def build_trial_rig(station: Station, *, robot: str, camera: str, estimators: Sequence[PoseEstimator],
                     transform: GraspTransform, targets: Sequence[str], motion: GraspMotionOptions | None = None,
                     annotators: Sequence[Annotate] = (), look_timeout: float = 1.0,
-                    reference_plane: ReferencePlane | None = None) -> TrialRig:
-    """The trial diagram around ``station``: one perception block per object seen by ``camera``, ``robot``
-    moved by the planning blocks, and a contact monitor for which the model instances ``targets`` are the
-    objects to grasp. Under realistic sensing a ``reference_plane`` (the floor, a table) refines the camera pose
-    the robot believes before perception and planning use it (:mod:`drake_grasp.perception.camera_pose`)."""
+                    reference_plane: ReferencePlane | None = None, calibration: CameraModel | None = None
+                    ) -> TrialRig:
+    """The trial diagram around ``station``: one perception block per object seen by ``camera`` (or one for
+    the whole scene), ``robot`` moved by the planning blocks, and a contact monitor for which the model
+    instances ``targets`` are the objects that may be grasped. The camera the robot believes in is the
+    simulator's intrinsics with the pose the robot measures (``<camera>.X_WC_measured``), under realistic
+    sensing refined from a ``reference_plane`` (the floor, a table; :mod:`drake_grasp.perception.camera_pose`);
+    or, given a ``calibration`` (a calibrated camera: intrinsics and extrinsics), that one throughout."""
     builder = DiagramBuilder()
     builder.AddSystem(station.diagram)
     context0 = station.diagram.CreateDefaultContext()
     layout = station.robots[robot]
-    camera_model = station.camera_model(camera, context0)
+    camera_model = calibration if calibration is not None else station.camera_model(camera, context0)
     plant = station.plant
     planner = builder.AddNamedSystem("planner", GraspPlanner(
         layout.home, {g: gripper_opening(station, robot, g) for g in layout.grippers},
@@ -164,8 +187,11 @@ def build_trial_rig(station: Station, *, robot: str, camera: str, estimators: Se
         objects=len(estimators)))
     port = station.diagram.GetOutputPort
     believed = port(f"{camera}.X_WC_measured")  # the camera pose the robot believes
+    if calibration is not None:
+        believed = builder.AddNamedSystem("camera_calibration", ConstantValueSource(
+            AbstractValue.Make(calibration.X_WC))).get_output_port()
     refinement = None
-    if reference_plane is not None and station.scenario.sensing == "realistic":
+    if reference_plane is not None and calibration is None and station.scenario.sensing == "realistic":
         refinement = builder.AddNamedSystem("camera_pose", CameraPoseRefinement(camera_model, reference_plane))
         builder.Connect(port(f"{camera}.depth_image"), refinement.GetInputPort("depth_image"))
         builder.Connect(believed, refinement.GetInputPort("X_WC"))
@@ -204,7 +230,7 @@ def build_trial_rig(station: Station, *, robot: str, camera: str, estimators: Se
     diagram = builder.Build()
     diagram.set_name("trial")
     return TrialRig(station, diagram, robot, camera, systems, planner, grasp_transform, ik, trajopt, source, monitor,
-                    refinement, list(annotators))
+                    refinement, list(annotators), calibration)
 
 
 @dataclass
@@ -234,8 +260,15 @@ class TrialRun:
         rig = self.rig
         rig.grasp_transform.set_task(rig.diagram.GetMutableSubsystemContext(rig.grasp_transform, self.root), task)
 
-    def run(self, q_home: np.ndarray, looks: list[np.ndarray], keep_frames: bool = False) -> TrialOutcome:
-        """Simulate until the planner is done or failed (at most MAX_SIM_TIME s), having looked from
+    def set_targets(self, instances: Sequence[str]) -> None:
+        """The model instances the fingers may touch this trial (the rig's ``targets`` otherwise)."""
+        rig = self.rig
+        rig.contact_monitor.set_targets(rig.diagram.GetMutableSubsystemContext(rig.contact_monitor, self.root),
+                                        instances)
+
+    def run(self, q_home: np.ndarray, looks: list[np.ndarray], keep_frames: bool = False,
+            max_time: float = MAX_SIM_TIME) -> TrialOutcome:
+        """Simulate until the planner is done or failed (at most ``max_time`` s), having looked from
         ``looks`` in turn while an object was not found: the holders let go in the planner's RELEASE_HOLD; the
         contact monitor watches every step."""
         rig, station, context = self.rig, self.rig.station, self.context
@@ -246,7 +279,7 @@ class TrialRun:
         if station.visualizer is not None:
             station.visualizer.StartRecording()
         released, frames, drawn = False, {}, False
-        while self.root.get_time() < MAX_SIM_TIME:
+        while self.root.get_time() < max_time:
             self.simulator.AdvanceTo(self.root.get_time() + CHUNK)
             status = rig.planner.status(planner_context)
             if status.plan is not None and not drawn:
@@ -258,7 +291,7 @@ class TrialRun:
             if keep_frames and "perceived" not in frames and status.estimates:
                 # The frame as the camera delivered it, drawn with the pose the robot believed it was taken from.
                 image = station.diagram.GetOutputPort(f"{rig.camera}.rgb_image").Eval(context).data[:, :, :3].copy()
-                camera = station.camera_model(rig.camera, context).with_pose(rig.believed_camera_pose(self.root))
+                camera = rig.believed_camera(self.root)
                 for annotate, estimate in zip(rig.annotators, status.estimates):
                     image = annotate(image, estimate, camera)
                 frames["perceived"] = image

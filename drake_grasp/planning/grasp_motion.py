@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import Context
+from pydrake.trajectories import Trajectory
 
 from drake_grasp.grasping.targets import GraspTarget, PlanFailure
 from drake_grasp.grasping.transforms import pregrasp_pose
@@ -44,6 +45,7 @@ class GraspMotionOptions:
     ik_orientation: str = "full"  # IkOptions.orientation for the approach and lift ("approach_closing": 5-DOF)
     release_hold: bool = False  # a holder presents the object and lets go once the gripper has closed
     X_WG_place: RigidTransform | None = None  # carry the object here after the lift and open the gripper
+    carry_steps: int = 12  # IK solves along the carry, at the lift's height, to above the place
 
 
 def gripper_opening(station: Station, robot: str, gripper: str, margin: float = OPENING_MARGIN) -> float:
@@ -85,14 +87,32 @@ def plan_grasp_motion(station: Station, scene: Context, robot: str, target: Gras
     if not lift.success:
         return PlanFailure("unreachable", f"lift: {lift.reason}", {"arm": arm})
     place = None
-    if options.X_WG_place is not None:
-        q_lifted = lift.trajectory.value(lift.trajectory.end_time()).ravel()
-        carry = straight_line_tool_motion(station, scene, robot, arm, q_lifted, options.X_WG_place, options.steps,
-                                          motion)
-        if not carry.success:
-            return PlanFailure("unreachable", f"place: {carry.reason}", {"arm": arm})
-        place = carry.trajectory
+    X_WG_place = target.X_WG_place if target.X_WG_place is not None else options.X_WG_place
+    if X_WG_place is not None:
+        place = _carry(station, scene, robot, arm, lift.trajectory.value(lift.trajectory.end_time()).ravel(),
+                       X_WG_place, options, motion)
+        if isinstance(place, PlanFailure):
+            return place
     gripper = station.scenario.robots[robot].arms[arm].gripper
     return GraspPlan((gripper,), to_pregrasp.trajectory, approach.trajectory, lift.trajectory,
-                     gripper_opening(station, robot, gripper), place=place, release_hold=options.release_hold,
+                     gripper_opening(station, robot, gripper), target.close_width, place=place,
+                     release_hold=options.release_hold,
                      info={"arm": arm, "X_WG": X_WG})
+
+
+def _carry(station: Station, scene: Context, robot: str, arm: str, q_lifted: np.ndarray, X_WG_place: RigidTransform,
+           options: GraspMotionOptions, motion: ToolMotionOptions) -> Trajectory | PlanFailure:
+    """From the lift, straight across at the lift's height to above ``X_WG_place``, then straight down to it."""
+    X_WG_above = RigidTransform(X_WG_place.rotation(), X_WG_place.translation() + [0.0, 0.0, options.lift_height])
+    across = straight_line_tool_motion(station, scene, robot, arm, q_lifted, X_WG_above, options.carry_steps, motion)
+    if not across.success:
+        return PlanFailure("unreachable", f"carry: {across.reason}", {"arm": arm})
+    q_above = across.trajectory.value(across.trajectory.end_time()).ravel()
+    down = straight_line_tool_motion(station, scene, robot, arm, q_above, X_WG_place, options.steps, motion)
+    if not down.success:
+        return PlanFailure("unreachable", f"place: {down.reason}", {"arm": arm})
+    place = across.trajectory.Clone()
+    lowering = down.trajectory.Clone()
+    lowering.shiftRight(place.end_time())
+    place.ConcatenateInTime(lowering)
+    return place
