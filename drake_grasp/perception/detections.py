@@ -1,7 +1,8 @@
 """What perception hands a planner: one :class:`Detection` base for every pipeline's perception.
 
 * :class:`PoseEstimate`: an object's 6-D pose X_WO (trained-grasp's colour markers and homography);
-* :class:`PoseClassDetection`: a pose class and the object's image centroid (pose-class);
+* :class:`PoseClassDetection`: one object's pose class, its image centroid and position on the table, and
+  :class:`SceneDetection`: every object a frame shows (pose-class);
 * :class:`RectangleDetection`: grasp rectangles in the image (grasp-rectangle).
 """
 
@@ -10,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
 from pydrake.math import RigidTransform, RollPitchYaw
 
 
@@ -53,13 +55,28 @@ class PoseEstimate(Detection):
 
 @dataclass
 class PoseClassDetection(Detection):
-    """An object's pose class (index into the pipeline's class list, e.g. 44 classes), the yaw of the class
-    centre (rad) and the object's centroid in the image (pixels, OpenCV's convention)."""
+    """An object's pose class (index into the pipeline's class list, e.g. 44 classes; ``quality`` its
+    probability), the world yaw of the class centre (rad; 0 for an upright class), the object's centroid in
+    the image (pixels, OpenCV's convention) and where its ray meets the plane of the object's centre (p_WO)."""
 
     object: str = ""
     pose_class: int = -1
+    upright: bool = False
     yaw: float = 0.0
     centroid_uv: tuple[float, float] = (0.0, 0.0)
+    p_WO: np.ndarray | None = None
+
+
+@dataclass
+class SceneDetection(Detection):
+    """Every object one frame shows (pose-class's segments, largest first), each a :class:`PoseClassDetection`."""
+
+    objects: list[PoseClassDetection] = field(default_factory=list)
+
+    def of(self, object_name: str) -> PoseClassDetection | None:
+        """The largest segment classified as ``object_name`` (None: none was); a smaller one is a part the
+        segmentation cut off (a screwdriver's far marker past its dark shaft)."""
+        return next((o for o in self.objects if o.valid and o.object == object_name), None)
 
 
 @dataclass

@@ -49,6 +49,19 @@ def illuminated(camera: str, illumination: str) -> str:
     return f"{camera}@{illumination}"
 
 
+def under_illumination(scenario: Scenario, camera: str, name: str) -> Scenario:
+    """``scenario`` with ``camera``'s renderer lit by illumination ``name`` (its depth and labels unchanged)."""
+    if camera not in scenario.cameras:
+        raise UserError(f"no camera '{camera}' to illuminate (cameras: {', '.join(scenario.cameras) or 'none'})")
+    if name not in ILLUMINATIONS:
+        raise UserError(f"unknown illumination '{name}' (known: {', '.join(ILLUMINATIONS)})")
+    config = copy.deepcopy(scenario.cameras[camera])
+    config.renderer_name = f"vtk_{name}"
+    config.renderer_class = RenderEngineVtkParams(lights=ILLUMINATIONS[name])
+    scenario.cameras = {**scenario.cameras, camera: config}
+    return scenario
+
+
 def with_illuminations(scenario: Scenario, camera: str, names: list[str] | None = None) -> Scenario:
     """``scenario`` with a copy of ``camera`` under each illumination of ``names`` (default: all), each with its
     own renderer; colour only (depth and labels from the original camera)."""

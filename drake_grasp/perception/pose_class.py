@@ -1,0 +1,119 @@
+"""Pose-class perception (Yu et al.): colour-dictionary segmentation, one crop per segment, the MPCNN's class.
+
+A colour camera alone sees the objects on a table: :func:`~drake_grasp.perception.segmentation.segment` finds
+them (Algorithm 1), each segment is cut as a 46x46 grey crop of a fixed square of the table about it
+(:func:`table_window_crop`, the crop the database was made of), and the MPCNN names its object-pose class.
+The class gives the object and its yaw (the class centre, taken from the camera's line of sight as the
+database's classes are, :func:`world_yaw`); the segment's centroid ray meets the plane of the object's centre
+above the table (the calibrated camera's extrinsics) for its position. Nothing here reads the simulator: the
+camera is the calibrated one, the table's height the rig's known furniture.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+import torch
+
+from drake_grasp.grasping.pose_classes import pose_classes
+from drake_grasp.perception.camera import CameraModel
+from drake_grasp.perception.detections import PoseClassDetection, SceneDetection
+from drake_grasp.perception.segmentation import ColourDictionary, Segment, segment
+
+CROP = 46  # px, the MPCNN's input
+PAD = 0.15  # of the segment's larger side, around it (without a calibrated camera)
+
+
+def table_window_crop(rgb: np.ndarray, found: Segment, camera: CameraModel | None = None,
+                      table_height: float | None = None, window_m: float = 0.26) -> np.ndarray:
+    """The 46x46 grey crop of segment ``found``: with the calibrated ``camera`` and the table's height, a
+    ``window_m`` square of the table about the segment's box centre (the same scale whatever part of the object
+    a light lets the segmentation find), else the segment's box, squared and padded."""
+    x, y, w, h = found.box
+    cx, cy = x + w / 2, y + h / 2
+    side = int(np.ceil(max(w, h) * (1 + 2 * PAD)))
+    if camera is not None and table_height is not None:
+        p = camera.ray_to_plane(np.array([[cx, cy]]), table_height)[0]
+        if np.all(np.isfinite(p)):
+            side = int(np.ceil(camera.fx * window_m / np.linalg.norm(p - camera.X_WC.translation())))
+    x0, y0 = int(round(cx - side / 2)), int(round(cy - side / 2))
+    grey = cv2.cvtColor(np.ascontiguousarray(rgb[:, :, :3]), cv2.COLOR_RGB2GRAY)
+    padded = cv2.copyMakeBorder(grey, side, side, side, side, cv2.BORDER_REPLICATE)
+    window = padded[y0 + side:y0 + 2 * side, x0 + side:x0 + 2 * side]
+    return cv2.resize(window, (CROP, CROP), interpolation=cv2.INTER_AREA)
+
+
+def bearing_deg(p_WC: np.ndarray, p_W: np.ndarray) -> float:
+    """The heading (deg, about the vertical, from W's x) of the line of sight from p_WC to p_W."""
+    d = np.asarray(p_W, float) - np.asarray(p_WC, float)
+    return float(np.degrees(np.arctan2(d[1], d[0])))
+
+
+def world_yaw(class_yaw_deg: float, p_WC: np.ndarray, p_WO: np.ndarray, p_W_reference: np.ndarray) -> float:
+    """The world yaw (deg) of an object at p_WO whose class yaw (relative to the line of sight, equal to the
+    world yaw at the database's reference point p_W_reference) is ``class_yaw_deg``: a camera sees a yaw
+    relative to its line of sight, which turns as the object moves across the table."""
+    return class_yaw_deg + bearing_deg(p_WC, p_WO) - bearing_deg(p_WC, p_W_reference)
+
+
+@dataclass
+class PoseClassifier:
+    """The pose-class estimator: segmentation + MPCNN on a calibrated camera's colour frames.
+
+    ``centre_heights``: per object, (lying, standing) height of its centre above the table (the objects'
+    known models); ``reference_W``: the table point at which the classes' yaws are world yaws (the database's
+    free-area centre); ``roi``: the table's free area in the image (HxW bool), where segments are looked for."""
+
+    dictionary: ColourDictionary
+    model: torch.nn.Module
+    camera: CameraModel  # calibrated: intrinsics and extrinsics
+    table_height: float
+    reference_W: np.ndarray
+    centre_heights: dict[str, tuple[float, float | None]]
+    roi: np.ndarray | None = None
+    window_m: float = 0.26
+    min_pixels: int = 150
+    classes: tuple = field(default_factory=pose_classes)
+
+    def estimate(self, rgb: np.ndarray, depth: np.ndarray | None = None, camera: CameraModel | None = None
+                 ) -> SceneDetection:
+        """Every segment of the frame, classified (``depth`` is not used: the paper's camera has none; the
+        calibrated camera stands in for ``camera``)."""
+        segments = segment(rgb, self.dictionary, min_pixels=self.min_pixels, roi=self.roi)
+        if not segments:
+            return SceneDetection.invalid("nothing segmented on the table", segments=0)
+        crops = np.stack([table_window_crop(rgb, s, self.camera, self.table_height, self.window_m)
+                          for s in segments]).astype(np.float32)
+        with torch.no_grad():
+            probabilities = torch.softmax(self.model(torch.from_numpy(crops[:, None])), dim=1).numpy()
+        p_WC = self.camera.X_WC.translation()
+        objects = []
+        for s, p in zip(segments, probabilities):
+            index = int(np.argmax(p))
+            c = self.classes[index]
+            lying, standing = self.centre_heights[c.object]
+            height = standing if c.upright else lying
+            p_WO = self.camera.ray_to_plane(np.array([s.centroid_uv]), self.table_height + height)[0]
+            yaw = 0.0 if c.yaw_centre_deg is None else np.radians(
+                world_yaw(c.yaw_centre_deg, p_WC, p_WO, self.reference_W))
+            objects.append(PoseClassDetection(
+                valid=bool(np.all(np.isfinite(p_WO))), quality=float(p[index]), object=c.object, pose_class=index,
+                upright=c.upright, yaw=float(yaw), centroid_uv=s.centroid_uv, p_WO=p_WO,
+                details={"box": list(s.box), "pixels": s.pixels}))
+        return SceneDetection(valid=True, quality=max(o.quality for o in objects), objects=objects,
+                              details={"segments": len(segments)})
+
+
+def annotate(rgb: np.ndarray, detection: SceneDetection, camera: CameraModel) -> np.ndarray:
+    """Each segment's box and its class (object, class index, yaw, probability) drawn on ``rgb``."""
+    out = np.ascontiguousarray(rgb[:, :, :3]).copy()
+    for o in getattr(detection, "objects", []):
+        x, y, w, h = o.details["box"]
+        cv2.rectangle(out, (x, y), (x + w, y + h), (255, 255, 0), 1)
+        yaw = "upright" if o.upright else f"{np.degrees(o.yaw):.0f} deg"
+        label = f"{o.object} c{o.pose_class} {yaw} p={o.quality:.2f}"
+        cv2.putText(out, label, (x, max(12, y - 4)), cv2.FONT_HERSHEY_SIMPLEX, 0.4, (0, 0, 0), 3, cv2.LINE_AA)
+        cv2.putText(out, label, (x, max(12, y - 4)), cv2.FONT_HERSHEY_SIMPLEX, 0.4, (255, 255, 0), 1, cv2.LINE_AA)
+    return out
