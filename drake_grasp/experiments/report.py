@@ -6,6 +6,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from drake_grasp import __version__
 from drake_grasp.io import atomic_write_text, write_json
 
@@ -30,3 +32,15 @@ def markdown_table(header: list[str], rows: list[list[Any]]) -> str:
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     lines += ["| " + " | ".join(cell(v) for v in row) + " |" for row in rows]
     return "\n".join(lines) + "\n"
+
+
+def median(values: list[float | None]) -> float | None:
+    """The median of the values that are not None (None when there are none), rounded for a report."""
+    values = [v for v in values if v is not None]
+    return round(float(np.median(values)), 4) if values else None
+
+
+def percentile(values: list[float | None], q: float) -> float | None:
+    """The ``q``-th percentile of the values that are not None (None when there are none), rounded."""
+    values = [v for v in values if v is not None]
+    return round(float(np.percentile(values, q)), 4) if values else None

@@ -25,7 +25,7 @@ from pydrake.geometry import Meshcat
 from drake_grasp.experiments.campaign import Output
 from drake_grasp.experiments.dual_arm import HOLDERS, dual_design, run_dual_trial
 from drake_grasp.experiments.pipelines import DesignOptions, TrialOptions
-from drake_grasp.experiments.report import markdown_table
+from drake_grasp.experiments.report import markdown_table, median, percentile
 from drake_grasp.experiments.trained_grasp import TrialResult, TrialSpec, held_objects_rig, run_trial, trial_rig
 from drake_grasp.grasping.taught import TaughtGrasp, load_taught_grasps
 from drake_grasp.paths import models_root
@@ -106,16 +106,6 @@ class TrainedGraspExperiment:
 EXPERIMENT = TrainedGraspExperiment()
 
 
-def _median(values: list[float | None]) -> float | None:
-    values = [v for v in values if v is not None]
-    return round(float(np.median(values)), 4) if values else None
-
-
-def _percentile(values: list[float | None], q: float) -> float | None:
-    values = [v for v in values if v is not None]
-    return round(float(np.percentile(values, q)), 4) if values else None
-
-
 def _setting(record: dict[str, Any]) -> str:
     """The paper's setting of a record (version 0.1.0 wrote it as "scenario")."""
     return record.get("setting") or record["scenario"]
@@ -144,23 +134,23 @@ def summarise(records: list[dict[str, Any]], out: Path) -> tuple[dict[str, Any],
         "rows": rows,
         "outcomes": dict(Counter(r["outcome"] for r in records)),
         "arms": dict(Counter(str(r["arm"]) for r in records)),
-        "timing_s": {"perception_median": _median([r["perception_s"] for r in records]),
-                     "planning_median": _median([r["planning_s"] for r in records]),
-                     "trial_wall_median": _median([r["wall_time_s"] for r in records]),
-                     "grasp_done_after_pose_median": _median([r["grasp_done_after_pose_s"] for r in records])},
+        "timing_s": {"perception_median": median([r["perception_s"] for r in records]),
+                     "planning_median": median([r["planning_s"] for r in records]),
+                     "trial_wall_median": median([r["wall_time_s"] for r in records]),
+                     "grasp_done_after_pose_median": median([r["grasp_done_after_pose_s"] for r in records])},
         "estimate_error": {
             "trials": len(detected),
-            "translation_mm_median": _median([r["estimate_error_mm"] for r in detected]),
-            "translation_mm_p95": _percentile([r["estimate_error_mm"] for r in detected], 95),
-            "rotation_deg_median": _median([r.get("estimate_error_deg") for r in detected]),
-            "rotation_deg_p95": _percentile([r.get("estimate_error_deg") for r in detected], 95)},
-        "grasp_pose_error": {"translation_mm_median": _median([r["translation_error_mm"] for r in successes]),
-                             "rotation_deg_median": _median([r["rotation_error_deg"] for r in successes])},
+            "translation_mm_median": median([r["estimate_error_mm"] for r in detected]),
+            "translation_mm_p95": percentile([r["estimate_error_mm"] for r in detected], 95),
+            "rotation_deg_median": median([r.get("estimate_error_deg") for r in detected]),
+            "rotation_deg_p95": percentile([r.get("estimate_error_deg") for r in detected], 95)},
+        "grasp_pose_error": {"translation_mm_median": median([r["translation_error_mm"] for r in successes]),
+                             "rotation_deg_median": median([r["rotation_error_deg"] for r in successes])},
         "grasp_done_after_pose_max_s": max((r["grasp_done_after_pose_s"] for r in successes
                                             if r["grasp_done_after_pose_s"] is not None), default=None),
         "dual_arm": {"trials": len(dual), "successes": sum(r["outcome"] == "success" for r in dual),
                      "outcomes": dict(Counter(r["outcome"] for r in dual)),
-                     "planning_median_s": _median([r["planning_s"] for r in dual])},
+                     "planning_median_s": median([r["planning_s"] for r in dual])},
     }
     labels = [f"{r['setting']}: {r['object']} {r['grasp']} ({r['arm']})" for r in rows]
     bar_chart(out / "successes.png", labels, [r["trials"] for r in rows], [r["successes"] for r in rows])
