@@ -252,7 +252,11 @@ def _cup() -> Model:
     blue: Rgba = (0.2, 0.4, 0.8, 1.0)
     shapes = [
         _z_rod("wall", 0.04, -0.05, 0.05, blue),
-        _z_rod("coffee", 0.036, 0.05, 0.051, (0.2, 0.12, 0.08, 1.0), visual_only=True),
+        # A glazed white lip and rim band (paint, 0.4 mm proud) and the coffee inside the lip: the opening end
+        # reads apart from the blue bottom from any side, as a real mug's white glaze does.
+        _z_rod("rim_band", 0.0404, 0.038, 0.05, WHITE, visual_only=True),
+        _z_rod("lip", 0.0404, 0.05, 0.0505, WHITE, visual_only=True),
+        _z_rod("coffee", 0.033, 0.0505, 0.051, (0.2, 0.12, 0.08, 1.0), visual_only=True),
         _solid("handle_top", Box((0.026, 0.012, 0.01)), _at(0.051, z=0.03), blue),
         _solid("handle_bottom", Box((0.026, 0.012, 0.01)), _at(0.051, z=-0.03), blue),
         _solid("handle_grip", Box((0.01, 0.012, 0.07)), _at(0.067), blue),

@@ -331,9 +331,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = command("train", cmd_train, "train a pipeline's model on a dataset (pose-class: the MPCNN)")
     p.add_argument("pipeline", choices=pipeline_names())
     p.add_argument("--data", required=True, help="the dataset folder (drake-grasp dataset)")
-    p.add_argument("--epochs", type=int, default=60)
-    p.add_argument("--optimizer", choices=["sgd", "adam"], default="sgd", help="sgd (the paper's, momentum 0.9)")
-    p.add_argument("--lr", type=float, default=0.01)
+    p.add_argument("--epochs", type=int, default=150, help="(default 150; the learning rate decays along a cosine)")
+    p.add_argument("--optimizer", choices=["sgd", "adam"], default="adam",
+                   help="adam (default, AdamW's weight decay) or sgd (the paper's, momentum 0.9)")
+    p.add_argument("--lr", type=float, default=0.001, help="initial learning rate (default 0.001)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--resume", action="store_true", help="go on from the checkpoint at --out")
     p.set_defaults(out=None)

@@ -215,6 +215,16 @@ def crop(rgb: np.ndarray, dictionary: ColourDictionary, roi: np.ndarray | None =
     the calibrated ``camera`` and the table's height, a WINDOW_M square of the table about the segment's centre
     (the same scale whatever part of the object a light lets the segmentation find), else the segment's box,
     squared and padded."""
+    window, details = _segment_window(rgb, dictionary, roi, camera, table_height)
+    if window is None:
+        return None, details
+    return _cut(cv2.cvtColor(np.ascontiguousarray(rgb[:, :, :3]), cv2.COLOR_RGB2GRAY), window), details
+
+
+def _segment_window(rgb: np.ndarray, dictionary: ColourDictionary, roi: np.ndarray | None,
+                    camera: CameraModel | None, table_height: float | None
+                    ) -> tuple[tuple[int, int, int] | None, dict[str, Any]]:
+    """(x0, y0, side) of :func:`crop`'s window in the frame, and the segmentation's details."""
     segments = segment(rgb, dictionary, roi=roi)
     if not segments:
         return None, {"segments": 0}
@@ -226,12 +236,16 @@ def crop(rgb: np.ndarray, dictionary: ColourDictionary, roi: np.ndarray | None =
         p = camera.ray_to_plane(np.array([[cx, cy]]), table_height)[0]
         if np.all(np.isfinite(p)):
             side = int(np.ceil(camera.fx * WINDOW_M / np.linalg.norm(p - camera.X_WC.translation())))
-    x0, y0 = int(round(cx - side / 2)), int(round(cy - side / 2))
-    grey = cv2.cvtColor(np.ascontiguousarray(rgb[:, :, :3]), cv2.COLOR_RGB2GRAY)
-    padded = cv2.copyMakeBorder(grey, side, side, side, side, cv2.BORDER_REPLICATE)
-    window = padded[y0 + side:y0 + 2 * side, x0 + side:x0 + 2 * side]
-    return cv2.resize(window, (CROP, CROP), interpolation=cv2.INTER_AREA), {
+    return (int(round(cx - side / 2)), int(round(cy - side / 2)), side), {
         "segments": len(segments), "box": [x, y, w, h], "centroid_uv": list(s.centroid_uv)}
+
+
+def _cut(image: np.ndarray, window: tuple[int, int, int]) -> np.ndarray:
+    """``image``'s square ``window`` (edges replicated beyond the frame) at CROP x CROP."""
+    x0, y0, side = window
+    padded = cv2.copyMakeBorder(image, side, side, side, side, cv2.BORDER_REPLICATE)
+    return cv2.resize(padded[y0 + side:y0 + 2 * side, x0 + side:x0 + 2 * side], (CROP, CROP),
+                      interpolation=cv2.INTER_AREA)
 
 
 @cache
@@ -252,16 +266,23 @@ def _camera(camera_path: str) -> CameraModel:
 
 def image_task(spec: ImageSpec, seed: int, dictionary_path: str, camera_path: str) -> Output:
     """The campaign task of one database image: its manifest record and its crop (segmented within the free
-    area as the calibrated camera ``camera_path`` sees it)."""
+    area as the calibrated camera ``camera_path`` sees it), with the same window in colour beside it
+    (``colour_crop``: what training's colour-temperature augmentation tints before it turns the crop grey)."""
     rng = np.random.default_rng([seed, spec.trial])
     rgb = render(spec.object, spec.upright, spec.yaw_deg, spec.illumination, rng)["rgb"]
-    image, details = crop(rgb, _dictionary(dictionary_path), _roi(camera_path), _camera(camera_path), table_height())
+    window, details = _segment_window(rgb, _dictionary(dictionary_path), _roi(camera_path), _camera(camera_path),
+                                      table_height())
     record = {"trial": spec.trial, "seed": seed, "split": spec.split, "object": spec.object,
               "class": spec.pose_class, "upright": spec.upright, "yaw_deg": spec.yaw_deg,
-              "illumination": spec.illumination, "central": spec.central, "outcome": "missed" if image is None
-              else "crop", "crop": None if image is None else f"crops/{spec.split}/{spec.trial:05d}.png",
+              "illumination": spec.illumination, "central": spec.central, "outcome": "missed" if window is None
+              else "crop", "crop": None if window is None else f"crops/{spec.split}/{spec.trial:05d}.png",
+              "colour_crop": None if window is None else f"crops/{spec.split}/{spec.trial:05d}_rgb.png",
               "wall_time_s": 0.0, **details}
-    return Output(record, {} if image is None else {record["crop"]: image})
+    if window is None:
+        return Output(record, {})
+    colour = np.ascontiguousarray(rgb[:, :, :3])
+    return Output(record, {record["crop"]: _cut(cv2.cvtColor(colour, cv2.COLOR_RGB2GRAY), window),
+                           record["colour_crop"]: _cut(colour, window)})
 
 
 def failed_image(spec: ImageSpec, reason: str, seed: int) -> dict[str, Any]:
