@@ -56,6 +56,14 @@ class Experiment(Protocol):
     def report(self, records: list[dict[str, Any]], out: Path) -> tuple[dict[str, Any], str]: ...
 
 
+class PreparedExperiment(Experiment, Protocol):
+    """An experiment with work before its trials (pose-class: Table I's database and evaluation), which
+    ``reproduce`` runs first (not with ``--report-only``)."""
+
+    def prepare(self, out: Path, seed: int, options: DesignOptions, *, workers: int, backend: str,
+                resume: bool) -> None: ...
+
+
 @dataclass(frozen=True)
 class Pipeline:
     name: str
@@ -102,7 +110,8 @@ PIPELINES: dict[str, Pipeline] = {p.name: p for p in (
              "pr2", ("pr2_tripod", "pr2_hand", "pr2_dual"),
              experiment="drake_grasp.experiments.trained_grasp_experiment:EXPERIMENT", default_dual_arm=5),
     Pipeline("pose-class", "Yu et al.: K-means segmentation and an MPCNN over 44 pose classes", "lwa4d",
-             ("lwa4d_table",), dataset="drake_grasp.experiments.pose_database:run_dataset",
+             ("lwa4d_table",), experiment="drake_grasp.experiments.pose_class_experiment:EXPERIMENT",
+             dataset="drake_grasp.experiments.pose_database:run_dataset",
              learning="drake_grasp.learning.pose_training"),
     Pipeline("grasp-rectangle", "a CNN's 5-D grasp rectangles on RG-D images, a low-cost 5-DOF arm", "arm5",
              ("arm5_bench",)),

@@ -35,7 +35,8 @@ def run_reproduce(name: str, out: Path, trials: int | None, seed: int, resume: b
         raise UserError(f"--dual-arm must be at least 0 (got {dual_arm})")
     if sensing not in SENSING:
         raise UserError(f"--sensing must be one of {', '.join(SENSING)} (got '{sensing}')")
-    design = experiment.design(DesignOptions(trials=trials, dual_arm=dual_arm))
+    options = DesignOptions(trials=trials, dual_arm=dual_arm)
+    design = experiment.design(options)
     expect = {"seed": seed, "sensing": sensing}
     if report_only:
         done = load_records(out / RECORDS, design, expect)
@@ -44,6 +45,8 @@ def run_reproduce(name: str, out: Path, trials: int | None, seed: int, resume: b
                             "to report")
         records = [done[spec.trial] for spec in design if spec.trial in done]
     else:
+        if hasattr(experiment, "prepare"):  # a PreparedExperiment
+            experiment.prepare(out, seed, options, workers=workers, backend=backend, resume=resume)
         records = run_campaign(partial(experiment.trial, options=TrialOptions(seed=seed, sensing=sensing)), design,
                                out, partial(experiment.failed, seed=seed, sensing=sensing), workers=workers, backend=backend,
                                resume=resume, expect=expect)

@@ -36,14 +36,15 @@ class PlanRequest:
 class GraspTarget:
     """One way to grasp one object with one arm: the tool frame G's grasp pose and its pre-grasp, the opening
     the gripper closes to (0: squeezes with all its force; a little less than the object's width: gently),
-    and where to put the object down (the tool's pose to open at; None: hold it after the lift)."""
+    and where to put the object down: the tool poses to open at, in the order to try them (none: hold it after
+    the lift)."""
 
     arm: str
     X_WG: RigidTransform
     X_WG_pregrasp: RigidTransform
     object: str  # the model instance the hand may touch
     info: dict[str, Any] = field(default_factory=dict)
-    X_WG_place: RigidTransform | None = None
+    X_WG_places: tuple[RigidTransform, ...] = ()
     close_width: float = 0.0
 
 

@@ -5,7 +5,9 @@ them (Algorithm 1), each segment is cut as a 46x46 grey crop of a fixed square o
 (:func:`table_window_crop`, the crop the database was made of), and the MPCNN names its object-pose class.
 The class gives the object and its yaw (the class centre, taken from the camera's line of sight as the
 database's classes are, :func:`world_yaw`); the segment's centroid ray meets the plane of the object's centre
-above the table (the calibrated camera's extrinsics) for its position. Nothing here reads the simulator: the
+above the table (the calibrated camera's extrinsics) for its position, which the object's known looks
+(:class:`ObjectModel`: where its segment's centroid falls on it, or a part of one colour) turn into its
+centre O. Nothing here reads the simulator: the
 camera is the calibrated one, the table's height the rig's known furniture.
 """
 
@@ -20,7 +22,7 @@ import torch
 from drake_grasp.grasping.pose_classes import pose_classes
 from drake_grasp.perception.camera import CameraModel
 from drake_grasp.perception.detections import PoseClassDetection, SceneDetection
-from drake_grasp.perception.segmentation import ColourDictionary, Segment, segment
+from drake_grasp.perception.segmentation import ColourDictionary, Segment, grey_world, segment
 
 CROP = 46  # px, the MPCNN's input
 PAD = 0.15  # of the segment's larger side, around it (without a calibrated camera)
@@ -58,20 +60,37 @@ def world_yaw(class_yaw_deg: float, p_WC: np.ndarray, p_WO: np.ndarray, p_W_refe
     return class_yaw_deg + bearing_deg(p_WC, p_WO) - bearing_deg(p_WC, p_W_reference)
 
 
+@dataclass(frozen=True)
+class ObjectModel:
+    """What the robot knows of an object's looks, for its position from a colour camera: the height of its
+    centre O above the table lying and standing (None: it has no upright class), where along O's x axis its
+    segment's centroid falls, and optionally a part of one colour (a screwdriver's red handle) whose pixels
+    locate it better: the part's centre on O's x, and the chromaticity (channel, least share of R + G + B,
+    on a grey-world balanced frame) that picks its pixels."""
+
+    lying_height: float
+    standing_height: float | None = None
+    segment_x: float = 0.0
+    part_x: float | None = None
+    part_channel: int = 0
+    part_share: float = 0.5
+    part_min_pixels: int = 40
+
+
 @dataclass
 class PoseClassifier:
     """The pose-class estimator: segmentation + MPCNN on a calibrated camera's colour frames.
 
-    ``centre_heights``: per object, (lying, standing) height of its centre above the table (the objects'
-    known models); ``reference_W``: the table point at which the classes' yaws are world yaws (the database's
-    free-area centre); ``roi``: the table's free area in the image (HxW bool), where segments are looked for."""
+    ``models``: per object, its :class:`ObjectModel`; ``reference_W``: the table point at which the classes' yaws
+    are world yaws (the database's free-area centre); ``roi``: the table's free area in the image (HxW bool),
+    where segments are looked for."""
 
     dictionary: ColourDictionary
     model: torch.nn.Module
     camera: CameraModel  # calibrated: intrinsics and extrinsics
     table_height: float
     reference_W: np.ndarray
-    centre_heights: dict[str, tuple[float, float | None]]
+    models: dict[str, ObjectModel]
     roi: np.ndarray | None = None
     window_m: float = 0.26
     min_pixels: int = 150
@@ -89,21 +108,42 @@ class PoseClassifier:
         with torch.no_grad():
             probabilities = torch.softmax(self.model(torch.from_numpy(crops[:, None])), dim=1).numpy()
         p_WC = self.camera.X_WC.translation()
+        balanced = None
         objects = []
         for s, p in zip(segments, probabilities):
             index = int(np.argmax(p))
             c = self.classes[index]
-            lying, standing = self.centre_heights[c.object]
-            height = standing if c.upright else lying
-            p_WO = self.camera.ray_to_plane(np.array([s.centroid_uv]), self.table_height + height)[0]
+            model = self.models[c.object]
+            height = self.table_height + (model.standing_height if c.upright else model.lying_height)
+            p_segment = self.camera.ray_to_plane(np.array([s.centroid_uv]), height)[0]
             yaw = 0.0 if c.yaw_centre_deg is None else np.radians(
-                world_yaw(c.yaw_centre_deg, p_WC, p_WO, self.reference_W))
+                world_yaw(c.yaw_centre_deg, p_WC, p_segment, self.reference_W))
+            axis = np.array([np.cos(yaw), np.sin(yaw), 0.0])
+            p_WO, located = p_segment - (0.0 if c.upright else model.segment_x) * axis, "segment"
+            if model.part_x is not None and not c.upright:
+                if balanced is None:
+                    balanced = grey_world(rgb).astype(np.float32)
+                part = self._part_centroid(balanced, s, model)
+                if part is not None:
+                    p_WO = self.camera.ray_to_plane(part[None], height)[0] - model.part_x * axis
+                    located = "part"
             objects.append(PoseClassDetection(
                 valid=bool(np.all(np.isfinite(p_WO))), quality=float(p[index]), object=c.object, pose_class=index,
                 upright=c.upright, yaw=float(yaw), centroid_uv=s.centroid_uv, p_WO=p_WO,
-                details={"box": list(s.box), "pixels": s.pixels}))
+                details={"box": list(s.box), "pixels": s.pixels, "located_by": located}))
         return SceneDetection(valid=True, quality=max(o.quality for o in objects), objects=objects,
                               details={"segments": len(segments)})
+
+    @staticmethod
+    def _part_centroid(balanced: np.ndarray, found: Segment, model: ObjectModel) -> np.ndarray | None:
+        """The image centroid (u, v) of the segment's pixels of the model's part colour (None: too few)."""
+        x, y, w, h = found.box
+        window = balanced[y:y + h, x:x + w]
+        share = window[:, :, model.part_channel] / np.maximum(window.sum(axis=2), 1.0)
+        rows, cols = np.nonzero(found.mask & (share > model.part_share))
+        if len(rows) < model.part_min_pixels:
+            return None
+        return np.array([x + cols.mean(), y + rows.mean()])
 
 
 def annotate(rgb: np.ndarray, detection: SceneDetection, camera: CameraModel) -> np.ndarray:

@@ -87,12 +87,19 @@ def plan_grasp_motion(station: Station, scene: Context, robot: str, target: Gras
     if not lift.success:
         return PlanFailure("unreachable", f"lift: {lift.reason}", {"arm": arm})
     place = None
-    X_WG_place = target.X_WG_place if target.X_WG_place is not None else options.X_WG_place
-    if X_WG_place is not None:
-        place = _carry(station, scene, robot, arm, lift.trajectory.value(lift.trajectory.end_time()).ravel(),
-                       X_WG_place, options, motion)
-        if isinstance(place, PlanFailure):
-            return place
+    places = target.X_WG_places or (() if options.X_WG_place is None else (options.X_WG_place,))
+    if places:
+        q_lifted = lift.trajectory.value(lift.trajectory.end_time()).ravel()
+        carries = (_carry(station, scene, robot, arm, q_lifted, X_WG_place, options, motion) for X_WG_place in places)
+        failures = []
+        for carry in carries:
+            if not isinstance(carry, PlanFailure):
+                place = carry
+                break
+            failures.append(carry)
+        else:
+            more = f" ({len(failures) - 1} other place poses failed too)" if len(failures) > 1 else ""
+            return PlanFailure(failures[0].outcome, failures[0].reason + more, failures[0].info)
     gripper = station.scenario.robots[robot].arms[arm].gripper
     return GraspPlan((gripper,), to_pregrasp.trajectory, approach.trajectory, lift.trajectory,
                      gripper_opening(station, robot, gripper), target.close_width, place=place,

@@ -1,0 +1,145 @@
+"""The pose-class pipeline: perception geometry, the class-centre grasp transform, the design and one trial."""
+
+from collections import Counter
+
+import numpy as np
+import pytest
+from pydrake.math import RotationMatrix
+
+from drake_grasp.experiments import pose_class as pc
+from drake_grasp.experiments.pose_class_experiment import paper_design, summarise
+from drake_grasp.grasping.targets import GraspTargets, PlanFailure, PlanRequest
+from drake_grasp.perception.detections import PoseClassDetection, SceneDetection
+from drake_grasp.perception.pose_class import bearing_deg, world_yaw
+
+
+def test_a_class_yaw_is_the_world_yaw_at_the_reference_and_turns_with_the_line_of_sight():
+    p_WC = np.array([0.0, 1.0, 1.0])
+    reference = np.array([0.0, 0.0, 0.7])
+    assert world_yaw(40.0, p_WC, reference, reference) == pytest.approx(40.0)
+    # 0.5 m to the side the camera looks 26.6 deg further round, and so does what it calls 40 deg.
+    p = np.array([0.5, 0.0, 0.7])
+    assert world_yaw(40.0, p_WC, p, reference) == pytest.approx(40.0 + bearing_deg(p_WC, p) + 90.0)
+    assert bearing_deg(p_WC, p) + 90.0 == pytest.approx(np.degrees(np.arctan2(0.5, 1.0)))
+
+
+def test_top_down_closes_across_the_objects_long_axis():
+    for yaw in np.radians([0.0, 30.0, 125.0, -80.0]):
+        R = pc.top_down(yaw).matrix()
+        np.testing.assert_allclose(R[:, 0], [0, 0, -1], atol=1e-12)  # approach straight down
+        assert abs(R[:, 1] @ [np.cos(yaw), np.sin(yaw), 0.0]) < 1e-12  # closing across the axis
+        assert np.linalg.det(R) == pytest.approx(1.0)
+
+
+def _request(objects: list[PoseClassDetection], station) -> PlanRequest:
+    q = station.plant.GetPositions(station.plant.CreateDefaultContext(), station.robots[pc.ROBOT].model)
+    return PlanRequest([SceneDetection(True, 1.0, objects=objects)], q, station.robots[pc.ROBOT].home, None, None, 0.0)
+
+
+@pytest.fixture(scope="module")
+def station():
+    return pc.pose_class_station()
+
+
+def test_the_grasp_transform_takes_the_tasks_object_at_its_class_yaw_and_puts_its_centre_down(station):
+    X_WT = pc.table_top(station, station.diagram.CreateDefaultContext())
+    transform = pc.PoseClassGraspTransform(station, X_WT)
+    yaw = np.radians(75.0)
+    p_WO = X_WT @ np.array([0.12, 0.05, pc.LYING["screwdriver"][1]])
+    pen = PoseClassDetection(True, 0.9, object="pen", pose_class=20, yaw=0.3, p_WO=X_WT @ np.array([0.2, -0.1, 0.006]))
+    screwdriver = PoseClassDetection(True, 0.8, object="screwdriver", pose_class=8, yaw=yaw, p_WO=p_WO)
+    destination = X_WT @ np.array([*pc.DESTINATION_T, 0.0])
+    targets = transform.targets(_request([pen, screwdriver], station), pc.PoseClassTask("screwdriver", destination))
+    assert isinstance(targets, GraspTargets)
+    alternatives = targets.objects[0]
+    assert len(alternatives) == 2  # either way round: the gripper is symmetric
+    for alternative in alternatives:
+        target = alternative[pc.ARM]
+        assert target.object == "screwdriver"
+        # At the handle, along the class yaw from the centre perception found, closing across the axis.
+        handle = p_WO[:2] + pc.HANDLE_X * np.array([np.cos(yaw), np.sin(yaw)])
+        np.testing.assert_allclose(target.X_WG.translation()[:2], handle)
+        assert target.X_WG.translation()[2] == pytest.approx(X_WT.translation()[2] + pc.GRASP_HEIGHT_MIN)
+        assert abs(target.X_WG.rotation().matrix()[:, 1] @ [np.cos(yaw), np.sin(yaw), 0.0]) < 1e-9
+        # The object's centre, held that far from the handle, lands on the destination, whichever way turned.
+        assert len(target.X_WG_places) == len(pc.PLACE_TURNS_DEG)
+        for X_WG_place, turn in zip(target.X_WG_places, np.radians(pc.PLACE_TURNS_DEG)):
+            R_turn = RotationMatrix.MakeZRotation(turn)
+            landed = X_WG_place.translation() - R_turn @ np.append(handle - p_WO[:2], 0.0)
+            np.testing.assert_allclose(landed[:2], destination[:2], atol=1e-12)
+            np.testing.assert_allclose(X_WG_place.rotation().matrix(), (R_turn @ target.X_WG.rotation()).matrix())
+        assert target.close_width == pytest.approx(pc.GRIP_WIDTH["screwdriver"] - pc.SQUEEZE)
+    # The pen, as perception saw it, is an obstacle in the planning scene; the unseen objects are parked.
+    scene = station.plant_context(targets.scene)
+    body = station.plant.GetBodyByName("body", station.plant.GetModelInstanceByName("pen"))
+    np.testing.assert_allclose(body.EvalPoseInWorld(scene).translation()[:2], pen.p_WO[:2], atol=1e-9)
+    cup = station.plant.GetBodyByName("body", station.plant.GetModelInstanceByName("cup"))
+    assert np.linalg.norm(cup.EvalPoseInWorld(scene).translation() - X_WT.translation()) > 1.0
+
+
+def test_an_object_no_segment_was_classified_as_is_a_recognition_failure(station):
+    X_WT = pc.table_top(station, station.diagram.CreateDefaultContext())
+    transform = pc.PoseClassGraspTransform(station, X_WT)
+    box = PoseClassDetection(True, 0.9, object="box", pose_class=2, yaw=0.3, p_WO=X_WT @ np.array([0.1, 0.0, 0.025]))
+    failure = transform.targets(_request([box], station), pc.PoseClassTask("pen", np.zeros(3)))
+    assert isinstance(failure, PlanFailure) and failure.outcome == "not_recognised" and "box" in failure.reason
+
+
+def test_the_design_is_table_ii():
+    design = paper_design()
+    assert len(design) == 180
+    counts = Counter((s.object, s.scene) for s in design)
+    assert all(counts[(o, "single")] == 36 and counts[(o, "three")] == 24 for o in pc.TABLE_II_OBJECTS)
+    singles = sorted(s.yaw_deg for s in design if s.object == "pen" and s.scene == "single")
+    assert singles == [10.0 * k for k in range(36)]  # 10 deg steps round the circle
+    assert {s.illumination for s in design} == {"sunset_raking", "overhead_dim_cool", "mixed"}
+    assert Counter(s.object for s in design[:9]) == Counter({o: 3 for o in pc.TABLE_II_OBJECTS})
+
+
+def test_scenes_keep_the_objects_apart_on_the_free_area(station):
+    X_WT = pc.table_top(station, station.diagram.CreateDefaultContext())
+    p_WC = station.camera_model(pc.CAMERA, station.diagram.CreateDefaultContext()).X_WC.translation()
+    spec = paper_design()[0]
+    for k in range(20):
+        scene = pc.sample_scene(np.random.default_rng(k), pc.PoseTrialSpec(k, "pen", "three", 40.0, "mixed"), p_WC, X_WT)
+        assert list(scene)[0] == "pen" and len(scene) == 3
+        spots = {n: xy for n, (_, xy) in scene.items()}
+        for a in spots:
+            assert pc.FREE_AREA[0][0] <= spots[a][0] <= pc.FREE_AREA[0][1]
+            for b in spots:
+                if a < b:
+                    assert np.linalg.norm(spots[a] - spots[b]) >= pc.HALF_LENGTH[a] + pc.HALF_LENGTH[b]
+    assert spec.scene == "single"
+
+
+def test_the_report_counts_recognition_and_grasp_failures_apart(tmp_path):
+    base = {"scenario": "lwa4d_table", "sensing": "realistic", "illumination": "mixed", "reason": "",
+            "perception_s": 0.02, "planning_s": 0.2, "wall_time_s": 10.0, "estimate_error_mm": 3.0,
+            "estimate_error_deg": 4.0, "place_error_mm": 5.0}
+    records = [{**base, "trial": 0, "object": "box", "scene": "single", "outcome": "success", "recognition": "correct"},
+               {**base, "trial": 1, "object": "box", "scene": "three", "outcome": "misplaced",
+                "recognition": "wrong_class"},
+               {**base, "trial": 2, "object": "pen", "scene": "single", "outcome": "dropped", "recognition": "correct"},
+               {**base, "trial": 3, "object": "pen", "scene": "single", "outcome": "success",
+                "recognition": "wrong_class"}]
+    fields, body = summarise(records, tmp_path)
+    rows = {t["object"]: t for t in fields["table_ii"]}
+    assert rows["box"]["recognition_failures"] == 1 and rows["box"]["grasp_failures"] == 1
+    assert rows["box"]["grasp_failures_recognised"] == 0
+    assert rows["pen"]["recognition_failures"] == 1 and rows["pen"]["grasp_failures"] == 1
+    assert rows["pen"]["grasp_failures_recognised"] == 1
+    assert fields["successes"] == 2 and fields["trials"] == 4
+    assert {"object", "grasp", "scenario", "arm", "trials", "successes"} <= set(fields["rows"][0])
+    assert "Table II" in body and (tmp_path / "successes.png").is_file()
+
+
+def test_a_trial_segments_classifies_picks_and_places_the_box():
+    """One trial end to end: rendered under a test light, segmented, classified by the shipped MPCNN,
+    grasped, carried and put down by the LWA 4D in a MultibodyPlant."""
+    result = pc.run_trial(pc.PoseTrialSpec(0, "box", "single", 50.0, "overhead_dim_cool"), seed=3)
+    record = result.record()
+    assert record["recognition"] in ("correct", "wrong_class", "not_found")
+    assert record["predicted_class"] is not None, record
+    assert record["outcome"] == "success", record
+    assert record["place_error_mm"] <= 1000 * pc.PLACE_TOLERANCE
+    assert record["estimate_error_mm"] < 15.0
