@@ -287,21 +287,12 @@ def _pen() -> Model:
 
 
 def _box() -> Model:
-    # 6 cm across: the LWA 4D's gripper (76 mm spread, as the paper's) closes across it lying flat.
+    # 6 cm across: the LWA 4D's gripper (76 mm spread, as the paper's) closes across it lying flat. One bright
+    # green print all round, as a carton is: no face goes as dark as the brown table under a dim or raking
+    # light, so the segmentation finds the whole box and its centroid where the box is.
     size = (0.12, 0.06, 0.05)
-    faces: list[tuple[str, int, int, Rgba]] = [
-        ("px", 0, 1, RED), ("nx", 0, -1, WHITE), ("py", 1, 1, BLUE),
-        ("ny", 1, -1, BLACK), ("pz", 2, 1, PURPLE), ("nz", 2, -1, (0.1, 0.7, 0.8, 1.0)),
-    ]
-    shapes = [_solid("carton", Box(size), rgba=(0.6, 0.45, 0.3, 1.0))]
-    plate, inset = 0.001, 0.004
-    for name, axis, sign, rgba in faces:
-        dims = [s - inset for s in size]
-        dims[axis] = plate
-        offset = [0.0, 0.0, 0.0]
-        offset[axis] = sign * (size[axis] + plate) / 2
-        shapes.append(_decal(f"face_{name}", Box((dims[0], dims[1], dims[2])), _at(*offset), rgba))
-    frame = "centre, axes along the edges; faces +x red, -x white, +y blue, -y black, +z purple, -z cyan."
+    shapes = [_solid("carton", Box(size), rgba=(0.25, 0.72, 0.3, 1.0))]
+    frame = "centre, axes along the edges (12 x 6 x 5 cm); a green carton."
     return _object("box", 0.2, shapes, frame)
 
 
