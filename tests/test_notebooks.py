@@ -1,6 +1,5 @@
 """Every notebook in notebooks/ runs from top to bottom (short mode): a notebook that fails fails the tests."""
 
-import os
 from pathlib import Path
 
 import nbformat
@@ -20,8 +19,8 @@ def test_notebook_runs(path, monkeypatch):
               if o.get("output_type") == "error"]
     assert not errors
     images = [o for cell in notebook.cells for o in cell.get("outputs", []) if "image/png" in o.get("data", {})]
-    assert len(images) >= 3  # camera frames, the detection, the joint trajectory
+    assert len(images) >= 3  # camera frames, the detections, a trajectory or a confusion matrix
 
 
 def test_there_is_a_notebook():
-    assert any(p.stem == "trained_grasp" for p in NOTEBOOKS) and os.path.isdir(NOTEBOOKS[0].parent)
+    assert {"trained_grasp", "pose_class"} <= {p.stem for p in NOTEBOOKS}

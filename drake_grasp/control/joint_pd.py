@@ -72,7 +72,7 @@ def configure_robot(plant: MultibodyPlant, name: str, driver: RobotDriver, sourc
         posture_joints=posture,
         grippers=grippers,
         home=np.array([q0[joints.index(j)] for j in posture]),
-        home_openings={g: float(q0[r] - q0[l]) for g, (l, r) in grippers.items()},
+        home_openings={g: float(q0[right] - q0[left]) for g, (left, right) in grippers.items()},
         position_slices=np.array([q_local[a.joint().position_start()] for a in actuators]),
         velocity_slices=np.array([v_local[a.joint().velocity_start()] for a in actuators]),
     )

@@ -144,14 +144,14 @@ def free_area_centre(X_WT: RigidTransform) -> np.ndarray:
 
 
 def make_classifier(camera: CameraModel, X_WT: RigidTransform, dictionary: ColourDictionary,
-                    checkpoint: str | Path, window_m: float) -> PoseClassifier:
+                    checkpoint: str | Path) -> PoseClassifier:
     """The pose-class estimator for a calibrated ``camera`` over the table at X_WT."""
     from drake_grasp.learning.pose_training import load_model
 
     models = {name: ObjectModel(LYING[name][1], STANDING_HEIGHT.get(name)) for name in POSE_CLASS_OBJECTS}
     models["screwdriver"] = ObjectModel(LYING["screwdriver"][1], part_x=HANDLE_X, part_channel=0)
     return PoseClassifier(dictionary, load_model(checkpoint), camera, float(X_WT.translation()[2]),
-                          free_area_centre(X_WT), models, free_area_roi(camera, X_WT), window_m=window_m)
+                          free_area_centre(X_WT), models, free_area_roi(camera, X_WT))
 
 
 # ------------------------------------------------------------------------------------------- grasping
@@ -245,13 +245,12 @@ def pose_class_rig(illumination: str | None, sensing: str = "realistic", meshcat
     """The trial rig under ``illumination`` with the shipped (or given) calibrated camera, colour dictionary
     and MPCNN checkpoint."""
     from drake_grasp.learning.pose_training import SHIPPED
-    from drake_grasp.experiments.pose_database import WINDOW_M
 
     station = pose_class_station(illumination, sensing, meshcat)
     X_WT = table_top(station, station.diagram.CreateDefaultContext())
     camera = CameraModel.from_yaml(camera_file) if camera_file else shipped_camera()
     dictionary = ColourDictionary.load(dictionary_file or MODELS / "dictionary.npz")
-    classifier = make_classifier(camera, X_WT, dictionary, checkpoint or SHIPPED, WINDOW_M)
+    classifier = make_classifier(camera, X_WT, dictionary, checkpoint or SHIPPED)
     rig = build_trial_rig(station, robot=ROBOT, camera=CAMERA, estimators=[classifier],
                           transform=PoseClassGraspTransform(station, X_WT), targets=POSE_CLASS_OBJECTS,
                           motion=MOTION, annotators=[annotate], look_timeout=1.0, calibration=camera)

@@ -25,34 +25,29 @@ from typing import Any
 
 import cv2
 import numpy as np
-from pydrake.math import RigidTransform, RotationMatrix
-from pydrake.multibody.parsing import AddModel, ModelDirective
+from pydrake.math import RigidTransform
+from pydrake.systems.framework import Context
 
 from drake_grasp.catalogue import POSE_CLASS_OBJECTS
 from drake_grasp.experiments.campaign import Output
+from drake_grasp.experiments.pose_class import (
+    CAMERA,
+    FREE_AREA,
+    SCENARIO,
+    free_area_roi,
+    line_of_sight_turn,
+    object_pose,
+    pose_class_station,
+    set_objects,
+    table_top,
+)
 from drake_grasp.grasping.pose_classes import CLASS_SPAN_DEG, pose_classes
 from drake_grasp.perception.camera import CameraModel
+from drake_grasp.perception.pose_class import crop_window, cut
 from drake_grasp.perception.segmentation import ColourDictionary, grey_world, segment
 from drake_grasp.perception.sensing import EXPOSURE_RANGE, camera_colour
-from drake_grasp.scenarios.illumination import TEST, TRAINING, illuminated, with_illuminations
-from drake_grasp.scenarios.scenario import load_scenario
-from drake_grasp.scenarios.station import Station, build_station
-
-SCENARIO, CAMERA = "lwa4d_table", "workspace"
-CROP = 46  # px, the MPCNN's input
-PAD = 0.15  # of the segment's larger side, around it (without a calibrated camera)
-WINDOW_M = 0.26  # m: the square of table a crop shows (the longest object, the screwdriver, is 0.23 m)
-FREE_AREA = ((0.0, 0.28), (-0.16, 0.16))  # m in table::top, in front of the arm, in the camera's view
-AWAY = RigidTransform([0.0, 0.0, -50.0])
-# Lying on the table: the object's long axis along the world's +x at yaw 0, and its height above the top.
-LYING: dict[str, tuple[RotationMatrix, float]] = {
-    "box": (RotationMatrix(), 0.025),
-    "screwdriver": (RotationMatrix(), 0.014),
-    "pen": (RotationMatrix(), 0.006),
-    "cup": (RotationMatrix.MakeYRotation(np.pi / 2) @ RotationMatrix.MakeZRotation(np.pi), 0.04),  # handle up
-    "coke_bottle": (RotationMatrix.MakeYRotation(np.pi / 2), 0.033),
-}
-STANDING_HEIGHT = {"cup": 0.05, "coke_bottle": 0.105}
+from drake_grasp.scenarios.illumination import TEST, TRAINING
+from drake_grasp.scenarios.station import Station
 
 
 @dataclass(frozen=True)
@@ -84,10 +79,7 @@ def design() -> list[ImageSpec]:
 @cache
 def _table_top() -> RigidTransform:
     """X_WT of the table's top (the rig's known furniture), the frame the objects lie in."""
-    station = _station()
-    plant = station.plant
-    return plant.GetFrameByName("top", plant.GetModelInstanceByName("table")).CalcPoseInWorld(
-        station.plant_context(_context()))
+    return table_top(_station(), _context())
 
 
 @cache
@@ -101,69 +93,44 @@ def table_height() -> float:
     return float(_table_top().translation()[2])
 
 
-def workspace_roi(camera: CameraModel, margin: float = 0.06) -> np.ndarray:
-    """HxW bool: the table's free area (and ``margin`` around it) as ``camera`` (calibrated) sees it."""
-    X_WT = _table_top()
-    (x0, x1), (y0, y1) = FREE_AREA
-    corners_T = np.array([[x0 - margin, y0 - margin, 0.0], [x1 + margin, y0 - margin, 0.0],
-                          [x1 + margin, y1 + margin, 0.0], [x0 - margin, y1 + margin, 0.0]])
-    uv, _ = camera.project((X_WT.multiply(corners_T.T)).T)
-    mask = np.zeros((camera.height, camera.width), np.uint8)
-    cv2.fillConvexPoly(mask, np.rint(uv).astype(np.int32), 1)
-    return mask.astype(bool)
+def workspace_roi(camera: CameraModel) -> np.ndarray:
+    """HxW bool: the table's free area as ``camera`` (calibrated) sees it (:func:`pose_class.free_area_roi`)."""
+    return free_area_roi(camera, _table_top())
 
 
-def _context(illumination: str | None = None):
-    return _built_context(illumination)
+def _context(illumination: str | None = None) -> Context:
+    return _lit_context(illumination)
 
 
 def _station(illumination: str | None = None) -> Station:
-    """The table with the five objects (parked out of sight), and the camera under ``illumination`` (one
-    renderer a station: a renderer updates every pose before it draws); built once a process."""
-    return _built_station(illumination)
+    """The pipeline's station (the table with the five objects, parked out of sight) with the camera lit by
+    ``illumination`` (one renderer a station: a renderer updates every pose before it draws); once a process."""
+    return _lit_station(illumination)
 
 
-@cache
-def _built_context(illumination: str | None):
+@cache  # keyed by the argument as given: _station() and _station(None) share one
+def _lit_context(illumination: str | None) -> Context:
     return _station(illumination).diagram.CreateDefaultContext()
 
 
 @cache
-def _built_station(illumination: str | None) -> Station:
-    scenario = load_scenario(SCENARIO)
-    if illumination is not None:
-        scenario = with_illuminations(scenario, CAMERA, [illumination])
-    scenario.directives = [d for d in scenario.directives if d.add_model is None or d.add_model.name != "box"]
-    for name in POSE_CLASS_OBJECTS:
-        scenario.directives.append(ModelDirective(add_model=AddModel(
-            name=f"db_{name}", file=f"package://drake_grasp/objects/{name}.sdf")))
-    return build_station(scenario, source=f"{SCENARIO} with the pose-class objects")
+def _lit_station(illumination: str | None) -> Station:
+    return pose_class_station(illumination)
 
 
-def _place(station: Station, context, object_name: str, upright: bool, yaw_deg: float, xy: np.ndarray) -> None:
-    plant, X_WT = station.plant, _table_top()
-    for name in POSE_CLASS_OBJECTS:
-        body = plant.GetBodyByName("body", plant.GetModelInstanceByName(f"db_{name}"))
-        if name != object_name:
-            plant.SetFreeBodyPose(station.plant_context(context), body, AWAY)
-            continue
-        R, height = (RotationMatrix(), STANDING_HEIGHT[name]) if upright else LYING[name]
-        X_TO = RigidTransform(RotationMatrix.MakeZRotation(np.radians(yaw_deg)) @ R, [xy[0], xy[1], height])
-        plant.SetFreeBodyPose(station.plant_context(context), body, X_WT @ X_TO)
+def _place(station: Station, context: Context, object_name: str, upright: bool, yaw_deg: float,
+           xy: np.ndarray) -> None:
+    """Object ``object_name`` (none: "") at table point ``xy`` and world yaw ``yaw_deg``, the others parked."""
+    poses = {} if not object_name else {
+        object_name: object_pose(_table_top(), object_name, upright, np.radians(yaw_deg), xy)}
+    set_objects(station, context, poses)
 
 
 def line_of_sight_offset_deg(xy: np.ndarray) -> float:
     """How far the camera's line of sight to the table point ``xy`` (table::top) turns from its line of sight to
     the free area's centre (deg, about the vertical): a class is a yaw relative to the line of sight, what an
     image can show, and equals the world yaw at the centre."""
-    X_WT, p_WC = _table_top(), _camera_position()
-    centre = np.array([np.mean(FREE_AREA[0]), np.mean(FREE_AREA[1]), 0.0])
-
-    def bearing(p_T: np.ndarray) -> float:
-        d = X_WT @ p_T - p_WC
-        return float(np.degrees(np.arctan2(d[1], d[0])))
-
-    return bearing(np.array([xy[0], xy[1], 0.0])) - bearing(centre)
+    return line_of_sight_turn(_camera_position(), _table_top(), xy)
 
 
 def render(spec_object: str, upright: bool, yaw_deg: float, illumination: str, rng: np.random.Generator,
@@ -173,7 +140,7 @@ def render(spec_object: str, upright: bool, yaw_deg: float, illumination: str, r
     station, context = _station(illumination), _context(illumination)
     xy = np.array([rng.uniform(*FREE_AREA[0]), rng.uniform(*FREE_AREA[1])])
     _place(station, context, spec_object, upright, yaw_deg + line_of_sight_offset_deg(xy), xy)
-    images = station.render(illuminated(CAMERA, illumination), context, ("rgb",))
+    images = station.render(CAMERA, context, ("rgb",))
     images["rgb"] = camera_colour(images["rgb"], rng, rng.uniform(*EXPOSURE_RANGE))
     if "label" in kinds:
         images["label"] = station.render(CAMERA, context, ("label",))["label"]
@@ -188,7 +155,7 @@ def fit_dictionary(seed: int, camera: CameraModel | None = None, views_per_light
     station = _station()
     objects, background = [], []
     for name in POSE_CLASS_OBJECTS:
-        body = int(station.plant.GetBodyByName("body", station.plant.GetModelInstanceByName(f"db_{name}")).index())
+        body = int(station.plant.GetBodyByName("body", station.plant.GetModelInstanceByName(name)).index())
         for light in TRAINING:
             for _ in range(views_per_light):
                 images = render(name, False, rng.uniform(0, 360), light, rng, ("rgb", "label"))
@@ -202,7 +169,7 @@ def fit_dictionary(seed: int, camera: CameraModel | None = None, views_per_light
     for light in TRAINING:
         empty, context = _station(light), _context(light)
         _place(empty, context, "", False, 0.0, np.zeros(2))
-        frame = grey_world(camera_colour(empty.render(illuminated(CAMERA, light), context, ("rgb",))["rgb"], rng,
+        frame = grey_world(camera_colour(empty.render(CAMERA, context, ("rgb",))["rgb"], rng,
                                          rng.uniform(*EXPOSURE_RANGE)))
         background += [frame[r0 + i * h // 3:r0 + (i + 1) * h // 3, c0 + j * w // 3:c0 + (j + 1) * w // 3]
                        for i in range(3) for j in range(3)]
@@ -212,40 +179,26 @@ def fit_dictionary(seed: int, camera: CameraModel | None = None, views_per_light
 def crop(rgb: np.ndarray, dictionary: ColourDictionary, roi: np.ndarray | None = None,
          camera: CameraModel | None = None, table_height: float | None = None) -> tuple[np.ndarray | None, dict[str, Any]]:
     """The 46x46 grey crop of the frame's largest segment within ``roi`` (None when nothing is segmented): with
-    the calibrated ``camera`` and the table's height, a WINDOW_M square of the table about the segment's centre
+    the calibrated ``camera`` and the table's height, a fixed square of the table about the segment's centre
     (the same scale whatever part of the object a light lets the segmentation find), else the segment's box,
     squared and padded."""
     window, details = _segment_window(rgb, dictionary, roi, camera, table_height)
     if window is None:
         return None, details
-    return _cut(cv2.cvtColor(np.ascontiguousarray(rgb[:, :, :3]), cv2.COLOR_RGB2GRAY), window), details
+    return cut(cv2.cvtColor(np.ascontiguousarray(rgb[:, :, :3]), cv2.COLOR_RGB2GRAY), window), details
 
 
 def _segment_window(rgb: np.ndarray, dictionary: ColourDictionary, roi: np.ndarray | None,
                     camera: CameraModel | None, table_height: float | None
                     ) -> tuple[tuple[int, int, int] | None, dict[str, Any]]:
-    """(x0, y0, side) of :func:`crop`'s window in the frame, and the segmentation's details."""
+    """(x0, y0, side) of :func:`crop`'s window in the frame (:func:`pose_class.crop_window` of the largest
+    segment), and the segmentation's details."""
     segments = segment(rgb, dictionary, roi=roi)
     if not segments:
         return None, {"segments": 0}
     s = segments[0]
-    x, y, w, h = s.box
-    cx, cy = x + w / 2, y + h / 2
-    side = int(np.ceil(max(w, h) * (1 + 2 * PAD)))
-    if camera is not None and table_height is not None:
-        p = camera.ray_to_plane(np.array([[cx, cy]]), table_height)[0]
-        if np.all(np.isfinite(p)):
-            side = int(np.ceil(camera.fx * WINDOW_M / np.linalg.norm(p - camera.X_WC.translation())))
-    return (int(round(cx - side / 2)), int(round(cy - side / 2)), side), {
-        "segments": len(segments), "box": [x, y, w, h], "centroid_uv": list(s.centroid_uv)}
-
-
-def _cut(image: np.ndarray, window: tuple[int, int, int]) -> np.ndarray:
-    """``image``'s square ``window`` (edges replicated beyond the frame) at CROP x CROP."""
-    x0, y0, side = window
-    padded = cv2.copyMakeBorder(image, side, side, side, side, cv2.BORDER_REPLICATE)
-    return cv2.resize(padded[y0 + side:y0 + 2 * side, x0 + side:x0 + 2 * side], (CROP, CROP),
-                      interpolation=cv2.INTER_AREA)
+    return crop_window(s, camera, table_height), {
+        "segments": len(segments), "box": list(s.box), "centroid_uv": list(s.centroid_uv)}
 
 
 @cache
@@ -281,8 +234,8 @@ def image_task(spec: ImageSpec, seed: int, dictionary_path: str, camera_path: st
     if window is None:
         return Output(record, {})
     colour = np.ascontiguousarray(rgb[:, :, :3])
-    return Output(record, {record["crop"]: _cut(cv2.cvtColor(colour, cv2.COLOR_RGB2GRAY), window),
-                           record["colour_crop"]: _cut(colour, window)})
+    return Output(record, {record["crop"]: cut(cv2.cvtColor(colour, cv2.COLOR_RGB2GRAY), window),
+                           record["colour_crop"]: cut(colour, window)})
 
 
 def failed_image(spec: ImageSpec, reason: str, seed: int) -> dict[str, Any]:

@@ -26,13 +26,14 @@ from drake_grasp.perception.segmentation import ColourDictionary, Segment, grey_
 
 CROP = 46  # px, the MPCNN's input
 PAD = 0.15  # of the segment's larger side, around it (without a calibrated camera)
+WINDOW_M = 0.26  # m: the square of table a crop shows (the longest object, the screwdriver, is 0.23 m)
 
 
-def table_window_crop(rgb: np.ndarray, found: Segment, camera: CameraModel | None = None,
-                      table_height: float | None = None, window_m: float = 0.26) -> np.ndarray:
-    """The 46x46 grey crop of segment ``found``: with the calibrated ``camera`` and the table's height, a
-    ``window_m`` square of the table about the segment's box centre (the same scale whatever part of the object
-    a light lets the segmentation find), else the segment's box, squared and padded."""
+def crop_window(found: Segment, camera: CameraModel | None = None, table_height: float | None = None,
+                window_m: float = WINDOW_M) -> tuple[int, int, int]:
+    """(x0, y0, side) in pixels of segment ``found``'s crop: with the calibrated ``camera`` and the table's
+    height, a ``window_m`` square of the table about the segment's box centre (the same scale whatever part of the
+    object a light lets the segmentation find), else the segment's box, squared and padded."""
     x, y, w, h = found.box
     cx, cy = x + w / 2, y + h / 2
     side = int(np.ceil(max(w, h) * (1 + 2 * PAD)))
@@ -40,11 +41,22 @@ def table_window_crop(rgb: np.ndarray, found: Segment, camera: CameraModel | Non
         p = camera.ray_to_plane(np.array([[cx, cy]]), table_height)[0]
         if np.all(np.isfinite(p)):
             side = int(np.ceil(camera.fx * window_m / np.linalg.norm(p - camera.X_WC.translation())))
-    x0, y0 = int(round(cx - side / 2)), int(round(cy - side / 2))
+    return int(round(cx - side / 2)), int(round(cy - side / 2)), side
+
+
+def cut(image: np.ndarray, window: tuple[int, int, int]) -> np.ndarray:
+    """``image``'s square ``window`` (edges replicated beyond the frame) at CROP x CROP."""
+    x0, y0, side = window
+    padded = cv2.copyMakeBorder(image, side, side, side, side, cv2.BORDER_REPLICATE)
+    return cv2.resize(padded[y0 + side:y0 + 2 * side, x0 + side:x0 + 2 * side], (CROP, CROP),
+                      interpolation=cv2.INTER_AREA)
+
+
+def table_window_crop(rgb: np.ndarray, found: Segment, camera: CameraModel | None = None,
+                      table_height: float | None = None, window_m: float = WINDOW_M) -> np.ndarray:
+    """The 46x46 grey crop the MPCNN sees of segment ``found`` (:func:`crop_window`)."""
     grey = cv2.cvtColor(np.ascontiguousarray(rgb[:, :, :3]), cv2.COLOR_RGB2GRAY)
-    padded = cv2.copyMakeBorder(grey, side, side, side, side, cv2.BORDER_REPLICATE)
-    window = padded[y0 + side:y0 + 2 * side, x0 + side:x0 + 2 * side]
-    return cv2.resize(window, (CROP, CROP), interpolation=cv2.INTER_AREA)
+    return cut(grey, crop_window(found, camera, table_height, window_m))
 
 
 def bearing_deg(p_WC: np.ndarray, p_W: np.ndarray) -> float:
@@ -92,7 +104,7 @@ class PoseClassifier:
     reference_W: np.ndarray
     models: dict[str, ObjectModel]
     roi: np.ndarray | None = None
-    window_m: float = 0.26
+    window_m: float = WINDOW_M
     min_pixels: int = 150
     classes: tuple = field(default_factory=pose_classes)
 
