@@ -72,8 +72,13 @@ GRIP_WIDTH = {"box": 0.06, "screwdriver": 0.024, "pen": 0.010, "cup": 0.08, "cok
 SQUEEZE = 0.004
 # What the robot knows of each object's looks (perception.pose_class.ObjectModel): the screwdriver is found by
 # its red handle, whose centre is 5.4 cm from O towards the handle's end (its segment's centroid wanders 2-3 cm
-# with what a light lets the segmentation find: the shaft, the far marker); the others by their segments.
+# with what a light lets the segmentation find: the shaft, the far marker); the box by its segment.
 HANDLE_X = -0.054  # m: the screwdriver handle's centre on O's x (-0.10 to -0.008)
+# The pen by its blue barrel (-6.4 to 2.2 cm on O's x; its centroid as seen about -1.2 cm) and, its classes
+# spanning 180 deg, which end is which by the barrel's side of the segment's centroid (about +0.6 cm: the
+# black cap is the wider end): 16 renders a light (ideal sensing) put the barrel's centroid 1.0-1.6 cm and the
+# segment's 0-1.4 cm from O.
+PEN_BARREL_X, PEN_SEGMENT_X = -0.012, 0.006
 GRASP_X = {"screwdriver": HANDLE_X}  # m on O's x where the gripper takes an object (0: its centre)
 HALF_LENGTH = {"box": 0.065, "screwdriver": 0.115, "pen": 0.07, "cup": 0.07, "coke_bottle": 0.105}  # m, footprint
 TABLE_II_OBJECTS = ("box", "screwdriver", "pen")
@@ -150,6 +155,8 @@ def make_classifier(camera: CameraModel, X_WT: RigidTransform, dictionary: Colou
 
     models = {name: ObjectModel(LYING[name][1], STANDING_HEIGHT.get(name)) for name in POSE_CLASS_OBJECTS}
     models["screwdriver"] = ObjectModel(LYING["screwdriver"][1], part_x=HANDLE_X, part_channel=0)
+    models["pen"] = ObjectModel(LYING["pen"][1], segment_x=PEN_SEGMENT_X, part_x=PEN_BARREL_X, part_channel=2,
+                                part_share=0.45, orient_by_part=True)
     return PoseClassifier(dictionary, load_model(checkpoint), camera, float(X_WT.translation()[2]),
                           free_area_centre(X_WT), models, free_area_roi(camera, X_WT))
 

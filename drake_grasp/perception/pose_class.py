@@ -78,7 +78,9 @@ class ObjectModel:
     centre O above the table lying and standing (None: it has no upright class), where along O's x axis its
     segment's centroid falls, and optionally a part of one colour (a screwdriver's red handle) whose pixels
     locate it better: the part's centre on O's x, and the chromaticity (channel, least share of R + G + B,
-    on a grey-world balanced frame) that picks its pixels."""
+    on a grey-world balanced frame) that picks its pixels. With ``orient_by_part`` the part also tells which
+    way O's x points, where the class cannot (a pen's classes span 180 deg): from the part towards the
+    segment's centroid when ``segment_x`` > ``part_x``."""
 
     lying_height: float
     standing_height: float | None = None
@@ -87,6 +89,7 @@ class ObjectModel:
     part_channel: int = 0
     part_share: float = 0.5
     part_min_pixels: int = 40
+    orient_by_part: bool = False
 
 
 @dataclass
@@ -137,7 +140,10 @@ class PoseClassifier:
                     balanced = grey_world(rgb).astype(np.float32)
                 part = self._part_centroid(balanced, s, model)
                 if part is not None:
-                    p_WO = self.camera.ray_to_plane(part[None], height)[0] - model.part_x * axis
+                    p_part = self.camera.ray_to_plane(part[None], height)[0]
+                    if model.orient_by_part and (p_segment - p_part) @ axis * (model.segment_x - model.part_x) < 0:
+                        axis = -axis
+                    p_WO = p_part - model.part_x * axis
                     located = "part"
             objects.append(PoseClassDetection(
                 valid=bool(np.all(np.isfinite(p_WO))), quality=float(p[index]), object=c.object, pose_class=index,
