@@ -52,12 +52,12 @@ def test_the_grasp_transform_takes_the_tasks_object_at_its_class_yaw_and_puts_it
     targets = transform.targets(_request([pen, screwdriver], station), pc.PoseClassTask("screwdriver", destination))
     assert isinstance(targets, GraspTargets)
     alternatives = targets.objects[0]
-    assert len(alternatives) == 2  # either way round: the gripper is symmetric
-    for alternative in alternatives:
+    assert len(alternatives) == 4  # the handle's middle, then its front; either way round: the gripper is symmetric
+    for k, alternative in enumerate(alternatives):
         target = alternative[pc.ARM]
         assert target.object == "screwdriver"
         # At the handle, along the class yaw from the centre perception found, closing across the axis.
-        handle = p_WO[:2] + pc.HANDLE_X * np.array([np.cos(yaw), np.sin(yaw)])
+        handle = p_WO[:2] + pc.GRASP_X["screwdriver"][k // 2] * np.array([np.cos(yaw), np.sin(yaw)])
         np.testing.assert_allclose(target.X_WG.translation()[:2], handle)
         assert target.X_WG.translation()[2] == pytest.approx(X_WT.translation()[2] + pc.GRASP_HEIGHT_MIN)
         assert abs(target.X_WG.rotation().matrix()[:, 1] @ [np.cos(yaw), np.sin(yaw), 0.0]) < 1e-9

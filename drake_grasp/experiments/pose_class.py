@@ -14,6 +14,7 @@ from the grasp, as the paper's Table II counts them.
 
 from __future__ import annotations
 
+import itertools
 import time
 from dataclasses import dataclass, field
 from functools import cache
@@ -50,7 +51,8 @@ FREE_AREA = ((0.0, 0.28), (-0.16, 0.16))  # m in table::top, in front of the arm
 DESTINATION_T = np.array([0.05, -0.30])  # m in table::top: where the object is put down, beside the free area
 PLACE_TOLERANCE = 0.03  # m from the destination (the paper's success)
 PLACE_TURNS_DEG = (0.0, 45.0, -45.0, 90.0, -90.0, 135.0, -135.0, 180.0)  # the object's turns on its way there
-PLACE_DROP = 0.004  # m above the grasp height at which the gripper opens
+PLACE_DROP = 0.001  # m above the grasp height at which the gripper opens: the object set down, not dropped (a
+# pen dropped from 4 mm rolls off its clip, 2-3 cm)
 GRASP_HEIGHT_MIN = 0.0315  # m above the table for the tool frame: the fingertips (3 cm past it) 1.5 mm over the top,
 # below a pen's equator (6 mm up), where closing holds it rather than pushes it down and rides over it
 SEPARATION = 0.02  # m between two objects' footprints (circles of half their length) in a scene
@@ -69,7 +71,7 @@ STANDING_HEIGHT = {"cup": 0.05, "coke_bottle": 0.105}
 # m: how wide each object is where the gripper closes across it lying down (the screwdriver at its handle); the
 # gripper closes to SQUEEZE less, so a thin pen is held, not squeezed out of soft pads.
 GRIP_WIDTH = {"box": 0.06, "screwdriver": 0.024, "pen": 0.010, "cup": 0.08, "coke_bottle": 0.066}
-SQUEEZE = 0.004
+SQUEEZE = 0.002
 # What the robot knows of each object's looks (perception.pose_class.ObjectModel): the screwdriver is found by
 # its red handle, whose centre is 5.4 cm from O towards the handle's end (its segment's centroid wanders 2-3 cm
 # with what a light lets the segmentation find: the shaft, the far marker); the box by its segment.
@@ -79,8 +81,10 @@ HANDLE_X = -0.054  # m: the screwdriver handle's centre on O's x (-0.10 to -0.00
 # black cap is the wider end): 16 renders a light (ideal sensing) put the barrel's centroid 1.0-1.6 cm and the
 # segment's 0-1.4 cm from O.
 PEN_BARREL_X, PEN_SEGMENT_X = -0.012, 0.006
-GRASP_X = {"screwdriver": HANDLE_X}  # m on O's x where the gripper takes an object (0: its centre)
-HALF_LENGTH = {"box": 0.065, "screwdriver": 0.115, "pen": 0.07, "cup": 0.07, "coke_bottle": 0.105}  # m, footprint
+# m on O's x where the gripper takes an object, in the order to try (default: its centre): the screwdriver at its
+# handle's middle, else nearer its front (reachable when the handle points at the arm's base, 28 cm from it).
+GRASP_X = {"screwdriver": (HANDLE_X, -0.025)}
+HALF_LENGTH = {"box": 0.068, "screwdriver": 0.115, "pen": 0.07, "cup": 0.07, "coke_bottle": 0.105}  # m, footprint
 TABLE_II_OBJECTS = ("box", "screwdriver", "pen")
 
 
@@ -178,10 +182,11 @@ def top_down(yaw: float) -> RotationMatrix:
     return RotationMatrix(np.column_stack([x, y, np.cross(x, y)]))
 
 
-def grasp_point(detection: PoseClassDetection) -> np.ndarray:
-    """Where (W) the gripper takes the detected object: GRASP_X along its class centre's yaw from its centre."""
-    yaw = detection.yaw
-    return detection.p_WO + GRASP_X.get(detection.object, 0.0) * np.array([np.cos(yaw), np.sin(yaw), 0.0])
+def grasp_points(detection: PoseClassDetection) -> list[np.ndarray]:
+    """Where (W) the gripper may take the detected object, in order: GRASP_X along its class centre's yaw from
+    its centre."""
+    axis = np.array([np.cos(detection.yaw), np.sin(detection.yaw), 0.0])
+    return [detection.p_WO + x * axis for x in GRASP_X.get(detection.object, (0.0,))]
 
 
 class PoseClassGraspTransform:
@@ -215,10 +220,9 @@ class PoseClassGraspTransform:
         height = self._table_height + max(LYING[task.object][1], GRASP_HEIGHT_MIN)
         # The gripper takes the object at its grasp point and puts its centre on the destination, turned about
         # the vertical by whichever of PLACE_TURNS the arm reaches first (at any yaw it rests there as well).
-        p_grasp = grasp_point(found)
-        offset = np.append(p_grasp[:2] - found.p_WO[:2], 0.0)
         alternatives = []
-        for turn in (0.0, np.pi):
+        for p_grasp, turn in itertools.product(grasp_points(found), (0.0, np.pi)):
+            offset = np.append(p_grasp[:2] - found.p_WO[:2], 0.0)
             R = top_down(found.yaw + turn)
             X_WG = RigidTransform(R, [p_grasp[0], p_grasp[1], height])
             places = []
