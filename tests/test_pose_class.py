@@ -4,7 +4,8 @@ from collections import Counter
 
 import numpy as np
 import pytest
-from pydrake.math import RotationMatrix
+import torch
+from pydrake.math import RigidTransform, RotationMatrix
 
 from drake_grasp.experiments import pose_class as pc
 from drake_grasp.experiments.pose_class_experiment import paper_design, summarise
@@ -143,3 +144,49 @@ def test_a_trial_segments_classifies_picks_and_places_the_box():
     assert record["outcome"] == "success", record
     assert record["place_error_mm"] <= 1000 * pc.PLACE_TOLERANCE
     assert record["estimate_error_mm"] < 15.0
+
+
+class _Says(torch.nn.Module):
+    """A stand-in MPCNN that names one class whatever it sees."""
+
+    def __init__(self, index: int):
+        super().__init__()
+        self.index = index
+
+    def forward(self, crops):
+        logits = torch.zeros(len(crops), 44)
+        logits[:, self.index] = 10.0
+        return logits
+
+
+def test_the_classifier_finds_an_object_by_its_coloured_part_and_which_end_is_which():
+    """A synthetic pen seen straight down from 1 m: a blue barrel and a red cap along +x. Its class (the pen's,
+    spanning 180 deg) says only the axis; the barrel's side of the segment's centroid says which way x points,
+    and the barrel's centroid where the pen's centre is."""
+    from drake_grasp.grasping.pose_classes import pose_classes
+    from drake_grasp.perception.camera import CameraModel
+    from drake_grasp.perception.pose_class import ObjectModel, PoseClassifier
+    from drake_grasp.perception.segmentation import ColourDictionary
+
+    camera = CameraModel(640, 480, 600.0, 600.0, 319.5, 239.5,
+                         X_WC=RigidTransform(RotationMatrix.MakeXRotation(np.pi), [0.0, 0.0, 1.0]))
+    table, blue, red = (120, 110, 100), (30, 60, 200), (200, 40, 30)
+    rgb = np.zeros((480, 640, 3), np.uint8)
+    rgb[:] = table
+    # O at the image centre; barrel from x = -6 cm to +2 cm, cap from +2 to +7 cm (600 px/m at 1 m), 12 px wide.
+    u = lambda x: int(round(319.5 + 600 * x))  # noqa: E731  (x in W is +u in this image)
+    rgb[234:246, u(-0.06):u(0.02)] = blue
+    rgb[234:246, u(0.02):u(0.07)] = red
+    dictionary = ColourDictionary.fit([rgb[234:246, u(-0.06):u(0.07)]], [np.full((50, 50, 3), table, np.uint8)],
+                                      m=6, seed=0)
+    pen = next(c.index for c in pose_classes() if c.object == "pen" and c.yaw_centre_deg == 165.0)
+    model = ObjectModel(0.0, segment_x=0.006, part_x=-0.02, part_channel=2, part_share=0.45, orient_by_part=True)
+    classifier = PoseClassifier(dictionary, _Says(pen), camera, 0.0, np.zeros(3),
+                                {name: ObjectModel(0.0) for name in pc.POSE_CLASS_OBJECTS} | {"pen": model})
+    found = classifier.estimate(rgb).of("pen")
+    assert found is not None and found.details["located_by"] == "part"
+    # The class centre's yaw, 165 deg, points near -x; the barrel, at -x, turns it the right way round (to the
+    # cap), and O is 2 cm from the barrel's centroid (x = -2 cm) along it.
+    assert found.pose_class == pen and np.degrees(found.yaw) == pytest.approx(345.0)
+    axis = np.array([np.cos(found.yaw), np.sin(found.yaw)])
+    np.testing.assert_allclose(found.p_WO[:2], np.array([-0.02, 0.0]) + 0.02 * axis, atol=1e-3)

@@ -142,7 +142,7 @@ class PoseClassifier:
                 if part is not None:
                     p_part = self.camera.ray_to_plane(part[None], height)[0]
                     if model.orient_by_part and (p_segment - p_part) @ axis * (model.segment_x - model.part_x) < 0:
-                        axis = -axis
+                        axis, yaw = -axis, yaw + np.pi  # the same class, the object's x the other way
                     p_WO = p_part - model.part_x * axis
                     located = "part"
             objects.append(PoseClassDetection(
