@@ -239,10 +239,10 @@ def test_straight_approach_and_lift(shipped_station):
     pre = solve_arm_ik(station, context, ("lwa4d", "arm"), RigidTransform(R_DOWN, p_WO + [0, 0, 0.12]))
     assert pre.success, pre.reason
     options = ToolMotionOptions(ik=IkOptions(restarts=0, allow_contact=(box,)))
-    X_WG_grasp = RigidTransform(R_DOWN, p_WO + [0, 0, 0.01])
+    X_WG_grasp = RigidTransform(R_DOWN, p_WO + [0, 0, 0.015])  # the fingertips 5 mm over the table
     approach = straight_line_tool_motion(station, context, "lwa4d", "arm", pre.q, X_WG_grasp, 12, options)
     assert approach.success, approach.reason
-    assert approach.duration >= 0.105 / options.tool_speed  # 11 cm at the tool speed
+    assert approach.duration >= 0.10 / options.tool_speed  # 10.5 cm at the tool speed (IK within its tolerance)
     for t in np.linspace(0, approach.duration, 50):  # the tool stays on the vertical line, pointing down
         X_WG = _tool_pose(station, _context(station), "lwa4d", "arm", approach.trajectory.value(t)[:, 0])
         assert np.linalg.norm(X_WG.translation()[:2] - p_WO[:2]) < 0.005

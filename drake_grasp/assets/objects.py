@@ -287,12 +287,13 @@ def _pen() -> Model:
 
 
 def _box() -> Model:
-    # 6 cm across: the LWA 4D's gripper (76 mm spread, as the paper's) closes across it lying flat. One bright
-    # green print all round, as a carton is: no face goes as dark as the brown table under a dim or raking
-    # light, so the segmentation finds the whole box and its centroid where the box is.
-    size = (0.12, 0.06, 0.05)
+    # 11 x 4 x 4 cm: the LWA 4D's gripper (71 mm open; the paper's spread 76 mm) closes across it lying flat
+    # even at a class centre's yaw, up to 15 deg off its own (4 cos 17 + 11 sin 17 = 7.0 cm). One bright green
+    # print all round, as a carton is: no face goes as dark as the brown table under a dim or raking light, so
+    # the segmentation finds the whole box and its centroid where the box is.
+    size = (0.11, 0.04, 0.04)
     shapes = [_solid("carton", Box(size), rgba=(0.25, 0.72, 0.3, 1.0))]
-    frame = "centre, axes along the edges (12 x 6 x 5 cm); a green carton."
+    frame = "centre, axes along the edges (11 x 4 x 4 cm); a green carton."
     return _object("box", 0.2, shapes, frame)
 
 

@@ -60,7 +60,7 @@ MAX_TIME = 30.0  # s of simulated time a trial may take (the LWA 4D's joints tur
 PARKED = RigidTransform([-1.2, 1.6, 0.1])  # on the floor, out of the camera's view and the arm's reach
 # Lying on the table: the object's long axis along the world's +x at yaw 0, and its centre's height above the top.
 LYING: dict[str, tuple[RotationMatrix, float]] = {
-    "box": (RotationMatrix(), 0.025),
+    "box": (RotationMatrix(), 0.02),
     "screwdriver": (RotationMatrix(), 0.014),
     # Rolled 127 deg about its axis: the clip's edge on the table (with the clip on top a pen rolls off it).
     "pen": (RotationMatrix.MakeXRotation(np.radians(127.0)), 0.006),
@@ -70,7 +70,7 @@ LYING: dict[str, tuple[RotationMatrix, float]] = {
 STANDING_HEIGHT = {"cup": 0.05, "coke_bottle": 0.105}
 # m: how wide each object is where the gripper closes across it lying down (the screwdriver at its handle); the
 # gripper closes to SQUEEZE less, so a thin pen is held, not squeezed out of soft pads.
-GRIP_WIDTH = {"box": 0.06, "screwdriver": 0.024, "pen": 0.010, "cup": 0.08, "coke_bottle": 0.066}
+GRIP_WIDTH = {"box": 0.04, "screwdriver": 0.024, "pen": 0.010, "cup": 0.08, "coke_bottle": 0.066}
 SQUEEZE = 0.002
 # What the robot knows of each object's looks (perception.pose_class.ObjectModel): the screwdriver is found by
 # its red handle, whose centre is 5.4 cm from O towards the handle's end (its segment's centroid wanders 2-3 cm
@@ -84,7 +84,7 @@ PEN_BARREL_X, PEN_SEGMENT_X = -0.012, 0.006
 # m on O's x where the gripper takes an object, in the order to try (default: its centre): the screwdriver at its
 # handle's middle, else nearer its front (reachable when the handle points at the arm's base, 28 cm from it).
 GRASP_X = {"screwdriver": (HANDLE_X, -0.025)}
-HALF_LENGTH = {"box": 0.068, "screwdriver": 0.115, "pen": 0.07, "cup": 0.07, "coke_bottle": 0.105}  # m, footprint
+HALF_LENGTH = {"box": 0.06, "screwdriver": 0.115, "pen": 0.07, "cup": 0.07, "coke_bottle": 0.105}  # m, footprint
 TABLE_II_OBJECTS = ("box", "screwdriver", "pen")
 
 

@@ -28,7 +28,7 @@ directives:
     default_free_body_pose:
       body:
         base_frame: table::top
-        translation: [0.15, 0.0, 0.026]
+        translation: [0.15, 0.0, 0.021]
         rotation: !Rpy {deg: [0.0, 0.0, 20.0]}
 cameras:
   workspace:
