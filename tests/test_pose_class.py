@@ -1,5 +1,6 @@
 """The pose-class pipeline: perception geometry, the class-centre grasp transform, the design and one trial."""
 
+import json
 from collections import Counter
 
 import numpy as np
@@ -132,6 +133,13 @@ def test_the_report_counts_recognition_and_grasp_failures_apart(tmp_path):
     assert fields["successes"] == 2 and fields["trials"] == 4
     assert {"object", "grasp", "scenario", "arm", "trials", "successes"} <= set(fields["rows"][0])
     assert "Table II" in body and (tmp_path / "successes.png").is_file()
+    assert "test1" not in fields  # no Table I without a database evaluated beside the records
+    table_i = {"seed": 5, "classes": 44, "test1": {"images": 1980, "error_rate": 0.1}, "test2": {"images": 924,
+               "error_rate": 0.02}, "per_object": [{"object": "box", "classes": 6, "test1_images": 270,
+                                                    "test1_error_rate": 0.1, "test2_images": 126, "test2_error_rate": 0.0}]}
+    (tmp_path / "table1.json").write_text(json.dumps(table_i))
+    fields, body = summarise(records, tmp_path)
+    assert fields["test1"]["error_rate"] == 0.1 and fields["classes"] == 44 and "Table I" in body
 
 
 def test_a_trial_segments_classifies_picks_and_places_the_box():
