@@ -32,3 +32,38 @@ def test_a_few_images_become_crops_from_the_segmentation(tmp_path):
     assert report["images"] == 10 and (out / "dictionary.npz").is_file() and (out / "calibration/camera.yaml").is_file()
     assert main(["dataset", "pose-class", "--seed", "5", "--images", "10", "--out", str(out), "--resume"]) == 0
     assert len((out / "trials.jsonl").read_text().splitlines()) == 10  # nothing redone
+
+
+def test_a_crop_sees_the_table_from_above_so_a_yaw_is_a_plain_rotation():
+    import numpy as np
+
+    from drake_grasp.paths import models_root
+    from drake_grasp.perception.camera import CameraModel
+    from drake_grasp.perception.pose_class import CROP, WINDOW_M, crop_corners
+    from drake_grasp.perception.segmentation import Segment
+
+    camera = CameraModel.from_yaml(models_root() / "pose_class" / "camera.yaml")
+    height = camera.X_WC.translation()[2] - 0.7  # a table 0.7 m below the camera
+    found = Segment((300, 250, 40, 30), 900, (320.0, 265.0), np.ones((30, 40), bool), np.zeros(40), np.zeros(30))
+    corners = crop_corners(found, camera, height)
+    square = np.float32([[-0.5, -0.5], [CROP - 0.5, -0.5], [CROP - 0.5, CROP - 0.5], [-0.5, CROP - 0.5]])
+    to_crop = cv2.getPerspectiveTransform(np.float32(corners), square)
+    centre = camera.ray_to_plane(np.array([[320.0, 265.0]]), height)[0]
+
+    def in_crop(p_W):
+        uv = cv2.perspectiveTransform(camera.project(p_W)[0][None].astype(np.float64), to_crop)[0]
+        return uv
+
+    # a 10 cm stick on the table at every yaw: the same length in the crop (no foreshortening), and turning it
+    # turns its image by the same angle (one sense for all yaws, a rotation not a mirror)
+    angles, lengths = [], []
+    for yaw in np.radians(np.arange(0.0, 360.0, 15.0)):
+        ends = in_crop(centre + 0.05 * np.array([[-np.cos(yaw), -np.sin(yaw), 0.0], [np.cos(yaw), np.sin(yaw), 0.0]]))
+        d = ends[1] - ends[0]
+        lengths.append(np.linalg.norm(d))
+        angles.append(np.arctan2(d[1], d[0]))
+    assert np.allclose(lengths, CROP * 0.10 / WINDOW_M, rtol=1e-3)
+    steps = np.degrees(np.angle(np.exp(1j * np.diff(np.unwrap(angles)))))
+    # +15 deg in (column, row): the sense in which training's yaw turn (pose_training._yaw_warps, identity jacobians
+    # for these crops) turns a crop
+    assert np.allclose(steps, 15.0, atol=1e-3)

@@ -9,7 +9,8 @@ illumination (:mod:`drake_grasp.scenarios.illumination`), through the colour sen
 * **test2**: test1's 7 central yaws a class (21 a class, 924), marked ``central`` in the manifest.
 
 The crop a network sees comes from the segmentation (:mod:`drake_grasp.perception.segmentation`), never from
-the simulator: the largest segment's box, squared and padded, as a 46x46 grey image. An image whose object the
+the simulator: a fixed square of the table about the largest segment, seen from above
+(:func:`drake_grasp.perception.pose_class.crop_corners`), as a 46x46 grey image. An image whose object the
 segmentation misses is recorded as missed, with no crop. The colour dictionary is fitted first, once, from
 photographs of each object (crops of renders under the training lights) and of the empty table, and saved as
 ``dictionary.npz`` beside the database. Images are campaign trials: ``--workers`` and ``--resume`` work, and the
@@ -43,7 +44,7 @@ from drake_grasp.experiments.pose_class import (
 )
 from drake_grasp.grasping.pose_classes import CLASS_SPAN_DEG, pose_classes
 from drake_grasp.perception.camera import CameraModel
-from drake_grasp.perception.pose_class import crop_window, cut
+from drake_grasp.perception.pose_class import VIEW, crop_corners, cut
 from drake_grasp.perception.segmentation import ColourDictionary, grey_world, segment
 from drake_grasp.perception.sensing import EXPOSURE_RANGE, camera_colour
 from drake_grasp.scenarios.illumination import TEST, TRAINING
@@ -180,8 +181,8 @@ def crop(rgb: np.ndarray, dictionary: ColourDictionary, roi: np.ndarray | None =
          camera: CameraModel | None = None, table_height: float | None = None) -> tuple[np.ndarray | None, dict[str, Any]]:
     """The 46x46 grey crop of the frame's largest segment within ``roi`` (None when nothing is segmented): with
     the calibrated ``camera`` and the table's height, a fixed square of the table about the segment's centre
-    (the same scale whatever part of the object a light lets the segmentation find), else the segment's box,
-    squared and padded."""
+    seen from above (the same scale whatever part of the object a light lets the segmentation find), else the
+    segment's box, squared and padded (:func:`pose_class.crop_corners`)."""
     window, details = _segment_window(rgb, dictionary, roi, camera, table_height)
     if window is None:
         return None, details
@@ -190,14 +191,14 @@ def crop(rgb: np.ndarray, dictionary: ColourDictionary, roi: np.ndarray | None =
 
 def _segment_window(rgb: np.ndarray, dictionary: ColourDictionary, roi: np.ndarray | None,
                     camera: CameraModel | None, table_height: float | None
-                    ) -> tuple[tuple[int, int, int] | None, dict[str, Any]]:
-    """(x0, y0, side) of :func:`crop`'s window in the frame (:func:`pose_class.crop_window` of the largest
+                    ) -> tuple[np.ndarray | None, dict[str, Any]]:
+    """The image corners of :func:`crop`'s window in the frame (:func:`pose_class.crop_corners` of the largest
     segment), and the segmentation's details."""
     segments = segment(rgb, dictionary, roi=roi)
     if not segments:
         return None, {"segments": 0}
     s = segments[0]
-    return crop_window(s, camera, table_height), {
+    return crop_corners(s, camera, table_height), {
         "segments": len(segments), "box": list(s.box), "centroid_uv": list(s.centroid_uv)}
 
 
@@ -230,7 +231,7 @@ def image_task(spec: ImageSpec, seed: int, dictionary_path: str, camera_path: st
               "illumination": spec.illumination, "central": spec.central, "outcome": "missed" if window is None
               else "crop", "crop": None if window is None else f"crops/{spec.split}/{spec.trial:05d}.png",
               "colour_crop": None if window is None else f"crops/{spec.split}/{spec.trial:05d}_rgb.png",
-              "wall_time_s": 0.0, **details}
+              "view": VIEW, "wall_time_s": 0.0, **details}
     if window is None:
         return Output(record, {})
     colour = np.ascontiguousarray(rgb[:, :, :3])

@@ -124,7 +124,9 @@ def yaw_jacobians(data: Path, records: list[dict[str, Any]]) -> np.ndarray:
     """(N, 2, 2): for each cropped record, d(image point)/d(table point) at the table point under its crop's centre,
     from the database's calibrated camera (``calibration/camera.yaml``) and the table's height. It turns a yaw
     about the table's normal into the image's warp (the camera looks 35 deg down: a yaw is no image rotation).
-    Identity matrices (a plain image rotation) without a calibrated camera or a segment's box."""
+    Identity matrices (a plain image rotation) for a crop of the table seen from above (a record's ``view``
+    "table", :func:`~drake_grasp.perception.pose_class.crop_corners`), or without a calibrated camera or a
+    segment's box."""
     from drake_grasp.perception.camera import CameraModel
 
     jacobians = np.tile(np.eye(2), (len(records), 1, 1))
@@ -135,7 +137,7 @@ def yaw_jacobians(data: Path, records: list[dict[str, Any]]) -> np.ndarray:
 
     camera, height, step = CameraModel.from_yaml(path), table_height(), 0.01
     for i, record in enumerate(records):
-        if not record.get("box"):
+        if not record.get("box") or record.get("view") == "table":
             continue
         x, y, w, h = record["box"]
         p = camera.ray_to_plane(np.array([[x + w / 2, y + h / 2]]), height)[0]

@@ -1,8 +1,8 @@
 """Pose-class perception (Yu et al.): colour-dictionary segmentation, one crop per segment, the MPCNN's class.
 
 A colour camera alone sees the objects on a table: :func:`~drake_grasp.perception.segmentation.segment` finds
-them (Algorithm 1), each segment is cut as a 46x46 grey crop of a fixed square of the table about it
-(:func:`table_window_crop`, the crop the database was made of), and the MPCNN names its object-pose class.
+them (Algorithm 1), each segment is cut as a 46x46 grey crop of a fixed square of the table about it, seen
+from above (:func:`table_window_crop`, the crop the database was made of), and the MPCNN names its object-pose class.
 The class gives the object and its yaw (the class centre, taken from the camera's line of sight as the
 database's classes are, :func:`world_yaw`); the segment's centroid ray meets the plane of the object's centre
 above the table (the calibrated camera's extrinsics) for its position, which the object's known looks
@@ -26,37 +26,51 @@ from drake_grasp.perception.segmentation import ColourDictionary, Segment, grey_
 
 CROP = 46  # px, the MPCNN's input
 PAD = 0.15  # of the segment's larger side, around it (without a calibrated camera)
-WINDOW_M = 0.26  # m: the square of table a crop shows (the longest object, the screwdriver, is 0.23 m)
+WINDOW_M = 0.28  # m: the side of the square of table a crop shows (the longest object, the screwdriver, is 0.23 m)
+VIEW = "table"  # a calibrated crop's view: the table seen from straight above (its records' "view")
 
 
-def crop_window(found: Segment, camera: CameraModel | None = None, table_height: float | None = None,
-                window_m: float = WINDOW_M) -> tuple[int, int, int]:
-    """(x0, y0, side) in pixels of segment ``found``'s crop: with the calibrated ``camera`` and the table's
-    height, a ``window_m`` square of the table about the segment's box centre (the same scale whatever part of the
-    object a light lets the segmentation find), else the segment's box, squared and padded."""
+def crop_corners(found: Segment, camera: CameraModel | None = None, table_height: float | None = None,
+                 window_m: float = WINDOW_M) -> np.ndarray:
+    """(4, 2) image points (u, v) that segment ``found``'s crop's corners show, in the order top-left, top-right,
+    bottom-right, bottom-left. With the calibrated ``camera`` and the table's height: a ``window_m`` square of the
+    table about the point under the segment's box centre (the same scale whatever part of the object a light
+    lets the segmentation find), seen from straight above: its columns run to the right of the camera's line of
+    sight, its rows along the line of sight away from the camera. The camera's look down then foreshortens
+    nothing (an object along the line of sight is as long in the crop as one across it) and, the crop's axes
+    being a rotation of the table's, a yaw on the table is a plain rotation of the crop. Else the segment's box,
+    squared and padded."""
     x, y, w, h = found.box
     cx, cy = x + w / 2, y + h / 2
-    side = int(np.ceil(max(w, h) * (1 + 2 * PAD)))
     if camera is not None and table_height is not None:
         p = camera.ray_to_plane(np.array([[cx, cy]]), table_height)[0]
-        if np.all(np.isfinite(p)):
-            side = int(np.ceil(camera.fx * window_m / np.linalg.norm(p - camera.X_WC.translation())))
-    return int(round(cx - side / 2)), int(round(cy - side / 2)), side
+        forward = p - camera.X_WC.translation()
+        forward[2] = 0.0
+        if np.all(np.isfinite(p)) and np.linalg.norm(forward) > 1e-9:
+            forward /= np.linalg.norm(forward)
+            right = np.cross(forward, [0.0, 0.0, 1.0])
+            half = window_m / 2
+            corners = p + half * np.array([-right - forward, right - forward, right + forward, forward - right])
+            return camera.project(corners)[0]
+    half = np.ceil(max(w, h) * (1 + 2 * PAD)) / 2
+    return np.array([[cx - half, cy - half], [cx + half, cy - half], [cx + half, cy + half], [cx - half, cy + half]])
 
 
-def cut(image: np.ndarray, window: tuple[int, int, int]) -> np.ndarray:
-    """``image``'s square ``window`` (edges replicated beyond the frame) at CROP x CROP."""
-    x0, y0, side = window
-    padded = cv2.copyMakeBorder(image, side, side, side, side, cv2.BORDER_REPLICATE)
-    return cv2.resize(padded[y0 + side:y0 + 2 * side, x0 + side:x0 + 2 * side], (CROP, CROP),
-                      interpolation=cv2.INTER_AREA)
+def cut(image: np.ndarray, corners: np.ndarray, oversample: int = 2) -> np.ndarray:
+    """The quadrilateral of ``image`` with ``corners`` (:func:`crop_corners`; edges replicated beyond the frame)
+    as a CROP x CROP square: warped at ``oversample`` times that size, then area-averaged down."""
+    n = CROP * oversample
+    square = np.float32([[-0.5, -0.5], [n - 0.5, -0.5], [n - 0.5, n - 0.5], [-0.5, n - 0.5]])
+    warp = cv2.getPerspectiveTransform(np.float32(corners), square)
+    big = cv2.warpPerspective(image, warp, (n, n), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    return cv2.resize(big, (CROP, CROP), interpolation=cv2.INTER_AREA)
 
 
 def table_window_crop(rgb: np.ndarray, found: Segment, camera: CameraModel | None = None,
                       table_height: float | None = None, window_m: float = WINDOW_M) -> np.ndarray:
-    """The 46x46 grey crop the MPCNN sees of segment ``found`` (:func:`crop_window`)."""
+    """The 46x46 grey crop the MPCNN sees of segment ``found`` (:func:`crop_corners`)."""
     grey = cv2.cvtColor(np.ascontiguousarray(rgb[:, :, :3]), cv2.COLOR_RGB2GRAY)
-    return cut(grey, crop_window(found, camera, table_height, window_m))
+    return cut(grey, crop_corners(found, camera, table_height, window_m))
 
 
 def bearing_deg(p_WC: np.ndarray, p_W: np.ndarray) -> float:
