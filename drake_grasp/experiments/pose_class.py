@@ -47,7 +47,10 @@ from drake_grasp.scenarios.station import Station, build_station
 SCENARIO, CAMERA, ROBOT, ARM = "lwa4d_table", "workspace", "lwa4d", "arm"
 MODELS = models_root() / "pose_class"  # the shipped MPCNN, colour dictionary and calibrated camera
 MOTION = GraspMotionOptions(pregrasp_distance=0.10, retreat=0.10, lift_height=0.10, approach_clearance=0.001)
-FREE_AREA = ((0.0, 0.28), (-0.16, 0.16))  # m in table::top, in front of the arm, in the camera's view
+# m in table::top, in front of the arm, in the camera's view: where it reaches down to the table from above
+# (from 30 cm in front of its base at the side, 32 cm straight ahead, out to 64 cm), with the screwdriver's
+# handle 5.4 cm off its centre in any direction.
+FREE_AREA = ((0.05, 0.28), (-0.16, 0.16))
 DESTINATION_T = np.array([0.05, -0.30])  # m in table::top: where the object is put down, beside the free area
 PLACE_TOLERANCE = 0.03  # m from the destination (the paper's success)
 PLACE_TURNS_DEG = (0.0, 45.0, -45.0, 90.0, -90.0, 135.0, -135.0, 180.0)  # the object's turns on its way there
@@ -82,7 +85,7 @@ HANDLE_X = -0.054  # m: the screwdriver handle's centre on O's x (-0.10 to -0.00
 # segment's 0-1.4 cm from O.
 PEN_BARREL_X, PEN_SEGMENT_X = -0.012, 0.006
 # m on O's x where the gripper takes an object, in the order to try (default: its centre): the screwdriver at its
-# handle's middle, else nearer its front (reachable when the handle points at the arm's base, 28 cm from it).
+# handle's middle, else nearer its front.
 GRASP_X = {"screwdriver": (HANDLE_X, -0.025)}
 HALF_LENGTH = {"box": 0.06, "screwdriver": 0.115, "pen": 0.07, "cup": 0.07, "coke_bottle": 0.105}  # m, footprint
 TABLE_II_OBJECTS = ("box", "screwdriver", "pen")
