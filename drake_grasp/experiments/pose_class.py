@@ -51,6 +51,7 @@ MOTION = GraspMotionOptions(pregrasp_distance=0.10, retreat=0.10, lift_height=0.
 # (from 30 cm in front of its base at the side, 32 cm straight ahead, out to 64 cm), with the screwdriver's
 # handle 5.4 cm off its centre in any direction.
 FREE_AREA = ((0.05, 0.28), (-0.16, 0.16))
+YAW_REFERENCE_T = (0.14, 0.0)  # m in table::top: where the classes' yaws (from the line of sight) are world yaws
 DESTINATION_T = np.array([0.05, -0.30])  # m in table::top: where the object is put down, beside the free area
 PLACE_TOLERANCE = 0.03  # m from the destination (the paper's success)
 PLACE_TURNS_DEG = (0.0, 45.0, -45.0, 90.0, -90.0, 135.0, -135.0, 180.0)  # the object's turns on its way there
@@ -150,9 +151,9 @@ def free_area_roi(camera: CameraModel, X_WT: RigidTransform, margin: float = 0.0
     return mask.astype(bool)
 
 
-def free_area_centre(X_WT: RigidTransform) -> np.ndarray:
-    """The free area's centre in W: where a class's yaw (relative to the line of sight) is the world yaw."""
-    return X_WT @ np.array([np.mean(FREE_AREA[0]), np.mean(FREE_AREA[1]), 0.0])
+def yaw_reference(X_WT: RigidTransform) -> np.ndarray:
+    """YAW_REFERENCE_T in W: where a class's yaw (relative to the line of sight) is the world yaw."""
+    return X_WT @ np.array([*YAW_REFERENCE_T, 0.0])
 
 
 def make_classifier(camera: CameraModel, X_WT: RigidTransform, dictionary: ColourDictionary,
@@ -165,7 +166,7 @@ def make_classifier(camera: CameraModel, X_WT: RigidTransform, dictionary: Colou
     models["pen"] = ObjectModel(LYING["pen"][1], segment_x=PEN_SEGMENT_X, part_x=PEN_BARREL_X, part_channel=2,
                                 part_share=0.45, orient_by_part=True)
     return PoseClassifier(dictionary, load_model(checkpoint), camera, float(X_WT.translation()[2]),
-                          free_area_centre(X_WT), models, free_area_roi(camera, X_WT))
+                          yaw_reference(X_WT), models, free_area_roi(camera, X_WT))
 
 
 # ------------------------------------------------------------------------------------------- grasping
@@ -347,7 +348,7 @@ def sample_scene(rng: np.random.Generator, spec: PoseTrialSpec, p_WC: np.ndarray
 def line_of_sight_turn(p_WC: np.ndarray, X_WT: RigidTransform, xy: np.ndarray) -> float:
     """How far (deg) the camera's line of sight to table point ``xy`` turns from its line to the free area's
     centre: a yaw from the line of sight plus this is the world yaw."""
-    return bearing_deg(p_WC, X_WT @ np.array([xy[0], xy[1], 0.0])) - bearing_deg(p_WC, free_area_centre(X_WT))
+    return bearing_deg(p_WC, X_WT @ np.array([xy[0], xy[1], 0.0])) - bearing_deg(p_WC, yaw_reference(X_WT))
 
 
 def run_trial(spec: PoseTrialSpec, seed: int, keep_frames: bool = False, meshcat: Meshcat | None = None,
