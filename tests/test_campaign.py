@@ -118,6 +118,8 @@ def test_ctrl_c_keeps_the_records_and_resume_finishes(tmp_path, capsys):
 
 
 def test_ctrl_c_stops_a_pool_at_once(tmp_path):
+    # Ctrl-C as a terminal delivers it, to Python's own handler (something the suite imports may have replaced it).
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     before = set(multiprocessing.active_children())
     timer = threading.Timer(3.0, os.kill, (os.getpid(), signal.SIGINT))
     timer.start()
@@ -127,6 +129,7 @@ def test_ctrl_c_stops_a_pool_at_once(tmp_path):
             _campaign(tmp_path, n=40, workers=2, sleep=0.5)
     finally:
         timer.cancel()
+        signal.signal(signal.SIGINT, previous)
     assert time.perf_counter() - start < 3.0 + 5.0  # not the 10 s the 40 trials take
     assert len(_lines(tmp_path)) < 40
     deadline = time.monotonic() + 5.0
