@@ -21,6 +21,7 @@ from functools import cache
 from pathlib import Path
 from typing import Any
 
+import cv2
 import numpy as np
 from pydrake.geometry import Meshcat
 from pydrake.math import RigidTransform, RotationMatrix
@@ -39,7 +40,6 @@ from drake_grasp.perception.detections import PoseClassDetection, SceneDetection
 from drake_grasp.perception.pose_class import ObjectModel, PoseClassifier, annotate, bearing_deg
 from drake_grasp.perception.segmentation import ColourDictionary
 from drake_grasp.planning.grasp_motion import GraspMotionOptions
-from drake_grasp.planning.planner import Mode
 from drake_grasp.scenarios.illumination import under_illumination
 from drake_grasp.scenarios.scenario import load_scenario
 from drake_grasp.scenarios.station import Station, build_station
@@ -140,8 +140,6 @@ def shipped_camera() -> CameraModel:
 
 def free_area_roi(camera: CameraModel, X_WT: RigidTransform, margin: float = 0.06) -> np.ndarray:
     """HxW bool: the table's free area (and ``margin`` around it) as ``camera`` (calibrated) sees it."""
-    import cv2
-
     (x0, x1), (y0, y1) = FREE_AREA
     corners_T = np.array([[x0 - margin, y0 - margin, 0.0], [x1 + margin, y0 - margin, 0.0],
                           [x1 + margin, y1 + margin, 0.0], [x0 - margin, y1 + margin, 0.0]])
@@ -383,15 +381,11 @@ def run_trial(spec: PoseTrialSpec, seed: int, keep_frames: bool = False, meshcat
             result.estimate_error_mm = float(np.linalg.norm(found.p_WO[:2] - p_true[:2]) * 1000.0)
             result.estimate_error_deg = yaw_error_deg(spec.object, np.degrees(found.yaw), np.degrees(yaw))
     result.planning_s = status.planning_wall_s
-    if status.mode == Mode.FAILED:
-        result.outcome, result.reason = status.failure.outcome, status.failure.reason
-    elif status.mode != Mode.DONE:
-        result.outcome, result.reason = "timeout", f"planner still in {status.mode.value}"
+    if (failure := outcome.unfinished()) is not None:
+        result.outcome, result.reason = failure
     else:
         result.outcome, result.reason, result.place_error_mm = score_place(station, trial.context, spec.object,
                                                                            destination, outcome.contact)
-    if outcome.contact is not None and result.outcome == "timeout":
-        result.outcome, result.reason = "collision", str(outcome.contact)
     if keep_frames:
         result.frames = outcome.frames
     result.wall_time_s = time.perf_counter() - start

@@ -20,11 +20,11 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 from pydrake.geometry import Meshcat
 
 from drake_grasp.experiments.campaign import Output
 from drake_grasp.experiments.pipelines import DesignOptions, TrialOptions
+from drake_grasp.experiments.trials import recorded_output
 from drake_grasp.experiments.pose_class import TABLE_II_OBJECTS, PoseTrialResult, PoseTrialSpec, pose_class_rig, run_trial
 from drake_grasp.experiments.report import markdown_table, median, percentile
 from drake_grasp.io import write_json
@@ -87,11 +87,7 @@ class PoseClassExperiment:
             return Output(run_trial(spec, options.seed, sensing=options.sensing).record())
         meshcat = options.live or Meshcat()
         result = run_trial(spec, options.seed, keep_frames=True, meshcat=meshcat, sensing=options.sensing)
-        files: dict[str, str | np.ndarray] = {
-            "recording.html" if spec.trial == 0 else f"recording_{spec.trial}.html": meshcat.StaticHtml()}
-        for name, image in result.frames.items():
-            files[f"frames/trial{spec.trial}_{spec.object}_{name}.png"] = image
-        return Output(result.record(), files)
+        return recorded_output(spec.trial, spec.object, result.record(), result.frames, meshcat)
 
     def failed(self, spec: PoseTrialSpec, reason: str, seed: int, sensing: str) -> dict[str, Any]:
         return PoseTrialResult(spec, seed, "error", sensing, reason=reason).record()

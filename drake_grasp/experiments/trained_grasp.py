@@ -425,8 +425,8 @@ def run_trial(spec: TrialSpec, seed: int, grasps: dict[tuple[str, str, str], Tau
         result.outcome, result.reason, result.translation_error_mm, result.rotation_error_deg = score_hold(
             station, trial.context, 0, result.arm, X_WO_true0, arm_grasps[result.arm].X_OG, rig.method.symmetry,
             outcome.contact)
-    elif outcome.contact is not None and result.outcome == "timeout":
-        result.outcome, result.reason = "collision", str(outcome.contact)
+    elif (failure := outcome.unfinished()) is not None:
+        result.outcome, result.reason = failure
     if keep_frames:
         result.frames = outcome.frames
     result.wall_time_s = time.perf_counter() - start

@@ -19,13 +19,13 @@ from functools import cache
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 from pydrake.geometry import Meshcat
 
 from drake_grasp.experiments.campaign import Output
 from drake_grasp.experiments.dual_arm import HOLDERS, dual_design, run_dual_trial
 from drake_grasp.experiments.pipelines import DesignOptions, TrialOptions
 from drake_grasp.experiments.report import markdown_table, median, percentile
+from drake_grasp.experiments.trials import recorded_output
 from drake_grasp.experiments.trained_grasp import TrialResult, TrialSpec, held_objects_rig, run_trial, trial_rig
 from drake_grasp.grasping.taught import TaughtGrasp, load_taught_grasps
 from drake_grasp.paths import models_root
@@ -81,11 +81,7 @@ class TrainedGraspExperiment:
             return Output(run(spec, options.seed, shipped_grasps(), sensing=options.sensing).record())
         meshcat = options.live or Meshcat()
         result = run(spec, options.seed, shipped_grasps(), keep_frames=True, meshcat=meshcat, sensing=options.sensing)
-        files: dict[str, str | np.ndarray] = {
-            "recording.html" if spec.trial == 0 else f"recording_{spec.trial}.html": meshcat.StaticHtml()}
-        for name, image in result.frames.items():
-            files[f"frames/trial{spec.trial}_{spec.object}_{name}.png"] = image
-        return Output(result.record(), files)
+        return recorded_output(spec.trial, spec.object, result.record(), result.frames, meshcat)
 
     def failed(self, spec: TrialSpec, reason: str, seed: int, sensing: str) -> dict[str, Any]:
         """The record of a trial that raised."""

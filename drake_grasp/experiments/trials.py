@@ -27,6 +27,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Context, Diagram, DiagramBuilder, LeafSystem, State
 from pydrake.systems.primitives import ConstantValueSource
 
+from drake_grasp.experiments.campaign import Output
 from drake_grasp.grasping.systems import GraspTransformSystem
 from drake_grasp.grasping.targets import GraspTransform
 from drake_grasp.perception.camera import CameraModel
@@ -241,6 +242,27 @@ class TrialOutcome:
     status: PlannerStatus
     contact: Contact | None
     frames: dict[str, np.ndarray]
+
+    def unfinished(self) -> tuple[str, str] | None:
+        """(outcome, reason) of a trial the planner did not finish: its failure, a ``collision`` where a robot
+        link touched something before the time ran out, else a ``timeout``; None when it is done."""
+        if self.status.mode == Mode.FAILED:
+            return self.status.failure.outcome, self.status.failure.reason
+        if self.status.mode != Mode.DONE:
+            if self.contact is not None:
+                return "collision", str(self.contact)
+            return "timeout", f"planner still in {self.status.mode.value}"
+        return None
+
+
+def recorded_output(trial: int, object_name: str, record: dict, frames: dict[str, np.ndarray], meshcat: Meshcat
+                    ) -> Output:
+    """A demo trial's campaign output: its record, its Meshcat recording and its annotated frames."""
+    files: dict[str, str | np.ndarray] = {
+        "recording.html" if trial == 0 else f"recording_{trial}.html": meshcat.StaticHtml()}
+    for name, image in frames.items():
+        files[f"frames/trial{trial}_{object_name}_{name}.png"] = image
+    return Output(record, files)
 
 
 class TrialRun:
