@@ -7,7 +7,7 @@ import torch
 
 from drake_grasp.cli.main import main
 from drake_grasp.errors import UserError
-from drake_grasp.learning.pose_training import load_checkpoint
+from drake_grasp.learning.pose_training import load_checkpoint, train
 
 
 @pytest.fixture(scope="module")
@@ -41,3 +41,11 @@ def test_a_foreign_checkpoint_is_refused(tmp_path):
     torch.save({"format": "something else"}, tmp_path / "other.pt")
     with pytest.raises(UserError, match="format"):
         load_checkpoint(tmp_path / "other.pt")
+
+
+def test_several_databases_pool_their_train_splits(database, tmp_path):
+    single = train(database, tmp_path / "one.pt", epochs=1)
+    pooled = train([database, database], tmp_path / "two.pt", epochs=1)
+    assert pooled["train_images"] == 2 * single["train_images"] > 0
+    with pytest.raises(UserError, match="no pose-class database"):
+        train([database, tmp_path / "nowhere"], tmp_path / "three.pt", epochs=1)

@@ -25,8 +25,7 @@ Graspable objects: model name = file stem, one link ``body`` whose frame is the 
   axis (towards the cap, out of the cap's closed top, or either face of the roll), x and y arbitrary.
 * ``pen``, ``marker``: O at the centre of the barrel's bounding box, +x along the axis from the writing end
   to the cap end; the pen's clip is on its +z side.
-* ``box``: O at the centre, axes along its 0.12 x 0.08 x 0.05 edges; every face has its own colour:
-  +x red, -x white, +y blue, -y black, +z purple, -z cyan.
+* ``box``: O at the centre, axes along its 0.11 x 0.04 x 0.04 edges; a green carton all round.
 
 Apart from the tool markers, nothing here is yellow or green, so colour segmentation of the markers is safe.
 

@@ -198,10 +198,10 @@ def cmd_train(args: argparse.Namespace) -> int:
     learning = pipeline(args.pipeline).load_learning()
     started = time.perf_counter()
     out = Path(args.out) if args.out else Path("out") / f"train-{args.pipeline}" / "model.pt"
-    fields = learning.train(Path(args.data), out, epochs=args.epochs, optimizer=args.optimizer, lr=args.lr,
+    fields = learning.train([Path(d) for d in args.data], out, epochs=args.epochs, optimizer=args.optimizer, lr=args.lr,
                             seed=args.seed, resume=args.resume)
     write_report(out.parent, "train", args.seed, started, fields,
-                 f"Trained on `{args.data}`: {fields}\n\nCurves: `{out.with_suffix('.curves.png').name}`.\n")
+                 f"Trained on {', '.join(f'`{d}`' for d in args.data)}: {fields}\n\nCurves: `{out.with_suffix('.curves.png').name}`.\n")
     print(out)
     return 0
 
@@ -330,7 +330,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = command("train", cmd_train, "train a pipeline's model on a dataset (pose-class: the MPCNN)")
     p.add_argument("pipeline", choices=pipeline_names())
-    p.add_argument("--data", required=True, help="the dataset folder (drake-grasp dataset)")
+    p.add_argument("--data", required=True, nargs="+", metavar="DIR",
+                   help="the dataset folder (drake-grasp dataset); several: their train splits pooled")
     p.add_argument("--epochs", type=int, default=150, help="(default 150; the learning rate decays along a cosine)")
     p.add_argument("--optimizer", choices=["sgd", "adam"], default="adam",
                    help="adam (default, AdamW's weight decay) or sgd (the paper's, momentum 0.9)")

@@ -14,6 +14,7 @@ from __future__ import annotations
 import io
 import json
 from collections import Counter
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -224,10 +225,25 @@ def _yaw_warps(jacobians: torch.Tensor, delta_deg: torch.Tensor) -> torch.Tensor
     return jacobians @ rotation @ torch.linalg.inv(jacobians)
 
 
-def train(data: Path, out: Path, *, epochs: int = 150, optimizer: str = "adam", lr: float = 0.001,
+def _pooled_train_split(folders: list[Path], *, colour: bool) -> tuple[Split, torch.Tensor]:
+    """The train splits of ``folders`` as one, with each cropped record's yaw warp (:func:`yaw_jacobians`);
+    colour crops only where every database has them."""
+    splits = [load_split(d, "train", colour=colour) for d in folders]
+    jacobians = np.concatenate([yaw_jacobians(d, [r for r in s.records if r.get("crop") is not None])
+                                for d, s in zip(folders, splits)])
+    colours = [s.colour for s in splits]
+    pooled = Split(torch.cat([s.images for s in splits]), torch.cat([s.labels for s in splits]),
+                   [r for s in splits for r in s.records], [r for s in splits for r in s.missed],
+                   torch.cat(colours) if all(c is not None for c in colours) else None)
+    return pooled, torch.from_numpy(jacobians)
+
+
+def train(data: Path | Sequence[Path], out: Path, *, epochs: int = 150, optimizer: str = "adam", lr: float = 0.001,
           momentum: float = 0.9, batch: int = 32, seed: int = 0, resume: bool = False, augment: bool = True,
-          turn_deg: float = 3.0, weight_decay: float = 1e-4, label_smoothing: float = 0.05) -> dict[str, Any]:
-    """Train the MPCNN on ``data``'s train split; ``out`` is the checkpoint (curves beside it).
+          turn_deg: float = 3.0, shift_px: float = 2.0, weight_decay: float = 1e-4,
+          label_smoothing: float = 0.05) -> dict[str, Any]:
+    """Train the MPCNN on the train split of ``data`` (a database, or several made from different seeds: their
+train splits pooled); ``out`` is the checkpoint (curves beside it).
 
     The default recipe (beyond the paper's plain SGD): Adam, its learning rate decayed to zero along a cosine
     over the ``epochs``, weight decay ``weight_decay`` and label smoothing ``label_smoothing`` (the training set
@@ -241,9 +257,11 @@ def train(data: Path, out: Path, *, epochs: int = 150, optimizer: str = "adam", 
         raise UserError(f"--epochs must be at least 1 (got {epochs})")
     if optimizer not in ("sgd", "adam"):
         raise UserError(f"--optimizer must be sgd or adam (got '{optimizer}')")
-    split = load_split(data, "train", colour=augment)
+    folders = [Path(data)] if isinstance(data, (str, Path)) else [Path(d) for d in data]
+    if not folders:
+        raise UserError("--data: no database given")
+    split, jacobians = _pooled_train_split(folders, colour=augment)
     cropped = [r for r in split.records if r.get("crop") is not None]
-    jacobians = torch.from_numpy(yaw_jacobians(data, cropped))
     yaws = YawLabels.of(cropped)
     torch.manual_seed(seed)
     net = MPCNN()
@@ -276,7 +294,7 @@ def train(data: Path, out: Path, *, epochs: int = 150, optimizer: str = "adam", 
                 delta = (torch.rand(len(index), generator=generator, dtype=torch.float64) * 2 - 1) * turn_deg
                 labels = yaws.labels(index, delta, labels)
                 grey = split.images[index] if split.colour is None else tinted_grey(split.colour[index], generator)
-                images = jitter(grey, generator, turn=_yaw_warps(jacobians[index], delta))
+                images = jitter(grey, generator, shift_px=shift_px, turn=_yaw_warps(jacobians[index], delta))
             else:
                 images = split.images[index]
             logits = net(images)
@@ -297,6 +315,7 @@ def train(data: Path, out: Path, *, epochs: int = 150, optimizer: str = "adam", 
             "train_missed": len(split.missed), "final_loss": round(history["loss"][-1], 5),
             "final_train_accuracy": round(history["accuracy"][-1], 5), "optimizer": optimizer, "lr": lr,
             "augment": augment, "tint": split.colour is not None, "turn_deg": turn_deg if augment else 0.0,
+            "shift_px": shift_px if augment else 0.0,
             "weight_decay": weight_decay, "label_smoothing": label_smoothing}
 
 
