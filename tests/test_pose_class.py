@@ -70,13 +70,42 @@ def test_the_grasp_transform_takes_the_tasks_object_at_its_class_yaw_and_puts_it
             landed = X_WG_place.translation() - R_turn @ np.append(handle - p_WO[:2], 0.0)
             np.testing.assert_allclose(landed[:2], destination[:2], atol=1e-12)
             np.testing.assert_allclose(X_WG_place.rotation().matrix(), (R_turn @ target.X_WG.rotation()).matrix())
-        assert target.close_width == pytest.approx(pc.GRIP_WIDTH["screwdriver"] - pc.SQUEEZE)
+        assert target.close_width == pytest.approx(pc.GRIP_WIDTH["screwdriver"] - pc.SQUEEZE_DEFAULT)
     # The pen, as perception saw it, is an obstacle in the planning scene; the unseen objects are parked.
     scene = station.plant_context(targets.scene)
     body = station.plant.GetBodyByName("body", station.plant.GetModelInstanceByName("pen"))
     np.testing.assert_allclose(body.EvalPoseInWorld(scene).translation()[:2], pen.p_WO[:2], atol=1e-9)
     cup = station.plant.GetBodyByName("body", station.plant.GetModelInstanceByName("cup"))
     assert np.linalg.norm(cup.EvalPoseInWorld(scene).translation() - X_WT.translation()) > 1.0
+
+
+def test_the_object_is_put_down_only_at_turns_clear_of_the_objects_seen(station):
+    X_WT = pc.table_top(station, station.diagram.CreateDefaultContext())
+    transform = pc.PoseClassGraspTransform(station, X_WT)
+    destination = X_WT @ np.array([*pc.DESTINATION_T, 0.0])
+    box = PoseClassDetection(True, 0.9, object="box", pose_class=0, yaw=0.0, p_WO=X_WT @ np.array([0.15, 0.1, 0.02]))
+    # A screwdriver lying along y 7 cm beside the destination: the box (5.5 cm each way) fits only along y.
+    beside = PoseClassDetection(True, 0.8, object="screwdriver", pose_class=0, yaw=np.pi / 2,
+                                p_WO=destination + [0.07, 0.0, 0.014])
+    targets = transform.targets(_request([box, beside], station), pc.PoseClassTask("box", destination))
+    assert isinstance(targets, GraspTargets)
+    for alternative in targets.objects[0]:
+        places = alternative[pc.ARM].X_WG_places
+        assert 0 < len(places) < len(pc.PLACE_TURNS_DEG)
+        for X_WG_place in places:
+            closing = X_WG_place.rotation().matrix()[:2, 1]  # the fingers close across the box's axis
+            assert abs(closing[0]) == pytest.approx(1.0)  # the box's axis along y
+    # One lying on the destination takes it whatever the turn: reported, not put down on it.
+    on_it = PoseClassDetection(True, 0.8, object="pen", pose_class=0, yaw=0.4, p_WO=destination + [0.0, 0.0, 0.006])
+    failure = transform.targets(_request([box, on_it], station), pc.PoseClassTask("box", destination))
+    assert isinstance(failure, PlanFailure) and failure.outcome == "unreachable" and "taken" in failure.reason
+
+
+def test_footprint_distance_is_the_gap_between_capsules():
+    a = (np.array([0.0, 0.0]), np.array([1.0, 0.0]), 0.1)
+    assert pc.footprint_distance(a, (np.array([0.5, 0.5]), np.array([0.5, 1.0]), 0.1)) == pytest.approx(0.3)
+    assert pc.footprint_distance(a, (np.array([0.5, -0.5]), np.array([0.5, 0.5]), 0.1)) == pytest.approx(-0.2)
+    assert pc.footprint_distance(a, (np.array([1.5, 0.0]), np.array([1.5, 0.0]), 0.05)) == pytest.approx(0.35)
 
 
 def test_an_object_no_segment_was_classified_as_is_a_recognition_failure(station):

@@ -75,7 +75,12 @@ STANDING_HEIGHT = {"cup": 0.05, "coke_bottle": 0.105}
 # m: how wide each object is where the gripper closes across it lying down (the screwdriver at its handle); the
 # gripper closes to SQUEEZE less, so a thin pen is held, not squeezed out of soft pads.
 GRIP_WIDTH = {"box": 0.04, "screwdriver": 0.024, "pen": 0.010, "cup": 0.08, "coke_bottle": 0.066}
-SQUEEZE = 0.002
+# m the gripper closes past an object's width (its fingers' position gains make that about 2 kN/m of grip): a
+# pen is held gently, not squeezed out of the pads; the box (0.2 kg) is held by 10 N a finger, else it pivots
+# about the fingers' line when taken off its centre (seed 2027 trials 60 and 156: 2 cm off, 2 mm squeezed).
+SQUEEZE = {"box": 0.010}
+SQUEEZE_DEFAULT = 0.002
+PLACE_CLEARANCE = 0.01  # m between the put-down object's footprint and any other object's, as perception sees them
 # What the robot knows of each object's looks (perception.pose_class.ObjectModel): the screwdriver is found by
 # its red handle, whose centre is 5.4 cm from O towards the handle's end (its segment's centroid wanders 2-3 cm
 # with what a light lets the segmentation find: the shaft, the far marker); the box by its segment.
@@ -191,6 +196,39 @@ def grasp_points(detection: PoseClassDetection) -> list[np.ndarray]:
     return [detection.p_WO + x * axis for x in GRASP_X.get(detection.object, (0.0,))]
 
 
+def footprint(detection: PoseClassDetection, p_W: np.ndarray | None = None, turn: float = 0.0
+              ) -> tuple[np.ndarray, np.ndarray, float]:
+    """A detected object's footprint on the table (W xy): its axis as a segment (lying: HALF_LENGTH each way
+    along its class centre's yaw; upright: a point) and its half-width, centred at ``p_W`` (default: where it
+    was seen) and turned by ``turn`` (rad)."""
+    centre = np.asarray(detection.p_WO if p_W is None else p_W, float)[:2]
+    if detection.upright:
+        return centre, centre, GRIP_WIDTH[detection.object] / 2
+    yaw = detection.yaw + turn
+    half = HALF_LENGTH[detection.object] * np.array([np.cos(yaw), np.sin(yaw)])
+    return centre - half, centre + half, GRIP_WIDTH[detection.object] / 2
+
+
+def footprint_distance(a: tuple[np.ndarray, np.ndarray, float], b: tuple[np.ndarray, np.ndarray, float]) -> float:
+    """The gap between two footprints (negative: they overlap): their axes' distance less their half-widths."""
+    (a0, a1, ra), (b0, b1, rb) = a, b
+
+    def to_segment(p: np.ndarray, q0: np.ndarray, q1: np.ndarray) -> float:
+        d = q1 - q0
+        t = 0.0 if not d.any() else float(np.clip(np.dot(p - q0, d) / np.dot(d, d), 0.0, 1.0))
+        return float(np.linalg.norm(p - (q0 + t * d)))
+
+    da, db = a1 - a0, b1 - b0
+    denominator = da[0] * db[1] - da[1] * db[0]
+    if denominator != 0.0:  # the axes cross: zero distance
+        r = b0 - a0
+        s, t = (r[0] * db[1] - r[1] * db[0]) / denominator, (r[0] * da[1] - r[1] * da[0]) / denominator
+        if 0.0 <= s <= 1.0 and 0.0 <= t <= 1.0:
+            return -(ra + rb)
+    axes = min(to_segment(a0, b0, b1), to_segment(a1, b0, b1), to_segment(b0, a0, a1), to_segment(b1, a0, a1))
+    return axes - ra - rb
+
+
 class PoseClassGraspTransform:
     """Pose-class's grasp-transform block: the task's object as perception classified it -> a top-down grasp
     across it at its class centre's yaw (either way round: the gripper is symmetric), at its segment's
@@ -222,19 +260,29 @@ class PoseClassGraspTransform:
         height = self._table_height + max(LYING[task.object][1], GRASP_HEIGHT_MIN)
         # The gripper takes the object at its grasp point and puts its centre on the destination, turned about
         # the vertical by whichever of PLACE_TURNS the arm reaches first (at any yaw it rests there as well).
+        # Put down only where the object's footprint keeps clear of every other segment's, as perception sees
+        # them (an object lying by the free area's edge may reach over the destination).
+        others = [footprint(o) for o in seen.objects if o is not found]
+        clear_turns = [turn for turn in np.radians(PLACE_TURNS_DEG)
+                       if all(footprint_distance(footprint(found, task.destination_W, turn), other) >= PLACE_CLEARANCE
+                              for other in others)]
+        if not clear_turns:
+            return PlanFailure("unreachable", f"the destination is taken: no turn of the {task.object} there keeps "
+                                              f"{PLACE_CLEARANCE * 100:.0f} cm from the other objects seen")
         alternatives = []
         for p_grasp, turn in itertools.product(grasp_points(found), (0.0, np.pi)):
             offset = np.append(p_grasp[:2] - found.p_WO[:2], 0.0)
             R = top_down(found.yaw + turn)
             X_WG = RigidTransform(R, [p_grasp[0], p_grasp[1], height])
             places = []
-            for place_turn in np.radians(PLACE_TURNS_DEG):
+            for place_turn in clear_turns:
                 R_turn = RotationMatrix.MakeZRotation(place_turn)
                 p = task.destination_W + R_turn @ offset
                 places.append(RigidTransform(R_turn @ R, [p[0], p[1], height + PLACE_DROP]))
+            squeeze = SQUEEZE.get(task.object, SQUEEZE_DEFAULT)
             alternatives.append({ARM: GraspTarget(ARM, X_WG, pregrasp_pose(X_WG, MOTION.pregrasp_distance),
                                                   task.object, X_WG_places=tuple(places),
-                                                  close_width=max(0.0, GRIP_WIDTH[task.object] - SQUEEZE))})
+                                                  close_width=max(0.0, GRIP_WIDTH[task.object] - squeeze))})
         return GraspTargets(self._scene, [alternatives], preferred=ARM,
                             info={"pose_class": found.pose_class, "p_WO": found.p_WO})
 
