@@ -227,6 +227,22 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_stream(args: argparse.Namespace) -> int:
+    from drake_grasp.experiments.report import write_report
+    from drake_grasp.experiments.stream import LinkOptions, run_stream
+
+    started = time.perf_counter()
+    out = _out(args, "stream")
+    options = LinkOptions(baud=args.baud, rate_hz=args.rate, ack_timeout=args.ack_timeout, retries=args.retries,
+                          settle_s=args.settle)
+    fields, body = run_stream(Path(args.trajectory), None if args.simulate else args.port, options)
+    write_report(out, "stream", None, started, fields, body)
+    if fields["failure"] is not None:
+        raise UserError(f"--port {fields['failure']['message']} (report: {out / 'report.json'})")
+    print(body)
+    return 0
+
+
 def _live_meshcat():
     from pydrake.geometry import Meshcat
 
@@ -344,6 +360,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("pipeline", choices=pipeline_names())
     p.add_argument("--data", required=True, help="the dataset folder (drake-grasp dataset)")
     p.add_argument("--checkpoint", help="the model (default: the shipped one)")
+
+    p = command("stream", cmd_stream, "replay a planned 5-DOF joint trajectory to the arm's microcontroller over the "
+                "serial link (framed, checksummed, acknowledged), or to a simulated one")
+    p.add_argument("--trajectory", required=True, metavar="FILE",
+                   help='JSON: {"joints": [names], "times": [s], "positions": [[rad, ...], ...]}')
+    target = p.add_mutually_exclusive_group(required=True)
+    target.add_argument("--port", metavar="URL", help="serial port: /dev/ttyUSB0, /dev/pts/N, any pyserial URL")
+    target.add_argument("--simulate", action="store_true", help="stream to a simulated microcontroller (a pty pair)")
+    p.add_argument("--baud", type=int, default=9600, help="(default 9600, the paper's)")
+    p.add_argument("--rate", type=float, default=20.0, metavar="HZ", help="samples sent a second (default 20)")
+    p.add_argument("--ack-timeout", type=float, default=0.1, metavar="S", help="wait for each ACK (default 0.1)")
+    p.add_argument("--retries", type=int, default=3, help="resends of an unacknowledged frame (default 3)")
+    p.add_argument("--settle", type=float, default=0.0, metavar="S",
+                   help="wait after opening the port (an Arduino resets when its port opens: 2); default 0")
 
     p = command("bench", cmd_bench, "performance benchmarks: real-time factor of each station (cameras on vs off), "
                 "campaign trials a minute against worker count")
