@@ -4,9 +4,11 @@ import json
 from collections import Counter
 
 import cv2
+import numpy as np
 
 from drake_grasp.cli.main import main
-from drake_grasp.experiments.pose_database import design
+from drake_grasp.experiments.pose_database import SHIPPED_DICTIONARY, design
+from drake_grasp.perception.segmentation import ColourDictionary
 
 
 def test_the_design_counts_are_the_papers():
@@ -32,6 +34,20 @@ def test_a_few_images_become_crops_from_the_segmentation(tmp_path):
     assert report["images"] == 10 and (out / "dictionary.npz").is_file() and (out / "calibration/camera.yaml").is_file()
     assert main(["dataset", "pose-class", "--seed", "5", "--images", "10", "--out", str(out), "--resume"]) == 0
     assert len((out / "trials.jsonl").read_text().splitlines()) == 10  # nothing redone
+    # The segmentation's dictionary is the shipped one, fitted once, as the live pipeline's.
+    shipped, copied = ColourDictionary.load(SHIPPED_DICTIONARY), ColourDictionary.load(out / "dictionary.npz")
+    assert not report["dictionary_fitted"]
+    np.testing.assert_array_equal(copied.centres, shipped.centres)
+    np.testing.assert_array_equal(copied.key, shipped.key)
+
+
+def test_a_dictionary_can_be_fitted_from_the_seed(tmp_path):
+    out = tmp_path / "db"
+    assert main(["dataset", "pose-class", "--seed", "6", "--images", "2", "--fit-dictionary", "--out", str(out)]) == 0
+    report = json.loads((out / "report.json").read_text())
+    fitted = ColourDictionary.load(out / "dictionary.npz")
+    assert report["dictionary_fitted"] and len(fitted.centres) == 30 and 0 < fitted.key.sum() < 30
+    assert not np.array_equal(fitted.centres, ColourDictionary.load(SHIPPED_DICTIONARY).centres)
 
 
 def test_a_crop_sees_the_table_from_above_so_a_yaw_is_a_plain_rotation():

@@ -184,8 +184,9 @@ def cmd_dataset(args: argparse.Namespace) -> int:
     run_dataset = pipeline(args.pipeline).load_dataset()
     started = time.perf_counter()
     out = _out(args, f"dataset-{args.pipeline}")
+    options = {"fit_dictionary": True} if args.fit_dictionary else {}
     fields, body = run_dataset(out, args.seed, workers=args.workers, backend=args.backend, resume=args.resume,
-                               limit=args.images)
+                               limit=args.images, **options)
     write_report(out, "dataset", args.seed, started, fields, body)
     print(body)
     return 0
@@ -342,6 +343,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("pipeline", choices=pipeline_names())
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--images", type=int, default=None, metavar="N", help="only N images spread over the design")
+    p.add_argument("--fit-dictionary", action="store_true",
+                   help="pose-class: fit a colour dictionary from the seed's renders (default: the shipped one)")
     campaign_options(p, sensing=False)
 
     p = command("train", cmd_train, "train a pipeline's model on a dataset (pose-class: the MPCNN)")

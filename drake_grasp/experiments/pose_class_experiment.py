@@ -1,7 +1,8 @@
 """The pose-class experiment (Yu et al., Tables I-II) for the pipeline registry.
 
 * **Table I**, recognition: a database regenerated from the run's seed (``drake-grasp dataset pose-class``,
-  into ``DIR/database``) and the shipped MPCNN evaluated on its test I and test II splits
+  into ``DIR/database``: its own camera calibration and renders, segmented with the shipped colour dictionary
+  as the live pipeline is) and the shipped MPCNN evaluated on its test I and test II splits
   (:meth:`PoseClassExperiment.prepare`, written to ``DIR/table1.json`` with ``DIR/confusion.png``).
 * **Table II**, grasping: for each of box, screwdriver and pen, 36 single-object trials at 10 deg steps of yaw
   (each trial adds up to 10 deg more) and 24 three-object scenes with the other two as obstacles, under the

@@ -11,9 +11,11 @@ illumination (:mod:`drake_grasp.scenarios.illumination`), through the colour sen
 The crop a network sees comes from the segmentation (:mod:`drake_grasp.perception.segmentation`), never from
 the simulator: a fixed square of the table about the largest segment, seen from above
 (:func:`drake_grasp.perception.pose_class.crop_corners`), as a 46x46 grey image. An image whose object the
-segmentation misses is recorded as missed, with no crop. The colour dictionary is fitted first, once, from
-photographs of each object (crops of renders under the training lights) and of the empty table, and saved as
-``dictionary.npz`` beside the database. Images are campaign trials: ``--workers`` and ``--resume`` work, and the
+segmentation misses is recorded as missed, with no crop. The segmentation's colour dictionary is the shipped one
+(``models/pose_class/dictionary.npz``, fitted once, as the live pipeline uses it), copied beside the database as
+``dictionary.npz``; with ``fit_dictionary`` (``--fit-dictionary``: other objects, other lights) one is fitted from
+the seed first, from photographs of each object (crops of renders under the training lights) and of the empty
+table. The camera is calibrated from the seed's own checkerboard views. Images are campaign trials: ``--workers`` and ``--resume`` work, and the
 manifest is ``trials.jsonl`` (object, class, yaw, illumination, seed, split, crop file).
 """
 
@@ -34,6 +36,7 @@ from drake_grasp.experiments.campaign import Output
 from drake_grasp.experiments.pose_class import (
     CAMERA,
     FREE_AREA,
+    MODELS,
     SCENARIO,
     free_area_roi,
     line_of_sight_turn,
@@ -49,6 +52,9 @@ from drake_grasp.perception.segmentation import ColourDictionary, grey_world, se
 from drake_grasp.perception.sensing import EXPOSURE_RANGE, camera_colour
 from drake_grasp.scenarios.illumination import TEST, TRAINING
 from drake_grasp.scenarios.station import Station
+
+
+SHIPPED_DICTIONARY = MODELS / "dictionary.npz"
 
 
 @dataclass(frozen=True)
@@ -148,7 +154,7 @@ def render(spec_object: str, upright: bool, yaw_deg: float, illumination: str, r
     return images
 
 
-def fit_dictionary(seed: int, camera: CameraModel | None = None, views_per_light: int = 3) -> ColourDictionary:
+def fitted_dictionary(seed: int, camera: CameraModel | None = None, views_per_light: int = 3) -> ColourDictionary:
     """The colour dictionary from photographs of each object under the training lights (the object's crop,
     cut with the render's label as a photographer frames it) and of the empty table (its free area as the
     calibrated ``camera`` sees it, where the segmentation looks; the whole frame without one), white-balanced."""
@@ -245,9 +251,10 @@ def failed_image(spec: ImageSpec, reason: str, seed: int) -> dict[str, Any]:
 
 
 def run_dataset(out: Path, seed: int, *, workers: int = 1, backend: str = "local", resume: bool = False,
-                limit: int | None = None) -> tuple[dict[str, Any], str]:
-    """Calibrate the camera, fit the colour dictionary, then render the database's images (the first ``limit``
-    of the design, spread over it, when given) through the campaign runner."""
+                limit: int | None = None, fit_dictionary: bool = False) -> tuple[dict[str, Any], str]:
+    """Calibrate the camera, take the shipped colour dictionary (or, with ``fit_dictionary``, fit one from the
+    seed), then render the database's images (the first ``limit`` of the design, spread over it, when given)
+    through the campaign runner."""
     from collections import Counter
     from functools import partial
 
@@ -259,7 +266,9 @@ def run_dataset(out: Path, seed: int, *, workers: int = 1, backend: str = "local
         run_calibration(SCENARIO, CAMERA, out / "calibration", seed=seed)
     dictionary_path = out / "dictionary.npz"
     if not (resume and dictionary_path.is_file()):
-        fit_dictionary(seed, CameraModel.from_yaml(camera_path)).save(dictionary_path)
+        dictionary = (fitted_dictionary(seed, CameraModel.from_yaml(camera_path)) if fit_dictionary
+                      else ColourDictionary.load(SHIPPED_DICTIONARY))
+        dictionary.save(dictionary_path)
     specs = design()
     if limit is not None:
         specs = specs[::max(1, len(specs) // limit)][:limit]
@@ -272,6 +281,7 @@ def run_dataset(out: Path, seed: int, *, workers: int = 1, backend: str = "local
                                  "crops": counts.get((split, "crop"), 0), "missed": counts.get((split, "missed"), 0)}
                          for split in ("train", "test1")},
               "test2_images": sum(1 for r in records if r.get("central")), "dictionary": str(dictionary_path),
+              "dictionary_fitted": fit_dictionary,
               "camera": str(camera_path)}
     body = (f"pose-class database: {len(records)} images of {fields['classes']} classes "
             f"(train {fields['splits']['train']}, test I {fields['splits']['test1']}, test II "
