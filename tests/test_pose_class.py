@@ -13,6 +13,9 @@ from drake_grasp.experiments.pose_class_experiment import paper_design, summaris
 from drake_grasp.grasping.targets import GraspTargets, PlanFailure, PlanRequest
 from drake_grasp.perception.detections import PoseClassDetection, SceneDetection
 from drake_grasp.perception.pose_class import bearing_deg, world_yaw
+from drake_grasp.planning import grasp_motion
+from drake_grasp.planning.ik import IkOptions, posture_indices, solve_arm_ik
+from drake_grasp.planning.trajectory import ToolMotionOptions, TrajectoryResult
 
 
 def test_a_class_yaw_is_the_world_yaw_at_the_reference_and_turns_with_the_line_of_sight():
@@ -99,6 +102,48 @@ def test_the_object_is_put_down_only_at_turns_clear_of_the_objects_seen(station)
     on_it = PoseClassDetection(True, 0.8, object="pen", pose_class=0, yaw=0.4, p_WO=destination + [0.0, 0.0, 0.006])
     failure = transform.targets(_request([box, on_it], station), pc.PoseClassTask("box", destination))
     assert isinstance(failure, PlanFailure) and failure.outcome == "unreachable" and "taken" in failure.reason
+
+
+def test_a_carry_the_tool_cannot_make_in_a_straight_line_goes_through_joint_space(station, monkeypatch):
+    X_WT = pc.table_top(station, station.diagram.CreateDefaultContext())
+    box = PoseClassDetection(True, 0.9, object="box", pose_class=1, yaw=np.radians(244.3),
+                             p_WO=X_WT @ np.array([0.271, 0.016, 0.02]))
+    destination = X_WT @ np.array([*pc.DESTINATION_T, 0.0])
+    targets = pc.PoseClassGraspTransform(station, X_WT).targets(_request([box], station),
+                                                                pc.PoseClassTask("box", destination))
+    target = targets.objects[0][0][pc.ARM]
+    X_WG_lift = RigidTransform(target.X_WG.rotation(), target.X_WG.translation() + [0, 0, pc.MOTION.lift_height])
+    lifted = solve_arm_ik(station, targets.scene, (pc.ROBOT, pc.ARM), X_WG_lift, IkOptions(restarts=2))
+    assert lifted.success
+    # The tool's straight line across fails (seed 2027 trial 117: the arm could not keep the tool on it).
+    straight = grasp_motion.straight_line_tool_motion
+    lines = []
+
+    def line_across_fails(station_, scene, robot, arm, q_start, X_WG_end, steps, options=None):
+        lines.append(steps)
+        if steps == pc.MOTION.carry_steps:
+            return TrajectoryResult(False, None, 0.0, 0.0, np.inf, "IK failed at step 4/12")
+        return straight(station_, scene, robot, arm, q_start, X_WG_end, steps, options)
+
+    monkeypatch.setattr(grasp_motion, "straight_line_tool_motion", line_across_fails)
+    motion = ToolMotionOptions(ik=IkOptions(restarts=0, min_distance=pc.MOTION.approach_clearance,
+                                            allow_contact=("box",), orientation=pc.MOTION.ik_orientation),
+                               tool_speed=pc.MOTION.tool_speed)  # as plan_grasp_motion's
+    for X_WG_place in target.X_WG_places:  # as the grasp motion tries them
+        lines.clear()
+        carry = grasp_motion._carry(station, targets.scene, pc.ROBOT, pc.ARM, lifted.q, X_WG_place, pc.MOTION, motion)
+        if not isinstance(carry, PlanFailure):
+            break
+    assert not isinstance(carry, PlanFailure), carry
+    assert lines == [pc.MOTION.carry_steps, pc.MOTION.steps]  # the line across tried, then the way down
+    np.testing.assert_allclose(carry.value(carry.start_time()).ravel(), lifted.q, atol=1e-6)
+    np.testing.assert_allclose(carry.EvalDerivative(carry.start_time()).ravel(), 0.0, atol=1e-9)
+    context = station.plant_context(targets.scene)
+    q = station.plant.GetPositions(context)
+    q[posture_indices(station, pc.ROBOT)] = carry.value(carry.end_time()).ravel()
+    station.plant.SetPositions(context, q)
+    X_WG_end = station.plant.GetFrameByName("arm_gripper_tool_frame").CalcPoseInWorld(context)
+    np.testing.assert_allclose(X_WG_end.translation(), X_WG_place.translation(), atol=2e-3)
 
 
 def test_footprint_distance_is_the_gap_between_capsules():

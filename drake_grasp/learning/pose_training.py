@@ -240,7 +240,7 @@ def _pooled_train_split(folders: list[Path], *, colour: bool) -> tuple[Split, to
 
 def train(data: Path | Sequence[Path], out: Path, *, epochs: int = 150, optimizer: str = "adam", lr: float = 0.001,
           momentum: float = 0.9, batch: int = 32, seed: int = 0, resume: bool = False, augment: bool = True,
-          turn_deg: float = 3.0, shift_px: float = 2.0, weight_decay: float = 1e-4,
+          turn_deg: float = 3.0, shift_px: float = 2.0, tint_spread: float = 0.35, weight_decay: float = 1e-4,
           label_smoothing: float = 0.05) -> dict[str, Any]:
     """Train the MPCNN on the train split of ``data`` (a database, or several made from different seeds: their
 train splits pooled); ``out`` is the checkpoint (curves beside it).
@@ -293,7 +293,8 @@ train splits pooled); ``out`` is the checkpoint (curves beside it).
             if augment:
                 delta = (torch.rand(len(index), generator=generator, dtype=torch.float64) * 2 - 1) * turn_deg
                 labels = yaws.labels(index, delta, labels)
-                grey = split.images[index] if split.colour is None else tinted_grey(split.colour[index], generator)
+                grey = split.images[index] if split.colour is None else tinted_grey(split.colour[index], generator,
+                                                                                        tint_spread)
                 images = jitter(grey, generator, shift_px=shift_px, turn=_yaw_warps(jacobians[index], delta))
             else:
                 images = split.images[index]
@@ -315,7 +316,7 @@ train splits pooled); ``out`` is the checkpoint (curves beside it).
             "train_missed": len(split.missed), "final_loss": round(history["loss"][-1], 5),
             "final_train_accuracy": round(history["accuracy"][-1], 5), "optimizer": optimizer, "lr": lr,
             "augment": augment, "tint": split.colour is not None, "turn_deg": turn_deg if augment else 0.0,
-            "shift_px": shift_px if augment else 0.0,
+            "shift_px": shift_px if augment else 0.0, "tint_spread": tint_spread if augment else 0.0,
             "weight_decay": weight_decay, "label_smoothing": label_smoothing}
 
 

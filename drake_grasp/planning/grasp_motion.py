@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import Context
-from pydrake.trajectories import Trajectory
+from pydrake.trajectories import PiecewisePolynomial, Trajectory
 
 from drake_grasp.grasping.targets import GraspTarget, PlanFailure
 from drake_grasp.grasping.transforms import pregrasp_pose
@@ -109,17 +109,38 @@ def plan_grasp_motion(station: Station, scene: Context, robot: str, target: Gras
 
 def _carry(station: Station, scene: Context, robot: str, arm: str, q_lifted: np.ndarray, X_WG_place: RigidTransform,
            options: GraspMotionOptions, motion: ToolMotionOptions) -> Trajectory | PlanFailure:
-    """From the lift, straight across at the lift's height to above ``X_WG_place``, then straight down to it."""
+    """From the lift, straight across at the lift's height to above ``X_WG_place`` (where the arm cannot keep the
+    tool on that line, a collision-free path in joint space to a posture above it), then straight down to it."""
     X_WG_above = RigidTransform(X_WG_place.rotation(), X_WG_place.translation() + [0.0, 0.0, options.lift_height])
     across = straight_line_tool_motion(station, scene, robot, arm, q_lifted, X_WG_above, options.carry_steps, motion)
-    if not across.success:
-        return PlanFailure("unreachable", f"carry: {across.reason}", {"arm": arm})
-    q_above = across.trajectory.value(across.trajectory.end_time()).ravel()
+    if across.success:
+        place = across.trajectory.Clone()
+    else:
+        # The posture above the place on the branch that reaches down to it: seeded from one at the place.
+        ik = IkOptions(restarts=2, orientation=options.ik_orientation)
+        at_place = solve_arm_ik(station, scene, (robot, arm), X_WG_place, ik, q_seed=q_lifted)
+        above = solve_arm_ik(station, scene, (robot, arm), X_WG_above, ik,
+                             q_seed=at_place.q if at_place.success else q_lifted)
+        if not above.success:
+            return PlanFailure("unreachable", f"carry: {across.reason}; above the place: {above.reason}", {"arm": arm})
+        free = plan_collision_free(station, scene, robot, arm, q_lifted, above.q, options.path)
+        if not free.success:
+            return PlanFailure("unreachable", f"carry: {across.reason}; in joint space: {free.reason}", {"arm": arm})
+        place = _piecewise(free.trajectory)
+    q_above = place.value(place.end_time()).ravel()
     down = straight_line_tool_motion(station, scene, robot, arm, q_above, X_WG_place, options.steps, motion)
     if not down.success:
         return PlanFailure("unreachable", f"place: {down.reason}", {"arm": arm})
-    place = across.trajectory.Clone()
     lowering = down.trajectory.Clone()
     lowering.shiftRight(place.end_time())
     place.ConcatenateInTime(lowering)
     return place
+
+
+def _piecewise(trajectory: Trajectory, samples: int = 40) -> PiecewisePolynomial:
+    """A trajectory (e.g. trajectory optimisation's B-spline) as a cubic through ``samples`` of it, at rest at both
+    ends, so that later segments can be concatenated in time."""
+    times = np.linspace(trajectory.start_time(), trajectory.end_time(), samples)
+    values = np.column_stack([trajectory.value(t).ravel() for t in times])
+    zero = np.zeros((values.shape[0], 1))
+    return PiecewisePolynomial.CubicWithContinuousSecondDerivatives(times - times[0], values, zero, zero)
