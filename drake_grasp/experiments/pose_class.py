@@ -23,6 +23,7 @@ from typing import Any
 
 import cv2
 import numpy as np
+from shapely.geometry import LineString
 from pydrake.geometry import Meshcat
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.math import SpatialVelocity
@@ -46,6 +47,7 @@ from drake_grasp.scenarios.station import Station, build_station
 
 SCENARIO, CAMERA, ROBOT, ARM = "lwa4d_table", "workspace", "lwa4d", "arm"
 MODELS = models_root() / "pose_class"  # the shipped MPCNN, colour dictionary and calibrated camera
+SHIPPED_DICTIONARY = MODELS / "dictionary.npz"  # the live pipeline's and the database's segmentation
 MOTION = GraspMotionOptions(pregrasp_distance=0.10, retreat=0.10, lift_height=0.10, approach_clearance=0.001)
 # m in table::top, in front of the arm, in the camera's view: where it reaches down to the table from above
 # (from 30 cm in front of its base at the side, 32 cm straight ahead, out to 64 cm), with the screwdriver's
@@ -212,21 +214,8 @@ def footprint(detection: PoseClassDetection, p_W: np.ndarray | None = None, turn
 def footprint_distance(a: tuple[np.ndarray, np.ndarray, float], b: tuple[np.ndarray, np.ndarray, float]) -> float:
     """The gap between two footprints (negative: they overlap): their axes' distance less their half-widths."""
     (a0, a1, ra), (b0, b1, rb) = a, b
-
-    def to_segment(p: np.ndarray, q0: np.ndarray, q1: np.ndarray) -> float:
-        d = q1 - q0
-        t = 0.0 if not d.any() else float(np.clip(np.dot(p - q0, d) / np.dot(d, d), 0.0, 1.0))
-        return float(np.linalg.norm(p - (q0 + t * d)))
-
-    da, db = a1 - a0, b1 - b0
-    denominator = da[0] * db[1] - da[1] * db[0]
-    if denominator != 0.0:  # the axes cross: zero distance
-        r = b0 - a0
-        s, t = (r[0] * db[1] - r[1] * db[0]) / denominator, (r[0] * da[1] - r[1] * da[0]) / denominator
-        if 0.0 <= s <= 1.0 and 0.0 <= t <= 1.0:
-            return -(ra + rb)
-    axes = min(to_segment(a0, b0, b1), to_segment(a1, b0, b1), to_segment(b0, a0, a1), to_segment(b1, a0, a1))
-    return axes - ra - rb
+    axes = LineString([a0, a1]).distance(LineString([b0, b1]))  # a point's axis is a degenerate line
+    return float(axes) - ra - rb if axes > 0.0 else -(ra + rb)
 
 
 class PoseClassGraspTransform:
@@ -269,6 +258,7 @@ class PoseClassGraspTransform:
         if not clear_turns:
             return PlanFailure("unreachable", f"the destination is taken: no turn of the {task.object} there keeps "
                                               f"{PLACE_CLEARANCE * 100:.0f} cm from the other objects seen")
+        close_width = max(0.0, GRIP_WIDTH[task.object] - SQUEEZE.get(task.object, SQUEEZE_DEFAULT))
         alternatives = []
         for p_grasp, turn in itertools.product(grasp_points(found), (0.0, np.pi)):
             offset = np.append(p_grasp[:2] - found.p_WO[:2], 0.0)
@@ -279,10 +269,8 @@ class PoseClassGraspTransform:
                 R_turn = RotationMatrix.MakeZRotation(place_turn)
                 p = task.destination_W + R_turn @ offset
                 places.append(RigidTransform(R_turn @ R, [p[0], p[1], height + PLACE_DROP]))
-            squeeze = SQUEEZE.get(task.object, SQUEEZE_DEFAULT)
             alternatives.append({ARM: GraspTarget(ARM, X_WG, pregrasp_pose(X_WG, MOTION.pregrasp_distance),
-                                                  task.object, X_WG_places=tuple(places),
-                                                  close_width=max(0.0, GRIP_WIDTH[task.object] - squeeze))})
+                                                  task.object, X_WG_places=tuple(places), close_width=close_width)})
         return GraspTargets(self._scene, [alternatives], preferred=ARM,
                             info={"pose_class": found.pose_class, "p_WO": found.p_WO})
 
@@ -310,7 +298,7 @@ def pose_class_rig(illumination: str | None, sensing: str = "realistic", meshcat
     station = pose_class_station(illumination, sensing, meshcat)
     X_WT = table_top(station, station.diagram.CreateDefaultContext())
     camera = CameraModel.from_yaml(camera_file) if camera_file else shipped_camera()
-    dictionary = ColourDictionary.load(dictionary_file or MODELS / "dictionary.npz")
+    dictionary = ColourDictionary.load(dictionary_file or SHIPPED_DICTIONARY)
     classifier = make_classifier(camera, X_WT, dictionary, checkpoint or SHIPPED)
     rig = build_trial_rig(station, robot=ROBOT, camera=CAMERA, estimators=[classifier],
                           transform=PoseClassGraspTransform(station, X_WT), targets=POSE_CLASS_OBJECTS,

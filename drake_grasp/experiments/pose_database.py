@@ -36,7 +36,7 @@ from drake_grasp.experiments.campaign import Output
 from drake_grasp.experiments.pose_class import (
     CAMERA,
     FREE_AREA,
-    MODELS,
+    SHIPPED_DICTIONARY,
     SCENARIO,
     free_area_roi,
     line_of_sight_turn,
@@ -52,9 +52,6 @@ from drake_grasp.perception.segmentation import ColourDictionary, grey_world, se
 from drake_grasp.perception.sensing import EXPOSURE_RANGE, camera_colour
 from drake_grasp.scenarios.illumination import TEST, TRAINING
 from drake_grasp.scenarios.station import Station
-
-
-SHIPPED_DICTIONARY = MODELS / "dictionary.npz"
 
 
 @dataclass(frozen=True)
