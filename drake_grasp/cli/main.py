@@ -184,7 +184,9 @@ def cmd_dataset(args: argparse.Namespace) -> int:
     run_dataset = pipeline(args.pipeline).load_dataset()
     started = time.perf_counter()
     out = _out(args, f"dataset-{args.pipeline}")
-    options = {"fit_dictionary": True} if args.fit_dictionary else {}
+    options: dict = {"fit_dictionary": True} if args.fit_dictionary else {}
+    if args.objects is not None:
+        options["objects"] = args.objects
     fields, body = run_dataset(out, args.seed, workers=args.workers, backend=args.backend, resume=args.resume,
                                limit=args.images, **options)
     write_report(out, "dataset", args.seed, started, fields, body)
@@ -199,8 +201,9 @@ def cmd_train(args: argparse.Namespace) -> int:
     learning = pipeline(args.pipeline).load_learning()
     started = time.perf_counter()
     out = Path(args.out) if args.out else Path("out") / f"train-{args.pipeline}" / "model.pt"
+    options = {"arch": args.arch} if args.arch else {}
     fields = learning.train([Path(d) for d in args.data], out, epochs=args.epochs, optimizer=args.optimizer, lr=args.lr,
-                            seed=args.seed, resume=args.resume)
+                            seed=args.seed, resume=args.resume, **options)
     write_report(out.parent, "train", args.seed, started, fields,
                  f"Trained on {', '.join(f'`{d}`' for d in args.data)}: {fields}\n\nCurves: `{out.with_suffix('.curves.png').name}`.\n")
     print(out)
@@ -215,7 +218,8 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     out = _out(args, f"evaluate-{args.pipeline}")
     checkpoint = Path(args.checkpoint) if args.checkpoint else learning.SHIPPED
-    fields = learning.evaluate(Path(args.data), checkpoint, plots=out / "confusion.png")
+    options = {"split": args.split} if args.split else {}
+    fields = learning.evaluate(Path(args.data), checkpoint, plots=out / "confusion.png", **options)
     rows = [[r["object"], r["classes"], r["test1_images"], r["test1_error_rate"], r["test2_images"],
              r["test2_error_rate"]] for r in fields["per_object"]]
     body = (f"Checkpoint `{checkpoint}` on `{args.data}`: test I error rate {fields['test1']['error_rate']} "
@@ -345,6 +349,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--images", type=int, default=None, metavar="N", help="only N images spread over the design")
     p.add_argument("--fit-dictionary", action="store_true",
                    help="pose-class: fit a colour dictionary from the seed's renders (default: the shipped one)")
+    p.add_argument("--objects", type=int, default=None, metavar="N",
+                   help="grasp-rectangle: procedurally varied shapes to draw the scenes from (default 240)")
     campaign_options(p, sensing=False)
 
     p = command("train", cmd_train, "train a pipeline's model on a dataset (pose-class: the MPCNN)")
@@ -357,12 +363,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--lr", type=float, default=0.001, help="initial learning rate (default 0.001)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--resume", action="store_true", help="go on from the checkpoint at --out")
+    p.add_argument("--arch", help="the model (pose-class: mpcnn; grasp-rectangle: compact, the default, vgg16, "
+                                  "resnet50)")
     p.set_defaults(out=None)
 
     p = command("evaluate", cmd_evaluate, "score a model on a dataset's test splits (pose-class: Table I)")
     p.add_argument("pipeline", choices=pipeline_names())
     p.add_argument("--data", required=True, help="the dataset folder (drake-grasp dataset)")
     p.add_argument("--checkpoint", help="the model (default: the shipped one)")
+    p.add_argument("--split", choices=["image", "object"],
+                   help="grasp-rectangle: score the test side of the image-wise or object-wise split (default: both)")
 
     p = command("stream", cmd_stream, "replay a planned 5-DOF joint trajectory to the arm's microcontroller over the "
                 "serial link (framed, checksummed, acknowledged), or to a simulated one")
