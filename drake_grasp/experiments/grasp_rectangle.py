@@ -8,6 +8,6 @@ generator (:mod:`drake_grasp.experiments.rectangle_dataset`) renders its scenes 
 from __future__ import annotations
 
 SCENARIO, CAMERA, ROBOT, ARM = "arm5_bench", "overhead", "arm5", "arm"
-# m in bench::top: where object centres are presented, in front of the arm (its base at x = -0.2) and within its
-# reach for a top-down grasp.
-WORKSPACE_B = ((-0.05, 0.07), (-0.10, 0.10))
+# m in bench::top: where object centres are presented, in front of the arm (its shoulder axis at x = -0.2: a top-down
+# grasp at the bench reaches 0.24-0.33 m from it, the elbow within its +-90 deg).
+WORKSPACE_B = ((0.05, 0.11), (-0.09, 0.09))
