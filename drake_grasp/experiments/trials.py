@@ -185,7 +185,8 @@ def build_trial_rig(station: Station, *, robot: str, camera: str, estimators: Se
     planner = builder.AddNamedSystem("planner", GraspPlanner(
         layout.home, {g: gripper_opening(station, robot, g) for g in layout.grippers},
         num_robot_positions=plant.num_positions(layout.model), camera=camera_model, timeout=look_timeout,
-        objects=len(estimators)))
+        objects=len(estimators), fingers={g: tuple(int(layout.position_slices[i]) for i in ends)
+                                          for g, ends in layout.grippers.items()}))
     port = station.diagram.GetOutputPort
     believed = port(f"{camera}.X_WC_measured")  # the camera pose the robot believes
     if calibration is not None:

@@ -46,6 +46,7 @@ class GraspTarget:
     info: dict[str, Any] = field(default_factory=dict)
     X_WG_places: tuple[RigidTransform, ...] = ()
     close_width: float = 0.0
+    open_width: float | None = None  # m the gripper opens to before the approach (None: as wide as it goes)
 
 
 @dataclass

@@ -1,5 +1,6 @@
 """The grasp motion every pipeline shares, for any robot: path to the pre-grasp, straight approach, close,
-straight lift, and optionally a carry to a place pose where the gripper opens.
+straight lift (optionally checked: something between the fingers), and optionally a carry to a place pose where
+the gripper opens, and the way home again.
 
 It plans in a planning scene (a station context) for one arm of one robot; the gripper's opening comes from its
 finger joints' limits. The trajectories are posture vectors over time from 0, as
@@ -46,6 +47,10 @@ class GraspMotionOptions:
     release_hold: bool = False  # a holder presents the object and lets go once the gripper has closed
     X_WG_place: RigidTransform | None = None  # carry the object here after the lift and open the gripper
     carry_steps: int = 12  # IK solves along the carry, at the lift's height, to above the place
+    # m past the gripper's closed limit its fingers must stay apart after the lift for the grasp to count as held
+    # (None: no check)
+    hold_margin: float | None = None
+    return_home: bool = False  # after the place, a collision-free path back to the posture the plan started from
 
 
 def gripper_opening(station: Station, robot: str, gripper: str, margin: float = OPENING_MARGIN) -> float:
@@ -56,6 +61,14 @@ def gripper_opening(station: Station, robot: str, gripper: str, margin: float = 
     left, right = (plant.GetJointByName(j, model) for j in station.scenario.robots[robot].grippers[gripper].joints)
     # Rounded to the micrometre: the limits' difference carries float noise that a commanded width passes on.
     return round(float(right.position_upper_limits()[0] - left.position_lower_limits()[0]) - margin, 6)
+
+
+def gripper_closed(station: Station, robot: str, gripper: str) -> float:
+    """The narrowest opening of ``robot``'s ``gripper`` (its finger joints' limits): where it closes on nothing."""
+    plant = station.plant
+    model = plant.GetModelInstanceByName(station.scenario.robots[robot].model)
+    left, right = (plant.GetJointByName(j, model) for j in station.scenario.robots[robot].grippers[gripper].joints)
+    return round(float(right.position_lower_limits()[0] - left.position_upper_limits()[0]), 6)
 
 
 def plan_grasp_motion(station: Station, scene: Context, robot: str, target: GraspTarget, q_now: np.ndarray,
@@ -100,11 +113,20 @@ def plan_grasp_motion(station: Station, scene: Context, robot: str, target: Gras
         else:
             more = f" ({len(failures) - 1} other place poses failed too)" if len(failures) > 1 else ""
             return PlanFailure(failures[0].outcome, failures[0].reason + more, failures[0].info)
+    to_home = None
+    if place is not None and options.return_home:
+        home = plan_collision_free(station, scene, robot, arm, place.value(place.end_time()).ravel(), q_now,
+                                   options.path)
+        if not home.success:
+            return PlanFailure("planning_failed", f"home again: {home.reason}", {"arm": arm})
+        to_home = home.trajectory
     gripper = station.scenario.robots[robot].arms[arm].gripper
+    widest = gripper_opening(station, robot, gripper)
+    open_width = widest if target.open_width is None else min(widest, target.open_width)
+    hold_check = None if options.hold_margin is None else gripper_closed(station, robot, gripper) + options.hold_margin
     return GraspPlan((gripper,), to_pregrasp.trajectory, approach.trajectory, lift.trajectory,
-                     gripper_opening(station, robot, gripper), target.close_width, place=place,
-                     release_hold=options.release_hold,
-                     info={"arm": arm, "X_WG": X_WG})
+                     open_width, target.close_width, place=place, release_hold=options.release_hold,
+                     info={"arm": arm, "X_WG": X_WG}, hold_check=hold_check, to_home=to_home)
 
 
 def _carry(station: Station, scene: Context, robot: str, arm: str, q_lifted: np.ndarray, X_WG_place: RigidTransform,

@@ -1,7 +1,8 @@
 """The grasp planner: the LeafSystem state machine that sequences the blocks of a grasp trial.
 
-HOME -> GET_POSE -> PRE_GRASP -> GRASP -> CLOSE [-> RELEASE_HOLD] -> LIFT [-> PLACE -> OPEN] -> DONE, or FAILED
-with an outcome. In GET_POSE it waits for a valid detection of every object (an object's first valid
+HOME -> GET_POSE -> PRE_GRASP -> GRASP -> CLOSE [-> RELEASE_HOLD] -> LIFT [-> PLACE -> OPEN [-> RETURN]] -> DONE,
+or FAILED with an outcome. At the end of LIFT a plan with a ``hold_check`` checks the grasp (the fingers measured
+apart by at least that much: something is between them; else ``dropped``); RETURN takes the arm home again. In GET_POSE it waits for a valid detection of every object (an object's first valid
 detection is kept: the objects wait to be grasped); when one is still missing after ``timeout`` it looks again
 from the next of ``looks`` (postures, e.g. the head turned), and fails with ``no_detection`` when none is left.
 
@@ -52,6 +53,7 @@ class Mode(enum.Enum):
     LIFT = "lift"
     PLACE = "place"
     OPEN = "open"
+    RETURN = "return"
     DONE = "done"
     FAILED = "failed"
 
@@ -77,6 +79,8 @@ class GraspPlan:
     place: Trajectory | None = None
     release_hold: bool = False
     info: dict = field(default_factory=dict)
+    hold_check: float | None = None  # m: the fingers' least opening after the lift that means the object is held
+    to_home: Trajectory | None = None  # after OPEN, back to the posture the plan started from
 
 
 class PlanStrategy(Protocol):
@@ -107,7 +111,7 @@ def playing(status: PlannerStatus) -> Trajectory | None:
     if plan is None:
         return None
     return {Mode.PRE_GRASP: plan.to_pregrasp, Mode.GRASP: plan.approach, Mode.LIFT: plan.lift,
-            Mode.PLACE: plan.place}.get(status.mode)
+            Mode.PLACE: plan.place, Mode.RETURN: plan.to_home}.get(status.mode)
 
 
 def commanded_posture(status: PlannerStatus, t: float) -> np.ndarray:
@@ -130,11 +134,13 @@ def commanded_velocity(status: PlannerStatus, t: float, order: int = 1) -> np.nd
 class GraspPlanner(LeafSystem):
     def __init__(self, q_home: np.ndarray, grippers: dict[str, float], *, num_robot_positions: int,
                  camera: CameraModel | None = None, period: float = 0.01, home_time: float = 0.2,
-                 timeout: float = 10.0, objects: int = 1):
+                 timeout: float = 10.0, objects: int = 1, fingers: dict[str, tuple[int, int]] | None = None):
         """``grippers``: name -> opening commanded outside a grasp (open); ``camera``: the intrinsics of the
-        camera whose frames the detections come from (the ``depth_image`` and ``X_WC`` inputs). Looks are
-        given per run to :meth:`reset`."""
+        camera whose frames the detections come from (the ``depth_image`` and ``X_WC`` inputs); ``fingers``:
+        gripper -> where its left and right finger joints sit in ``robot_state`` (for a plan's hold check). Looks
+        are given per run to :meth:`reset`."""
         super().__init__()
+        self._fingers = dict(fingers or {})
         self._q_home = np.asarray(q_home, float)
         self._grippers = dict(grippers)
         self._home_time = home_time
@@ -244,15 +250,34 @@ class GraspPlanner(LeafSystem):
         elif status.mode == Mode.RELEASE_HOLD and elapsed >= plan.settle_time:
             new = Mode.LIFT
         elif status.mode == Mode.LIFT and elapsed >= plan.lift.end_time() + plan.settle_time:
-            new = Mode.PLACE if plan.place is not None else Mode.DONE
+            failure = self._check_hold(context, plan)
+            if failure is not None:
+                status, new = replace(status, failure=failure), Mode.FAILED
+            else:
+                new = Mode.PLACE if plan.place is not None else Mode.DONE
         elif status.mode == Mode.PLACE and elapsed >= plan.place.end_time() + plan.settle_time:
             new = Mode.OPEN
         elif status.mode == Mode.OPEN and elapsed >= plan.close_time:
+            new = Mode.RETURN if plan.to_home is not None else Mode.DONE
+        elif status.mode == Mode.RETURN and elapsed >= plan.to_home.end_time():
             new = Mode.DONE
         if new is not None:
             status = replace(status, mode=new, mode_start=t, q_hold=commanded_posture(status, t),
                              history=[*status.history, (new.value, t)])
         state.get_mutable_abstract_state(int(self._status)).set_value(status)
+
+    def _check_hold(self, context: Context, plan: GraspPlan) -> PlanFailure | None:
+        """POST-PICK: ``dropped`` when a gripper of the plan closed to less than its ``hold_check`` (on nothing)."""
+        if plan.hold_check is None:
+            return None
+        q = self._robot_state.Eval(context)
+        for gripper in plan.grippers:
+            left, right = self._fingers[gripper]
+            opening = float(q[right] - q[left])
+            if opening < plan.hold_check:
+                return PlanFailure("dropped", f"post-pick check: the {gripper} closed to {opening * 1000:.1f} mm "
+                                              f"(holding needs {plan.hold_check * 1000:.1f}): nothing between its fingers")
+        return None
 
     def _opening(self, context: Context, gripper: str) -> float:
         status = self.status(context)

@@ -37,3 +37,15 @@ def draw_text(rgb: np.ndarray, text: str, row: int = 0, colour=(255, 255, 255)) 
     cv2.putText(rgb, text, (6, y), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (0, 0, 0), 3, cv2.LINE_AA)
     cv2.putText(rgb, text, (6, y), cv2.FONT_HERSHEY_SIMPLEX, 0.5, colour, 1, cv2.LINE_AA)
     return rgb
+
+
+JAW_COLOUR, OPENING_COLOUR = (255, 40, 40), (60, 120, 255)  # RGB: where the fingers go, the way they close
+
+
+def draw_rectangle(rgb: np.ndarray, corners_uv: np.ndarray, thickness: int = 1) -> np.ndarray:
+    """A grasp rectangle's corners (Cornell's order: p0 -> p1 along the opening) drawn into ``rgb`` (in place):
+    the two jaws (p1 -> p2, p3 -> p0) red, the opening's sides blue."""
+    p = np.round(corners_uv).astype(np.int32)
+    for k, colour in enumerate((OPENING_COLOUR, JAW_COLOUR, OPENING_COLOUR, JAW_COLOUR)):
+        cv2.line(rgb, tuple(p[k]), tuple(p[(k + 1) % 4]), colour, thickness, cv2.LINE_AA)
+    return rgb
