@@ -305,10 +305,22 @@ def _marker() -> Model:
     return _object("marker", 0.015, shapes, "barrel bounding-box centre, +x from the writing end to the cap.")
 
 
+TAPE_RADII = (0.019, 0.03)  # m: the roll's core hole and its outside
+
+
 def _tape_roll() -> Model:
+    """A roll of tape whose wall (11 mm) a gripper can take between a finger in the core and one outside: it collides
+    as a ring of 16 boxes, not as a solid disc."""
+    inner, outer = TAPE_RADII
+    middle, segments = (inner + outer) / 2, 16
+    chord = 2 * middle * math.tan(math.pi / segments) * 1.08  # the boxes overlap a little: no gap between them
+    ring = [Shape(f"wall{k}", Box((outer - inner, chord, 0.02)),
+                  (middle * math.cos(a), middle * math.sin(a), 0, 0, 0, a), None, visual=False)
+            for k, a in enumerate(2 * math.pi * np.arange(segments) / segments)]
     shapes = [
-        _z_rod("tape", 0.03, -0.01, 0.01, (0.62, 0.64, 0.68, 1.0)),
-        _z_rod("core_hole", 0.019, -0.0105, 0.0105, (0.12, 0.1, 0.09, 1.0), visual_only=True),
+        replace(_z_rod("tape", outer, -0.01, 0.01, (0.62, 0.64, 0.68, 1.0)), collision=False),
+        _z_rod("core_hole", inner, -0.0105, 0.0105, (0.12, 0.1, 0.09, 1.0), visual_only=True),
+        *ring,
     ]
     return _object("tape_roll", 0.08, shapes, "centre of the roll, +z along the roll axis.")
 
