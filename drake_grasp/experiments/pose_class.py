@@ -21,7 +21,6 @@ from functools import cache
 from pathlib import Path
 from typing import Any
 
-import cv2
 import numpy as np
 from shapely.geometry import LineString
 from pydrake.geometry import Meshcat
@@ -36,7 +35,7 @@ from drake_grasp.grasping.pose_classes import pose_class, yaw_error_deg
 from drake_grasp.grasping.targets import GraspTarget, GraspTargets, PlanFailure, PlanRequest
 from drake_grasp.grasping.transforms import pregrasp_pose
 from drake_grasp.paths import models_root
-from drake_grasp.perception.camera import CameraModel
+from drake_grasp.perception.camera import CameraModel, plane_region_mask
 from drake_grasp.perception.detections import PoseClassDetection, SceneDetection
 from drake_grasp.perception.pose_class import ObjectModel, PoseClassifier, annotate, bearing_deg
 from drake_grasp.perception.segmentation import ColourDictionary
@@ -147,13 +146,7 @@ def shipped_camera() -> CameraModel:
 
 def free_area_roi(camera: CameraModel, X_WT: RigidTransform, margin: float = 0.06) -> np.ndarray:
     """HxW bool: the table's free area (and ``margin`` around it) as ``camera`` (calibrated) sees it."""
-    (x0, x1), (y0, y1) = FREE_AREA
-    corners_T = np.array([[x0 - margin, y0 - margin, 0.0], [x1 + margin, y0 - margin, 0.0],
-                          [x1 + margin, y1 + margin, 0.0], [x0 - margin, y1 + margin, 0.0]])
-    uv, _ = camera.project((X_WT.multiply(corners_T.T)).T)
-    mask = np.zeros((camera.height, camera.width), np.uint8)
-    cv2.fillConvexPoly(mask, np.rint(uv).astype(np.int32), 1)
-    return mask.astype(bool)
+    return plane_region_mask(camera, X_WT, FREE_AREA, margin)
 
 
 def yaw_reference(X_WT: RigidTransform) -> np.ndarray:

@@ -36,6 +36,7 @@ from drake_grasp.perception.detections import Detection
 from drake_grasp.perception.methods import PoseEstimator
 from drake_grasp.perception.systems import PoseEstimatorSystem
 from drake_grasp.planning.grasp_motion import GraspMotionOptions, gripper_opening
+from drake_grasp.planning.ik import IkOptions
 from drake_grasp.planning.planner import GraspPlanner, Mode, PlannerStatus
 from drake_grasp.planning.systems import IkSystem, TrajectoryOptimizationSystem, TrajectorySource
 from drake_grasp.scenarios.station import Station
@@ -212,7 +213,9 @@ def build_trial_rig(station: Station, *, robot: str, camera: str, estimators: Se
     builder.Connect(port(f"{camera}.depth_image"), planner.GetInputPort("depth_image"))
     builder.Connect(believed, planner.GetInputPort("X_WC"))
     grasp_transform = builder.AddNamedSystem("grasp_transform", GraspTransformSystem(transform))
-    ik = builder.AddNamedSystem("ik", IkSystem(station, robot))
+    # The IK block solves the pre-grasps with the motion's orientation constraint (a 5-DOF arm: "approach_closing").
+    ik_options = IkOptions(orientation=motion.ik_orientation) if motion is not None else None
+    ik = builder.AddNamedSystem("ik", IkSystem(station, robot, ik_options))
     trajopt = builder.AddNamedSystem("trajectory_optimization", TrajectoryOptimizationSystem(station, robot, motion))
     source = builder.AddNamedSystem("trajectory_source", TrajectorySource(layout.home))
     builder.Connect(planner.GetOutputPort("request"), grasp_transform.GetInputPort("request"))

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import cv2
 import numpy as np
 import yaml
 from pydrake.math import RigidTransform, RotationMatrix
@@ -118,6 +119,19 @@ class CameraModel:
         points = origin + t[:, None] * directions
         points[~(np.isfinite(t) & (t > 0))] = np.nan
         return points
+
+
+def plane_region_mask(camera: CameraModel, X_WP: RigidTransform, area: tuple[tuple[float, float], tuple[float, float]],
+                      margin: float = 0.0) -> np.ndarray:
+    """HxW bool: the rectangle ``area`` ((x0, x1), (y0, y1), m) of the plane frame P at X_WP (a table's top), grown
+    by ``margin``, as ``camera`` sees it."""
+    (x0, x1), (y0, y1) = area
+    corners_P = np.array([[x0 - margin, y0 - margin, 0.0], [x1 + margin, y0 - margin, 0.0],
+                          [x1 + margin, y1 + margin, 0.0], [x0 - margin, y1 + margin, 0.0]])
+    uv, _ = camera.project((X_WP.multiply(corners_P.T)).T)
+    mask = np.zeros((camera.height, camera.width), np.uint8)
+    cv2.fillConvexPoly(mask, np.rint(uv).astype(np.int32), 1)
+    return mask.astype(bool)
 
 
 def _rigid_transform(value: Any, where: str) -> RigidTransform:
