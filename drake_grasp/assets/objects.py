@@ -309,20 +309,15 @@ TAPE_RADII = (0.019, 0.03)  # m: the roll's core hole and its outside
 
 
 def _tape_roll() -> Model:
-    """A roll of tape whose wall (11 mm) a gripper can take between a finger in the core and one outside: it collides
-    as a ring of 16 boxes, not as a solid disc."""
+    """A roll of tape whose wall (11 mm) a gripper can take between a finger in the core and one outside: a ring of
+    16 boxes, seen and colliding alike (the camera's depth sees through the core to the bench, as a real roll's)."""
     inner, outer = TAPE_RADII
     middle, segments = (inner + outer) / 2, 16
     chord = 2 * middle * math.tan(math.pi / segments) * 1.08  # the boxes overlap a little: no gap between them
     ring = [Shape(f"wall{k}", Box((outer - inner, chord, 0.02)),
-                  (middle * math.cos(a), middle * math.sin(a), 0, 0, 0, a), None, visual=False)
+                  (middle * math.cos(a), middle * math.sin(a), 0, 0, 0, a), (0.62, 0.64, 0.68, 1.0))
             for k, a in enumerate(2 * math.pi * np.arange(segments) / segments)]
-    shapes = [
-        replace(_z_rod("tape", outer, -0.01, 0.01, (0.62, 0.64, 0.68, 1.0)), collision=False),
-        _z_rod("core_hole", inner, -0.0105, 0.0105, (0.12, 0.1, 0.09, 1.0), visual_only=True),
-        *ring,
-    ]
-    return _object("tape_roll", 0.08, shapes, "centre of the roll, +z along the roll axis.")
+    return _object("tape_roll", 0.08, ring, "centre of the roll, +z along the roll axis.")
 
 
 def _bottle_cap() -> Model:

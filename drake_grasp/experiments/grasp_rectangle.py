@@ -33,6 +33,7 @@ from pydrake.multibody.parsing import AddModel, ModelDirective
 from pydrake.systems.framework import Context
 
 from drake_grasp.assets.robots import ARM5_GRIPPER
+from drake_grasp.control.serial_link import SerialLink, SerialStreamer, SimulatedMicrocontroller, arm5_servo_limits
 from drake_grasp.experiments.trials import TrialRig, TrialRun, build_trial_rig
 from drake_grasp.grasping.deprojection import DeprojectionError, TopDownGrasp, deproject
 from drake_grasp.grasping.targets import GraspTarget, GraspTargets, PlanFailure, PlanRequest
@@ -66,11 +67,14 @@ DROP_HEIGHT = 0.02  # m above the pick height at which the gripper opens over th
 DROP_TOLERANCE = 0.06  # m: the object rests this close to the drop place (a dropped cylinder rolls a little)
 DROP_TURNS_DEG = (0.0, 90.0, -90.0, 45.0, -45.0)  # the wrist's turn at the drop, tried in order
 MOTION = GraspMotionOptions(pregrasp_distance=0.05, retreat=0.05, lift_height=0.08, approach_clearance=0.001,
-                            ik_orientation="approach_closing", hold_margin=0.0015, return_home=True)
+                            ik_orientation="approach_closing", hold_margin=0.001, return_home=True)
 FINGERTIP = ARM5_GRIPPER["finger_x1"] - ARM5_GRIPPER["tool_x"]  # m past the tool frame along the approach
 FINGERTIP_CLEARANCE = 0.004  # m above the surface beside the object that the fingertips go down to
 PAD_DEPTH = 0.03  # m below the object's top that the fingertips need go at most (the pads are 4 cm long)
 OPENING_MARGIN = 0.006  # m wider than the rectangle's opening that the gripper opens at PRE-PICK
+# m the gripper closes past the object's width as the depth between the jaws shows it: held firmly, not crushed (a
+# 2 g bottle cap squeezed with the gripper's whole 10 N stays stuck between the soft pads when they open)
+SQUEEZE = 0.004
 PARKED = RigidTransform([-1.2, 1.6, 0.1])  # on the floor, out of the camera's view and the arm's reach
 MAX_TIME = 25.0  # s of simulated time a trial may take
 
@@ -164,6 +168,7 @@ class RectangleGraspTransform:
                 continue
             z = tool_height(grasp)
             open_width = min(self._widest, grasp.opening + OPENING_MARGIN)
+            close_width = 0.0 if grasp.width is None else max(0.0, grasp.width - SQUEEZE)
             for turn in (0.0, np.pi):
                 X_WG = RigidTransform(top_down(grasp.yaw + turn), [grasp.p_W[0], grasp.p_W[1], z])
                 places = tuple(RigidTransform(top_down(grasp.yaw + turn + np.radians(d)),
@@ -171,23 +176,35 @@ class RectangleGraspTransform:
                                for d in DROP_TURNS_DEG)
                 alternatives.append({ARM: GraspTarget(
                     ARM, X_WG, pregrasp_pose(X_WG, MOTION.pregrasp_distance), task.object,
-                    info={"rectangle": k, "opening_mm": grasp.opening * 1000}, X_WG_places=places,
-                    close_width=0.0, open_width=open_width)})
+                    info={"rectangle": k}, X_WG_places=places,
+                    close_width=close_width, open_width=open_width)})
         if not alternatives:
             return PlanFailure("unreachable", "no rectangle to grasp: " + "; ".join(skipped))
         return GraspTargets(self._scene, [alternatives], preferred=ARM, info={"skipped": skipped})
 
 
 # ------------------------------------------------------------------------------------------- the rig
+SIMULATED = "simulated"  # the serial option that streams to a simulated microcontroller on a pty
+STREAM_PERIOD = 0.05  # s of simulation time between the joint angles sent over the serial link (20 Hz)
+
+
 @dataclass
 class GraspRectangleRig:
     trial: TrialRig
     detector: RectangleGraspDetector
     X_WB: RigidTransform
+    streamer: SerialStreamer | None = None  # streams the commanded joint angles over the serial link
+    microcontroller: SimulatedMicrocontroller | None = None  # the far end of a simulated link
 
     @property
     def station(self) -> Station:
         return self.trial.station
+
+    def serial_counts(self) -> tuple[int, int]:
+        """(frames acknowledged, sends failed) over the link so far; (0, 0) without one."""
+        if self.streamer is None:
+            return 0, 0
+        return self.streamer.link.frames_acked, len(self.streamer.failures)
 
 
 def shipped_camera() -> CameraModel:
@@ -196,25 +213,35 @@ def shipped_camera() -> CameraModel:
 
 
 def make_rig(predictor: RectanglePredictor, camera: CameraModel, sensing: str = "realistic",
-             meshcat: Meshcat | None = None) -> GraspRectangleRig:
-    """The trial rig: the station, ``predictor`` as the perception block's network, the calibrated ``camera``."""
+             meshcat: Meshcat | None = None, serial: str | None = None) -> GraspRectangleRig:
+    """The trial rig: the station, ``predictor`` as the perception block's network, the calibrated ``camera``; with
+    ``serial`` (a port URL, or SIMULATED) the commanded joint angles streamed over the serial link as they are
+    played."""
     station = grasp_rectangle_station(sensing, meshcat)
     X_WB = bench_top(station, station.diagram.CreateDefaultContext())
     detector = RectangleGraspDetector(predictor, roi=plane_region_mask(camera, X_WB, WORKSPACE_B, ROI_MARGIN))
+    streamer = microcontroller = None
+    if serial is not None:
+        limits = arm5_servo_limits()
+        if serial == SIMULATED:
+            microcontroller = SimulatedMicrocontroller(limits)
+        streamer = SerialStreamer(SerialLink(microcontroller.port if microcontroller else serial, limits),
+                                  STREAM_PERIOD)
     rig = build_trial_rig(station, robot=ROBOT, camera=CAMERA, estimators=[detector],
                           transform=RectangleGraspTransform(station), targets=OBJECTS, motion=MOTION,
-                          annotators=[annotate], look_timeout=1.0, calibration=camera)
-    return GraspRectangleRig(rig, detector, X_WB)
+                          annotators=[annotate], look_timeout=1.0, calibration=camera, streamer=streamer)
+    return GraspRectangleRig(rig, detector, X_WB, streamer, microcontroller)
 
 
 @cache
 def grasp_rectangle_rig(sensing: str = "realistic", meshcat: Meshcat | None = None, camera_file: str | None = None,
-                        checkpoint: str | None = None) -> GraspRectangleRig:
-    """The trial rig with the shipped (or given) calibrated camera and network checkpoint."""
+                        checkpoint: str | None = None, serial: str | None = None) -> GraspRectangleRig:
+    """The trial rig with the shipped (or given) calibrated camera and network checkpoint (one per process and
+    options: a rig is reused from trial to trial)."""
     from drake_grasp.learning.rectangle_training import SHIPPED, load_predictor
 
     camera = CameraModel.from_yaml(camera_file) if camera_file else shipped_camera()
-    return make_rig(load_predictor(checkpoint or SHIPPED), camera, sensing, meshcat)
+    return make_rig(load_predictor(checkpoint or SHIPPED), camera, sensing, meshcat, serial)
 
 
 # ------------------------------------------------------------------------------------------- one trial
@@ -241,7 +268,9 @@ class RectangleTrialResult:
     drop_error_mm: float | None = None  # the object's final distance from the drop place
     estimate_error_mm: float | None = None  # the grasp centre's distance from the object's axis / centre (xy)
     estimate_error_deg: float | None = None  # the closing direction against the object's across-axis direction
-    opening_mm: float | None = None  # the deprojected opening of the rectangle planned
+    open_width_mm: float | None = None  # how wide the gripper opened at PRE-PICK (the rectangle's opening + margin)
+    serial_frames: int | None = None  # joint-angle frames the microcontroller acknowledged (None: no link)
+    serial_failures: int | None = None  # sends that failed (each reported, the next period sends again)
     perception_s: float | None = None
     planning_s: float | None = None
     wall_time_s: float = 0.0
@@ -254,7 +283,8 @@ class RectangleTrialResult:
                 "sensing": self.sensing, "outcome": self.outcome, "reason": self.reason,
                 "yaw_deg": self.spec.yaw_deg, "drop_error_mm": r(self.drop_error_mm),
                 "estimate_error_mm": r(self.estimate_error_mm), "estimate_error_deg": r(self.estimate_error_deg),
-                "opening_mm": r(self.opening_mm), "perception_s": r(self.perception_s),
+                "open_width_mm": r(self.open_width_mm), "serial_frames": self.serial_frames,
+                "serial_failures": self.serial_failures, "perception_s": r(self.perception_s),
                 "planning_s": r(self.planning_s), "wall_time_s": round(self.wall_time_s, 3)}
 
 
@@ -277,10 +307,13 @@ def grasp_error(X_WO: RigidTransform, name: str, p_W: np.ndarray, yaw: float) ->
 
 
 def run_trial(spec: RectangleTrialSpec, seed: int, keep_frames: bool = False, meshcat: Meshcat | None = None,
-              sensing: str = "realistic", rig: GraspRectangleRig | None = None) -> RectangleTrialResult:
-    """Run one pick of the design (see the module's docstring) on ``rig`` (default: the shipped one)."""
+              sensing: str = "realistic", rig: GraspRectangleRig | None = None, serial: str | None = None
+              ) -> RectangleTrialResult:
+    """Run one pick of the design (see the module's docstring) on ``rig`` (default: the shipped one, streaming
+    over ``serial`` when given)."""
     start = time.perf_counter()
-    rig = rig or grasp_rectangle_rig(sensing, meshcat)
+    rig = rig or grasp_rectangle_rig(sensing, meshcat, serial=serial)
+    sent_before = rig.serial_counts()
     station, X_WB = rig.station, rig.X_WB
     rng = np.random.default_rng([seed, spec.trial])
     trial = TrialRun(rig.trial, (seed, spec.trial))
@@ -293,6 +326,9 @@ def run_trial(spec: RectangleTrialSpec, seed: int, keep_frames: bool = False, me
     outcome = trial.run(station.robots[ROBOT].home, [], keep_frames, max_time=MAX_TIME)
     status = outcome.status
     result = RectangleTrialResult(spec, seed, "planning_failed", sensing, planning_s=status.planning_wall_s)
+    if rig.streamer is not None:
+        result.serial_frames, result.serial_failures = (now - before for now, before in
+                                                        zip(rig.serial_counts(), sent_before))
     seen = status.estimates[0] if status.estimates else None
     if seen is not None and seen.valid:
         result.perception_s = seen.details.get("latency_s")
@@ -300,6 +336,7 @@ def run_trial(spec: RectangleTrialSpec, seed: int, keep_frames: bool = False, me
         X_WG = status.plan.info["X_WG"]
         yaw = float(np.arctan2(X_WG.rotation().col(1)[1], X_WG.rotation().col(1)[0]))
         result.estimate_error_mm, result.estimate_error_deg = grasp_error(X_WO, spec.object, X_WG.translation(), yaw)
+        result.open_width_mm = status.plan.open_width * 1000.0
     if (failure := outcome.unfinished()) is not None:
         result.outcome, result.reason = failure
     else:

@@ -169,14 +169,16 @@ class TrialRig:
 def build_trial_rig(station: Station, *, robot: str, camera: str, estimators: Sequence[PoseEstimator],
                     transform: GraspTransform, targets: Sequence[str], motion: GraspMotionOptions | None = None,
                     annotators: Sequence[Annotate] = (), look_timeout: float = 1.0,
-                    reference_plane: ReferencePlane | None = None, calibration: CameraModel | None = None
-                    ) -> TrialRig:
+                    reference_plane: ReferencePlane | None = None, calibration: CameraModel | None = None,
+                    streamer: LeafSystem | None = None) -> TrialRig:
     """The trial diagram around ``station``: one perception block per object seen by ``camera`` (or one for
     the whole scene), ``robot`` moved by the planning blocks, and a contact monitor for which the model
     instances ``targets`` are the objects that may be grasped. The camera the robot believes in is the
     simulator's intrinsics with the pose the robot measures (``<camera>.X_WC_measured``), under realistic
     sensing refined from a ``reference_plane`` (the floor, a table; :mod:`drake_grasp.perception.camera_pose`);
-    or, given a ``calibration`` (a calibrated camera: intrinsics and extrinsics), that one throughout."""
+    or, given a ``calibration`` (a calibrated camera: intrinsics and extrinsics), that one throughout. A
+    ``streamer`` (e.g. :class:`~drake_grasp.control.serial_link.SerialStreamer`) gets the commanded posture on its
+    ``q_commanded`` input, as the real arm's microcontroller would."""
     builder = DiagramBuilder()
     builder.AddSystem(station.diagram)
     context0 = station.diagram.CreateDefaultContext()
@@ -229,6 +231,9 @@ def build_trial_rig(station: Station, *, robot: str, camera: str, estimators: Se
     for gripper in layout.grippers:
         builder.Connect(planner.GetOutputPort(f"{gripper}_opening_command"),
                         station.diagram.GetInputPort(f"{robot}.{gripper}_opening_command"))
+    if streamer is not None:
+        builder.AddNamedSystem("serial_link", streamer)
+        builder.Connect(source.GetOutputPort("position_command"), streamer.GetInputPort("q_commanded"))
     monitor = builder.AddNamedSystem("contact_monitor", ContactMonitor(station, robot, targets))
     builder.Connect(port("contact_results"), monitor.GetInputPort("contact_results"))
     builder.Connect(planner.GetOutputPort("mode"), monitor.GetInputPort("mode"))

@@ -1,0 +1,159 @@
+"""The grasp-rectangle experiment (paper 002, Tables II-III) for the pipeline registry.
+
+* **Table II**, detection: a Cornell-format dataset regenerated from the run's seed (``drake-grasp dataset
+  grasp-rectangle`` into ``DIR/dataset``: shapes none of the shipped models saw, bar the paper's five objects) and
+  every shipped model scored on it with the rectangle metric (:meth:`GraspRectangleExperiment.prepare`, written to
+  ``DIR/table2.json``), beside what each was trained on and the compute it took (from its checkpoint).
+* **Table III**, picking: each of the paper's five objects picked ten times, alone on the bench anywhere in the
+  arm's reach at any yaw (:mod:`drake_grasp.experiments.grasp_rectangle`).
+
+The report comes from the records (and ``table2.json``) alone, so ``--report-only`` rebuilds it.
+"""
+
+from __future__ import annotations
+
+import json
+from collections import Counter
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+from pydrake.geometry import Meshcat
+
+from drake_grasp.experiments.campaign import Output
+from drake_grasp.experiments.grasp_rectangle import (
+    OBJECTS,
+    SIMULATED,
+    RectangleTrialResult,
+    RectangleTrialSpec,
+    grasp_rectangle_rig,
+    run_trial,
+)
+from drake_grasp.experiments.pipelines import DesignOptions, TrialOptions
+from drake_grasp.experiments.report import markdown_table, median, percentile
+from drake_grasp.experiments.trials import recorded_output
+from drake_grasp.io import write_json
+from drake_grasp.visualization.plots import bar_chart
+
+PICKS = 10  # per object (Table III)
+PAPER_PICKS = {"screwdriver": 9, "marker": 8, "tape_roll": 9, "bottle_cap": 8, "glue_stick": 9}  # of 10: 43/50
+PAPER_TABLE_II = {"vgg16": {"accuracy": 0.782, "mean_iou": 0.45}, "resnet50": {"accuracy": 0.833, "mean_iou": 0.52}}
+TABLE_II = "table2.json"
+DEMO_TRIALS = [RectangleTrialSpec(0, "screwdriver", 30.0), RectangleTrialSpec(1, "tape_roll", 0.0),
+               RectangleTrialSpec(2, "glue_stick", 120.0)]
+
+
+def paper_design() -> list[RectangleTrialSpec]:
+    """The 50 picks, interleaved so that any prefix samples every object; an object's n-th pick at 36 n deg (the
+    trial adds up to 36 deg more)."""
+    return [RectangleTrialSpec(k * len(OBJECTS) + i, name, 36.0 * k) for k in range(PICKS)
+            for i, name in enumerate(OBJECTS)]
+
+
+class GraspRectangleExperiment:
+    """The registry's :class:`~drake_grasp.experiments.pipelines.Experiment` of grasp-rectangle."""
+
+    def design(self, options: DesignOptions) -> list[RectangleTrialSpec]:
+        design = paper_design()
+        return design if options.trials is None else design[:options.trials]
+
+    def demo_design(self, trials: int) -> list[RectangleTrialSpec]:
+        return [replace(DEMO_TRIALS[i % len(DEMO_TRIALS)], trial=i) for i in range(trials)]
+
+    def prepare(self, out: Path, seed: int, options: DesignOptions, *, workers: int, backend: str, resume: bool
+                ) -> None:
+        """Table II for a whole run (not for ``--trials N``): the dataset from ``seed`` and every shipped model's
+        rectangle-metric accuracy on it."""
+        if options.trials is not None:
+            return
+        from drake_grasp.experiments.rectangle_dataset import run_dataset
+        from drake_grasp.learning.rectangle_training import shipped_models, table_ii_row
+
+        dataset = out / "dataset"
+        run_dataset(dataset, seed, workers=workers, backend=backend, resume=resume)
+        rows = [table_ii_row(dataset, checkpoint, plots=out / f"table2_{checkpoint.stem}.png")
+                for checkpoint in shipped_models()]
+        write_json(out / TABLE_II, {"seed": seed, "dataset": str(dataset), "models": rows})
+
+    def trial(self, spec: RectangleTrialSpec, options: TrialOptions) -> Output:
+        if not options.keep_files:
+            return Output(run_trial(spec, options.seed, sensing=options.sensing).record())
+        meshcat = options.live or Meshcat()
+        result = run_trial(spec, options.seed, keep_frames=True, meshcat=meshcat, sensing=options.sensing,
+                           serial=SIMULATED)
+        return recorded_output(spec.trial, spec.object, result.record(), result.frames, meshcat)
+
+    def failed(self, spec: RectangleTrialSpec, reason: str, seed: int, sensing: str) -> dict[str, Any]:
+        return RectangleTrialResult(spec, seed, "error", sensing, reason=reason).record()
+
+    def diagram_dot(self, spec: RectangleTrialSpec, sensing: str) -> str:
+        return grasp_rectangle_rig(sensing).trial.diagram.GetGraphvizString(max_depth=1)
+
+    def report(self, records: list[dict[str, Any]], out: Path) -> tuple[dict[str, Any], str]:
+        return summarise(records, out)
+
+
+EXPERIMENT = GraspRectangleExperiment()
+
+
+def summarise(records: list[dict[str, Any]], out: Path) -> tuple[dict[str, Any], str]:
+    """Table III (and Table II when the run made one) from the records alone."""
+    rows = []
+    for name in OBJECTS:
+        own = [r for r in records if r["object"] == name]
+        if own:
+            rows.append({"object": name, "grasp": "top", "scenario": own[0]["scenario"], "arm": "arm",
+                         "trials": len(own), "successes": sum(r["outcome"] == "success" for r in own),
+                         "paper_successes_of_10": PAPER_PICKS[name]})
+    planned = [r for r in records if r.get("estimate_error_mm") is not None]
+    fields: dict[str, Any] = {
+        "pipeline": "grasp-rectangle",
+        "sensing": ", ".join(sorted({r.get("sensing", "realistic") for r in records})),
+        "trials": len(records), "successes": sum(r["outcome"] == "success" for r in records), "rows": rows,
+        "outcomes": dict(Counter(r["outcome"] for r in records)),
+        "timing_s": {"perception_median": median([r["perception_s"] for r in records]),
+                     "planning_median": median([r["planning_s"] for r in records]),
+                     "trial_wall_median": median([r["wall_time_s"] for r in records])},
+        # The planned grasp against the object as it lay: the centre's distance from its axis (a disc: its
+        # centre) and the closing direction's turn from across that axis.
+        "estimate_error": {
+            "trials": len(planned),
+            "translation_mm_median": median([r["estimate_error_mm"] for r in planned]),
+            "translation_mm_p95": percentile([r["estimate_error_mm"] for r in planned], 95),
+            "rotation_deg_median": median([r["estimate_error_deg"] for r in planned]),
+            "rotation_deg_p95": percentile([r["estimate_error_deg"] for r in planned], 95)},
+        "drop_error_mm_median": median([r["drop_error_mm"] for r in records if r["outcome"] == "success"]),
+    }
+    table_ii_body = ""
+    if (out / TABLE_II).is_file():
+        table_ii = json.loads((out / TABLE_II).read_text())
+        fields["table_ii"] = table_ii["models"]
+        table_ii_body = (
+            f"**Table II** (detection; dataset from seed {table_ii['seed']} in `dataset/`, its shapes unseen by "
+            "every model bar the paper's five objects; rectangle metric, top-1):\n\n"
+            + markdown_table(["model", "parameters", "train accuracy", "test accuracy", "test mean IoU",
+                              "latency ms", "trained on", "compute"],
+                             [[m["arch"], m["parameters"], m.get("train_accuracy"), m["accuracy"], m["mean_iou"],
+                               m["latency_ms"], m["trained_on"], m["compute"]] for m in table_ii["models"]])
+            + "\nThe paper (Cornell, its split): VGG-16 78.2 % (IoU 0.45), ResNet-50 83.3 % (IoU 0.52).\n\n")
+    bar_chart(out / "successes.png", [r["object"] for r in rows], [r["trials"] for r in rows],
+              [r["successes"] for r in rows])
+    failures = [f"trial {r['trial']} ({r['object']}, yaw {r['yaw_deg']:.0f} deg): {r['outcome']} {r['reason']}"
+                for r in records if r["outcome"] != "success"]
+    error = fields["estimate_error"]
+    body = (f"Sensing: **{fields['sensing']}** (the overhead camera calibrated, colour and depth).\n\n"
+            + table_ii_body
+            + f"**Table III** (picking): **{fields['successes']}/{len(records)}** picks dropped at the drop place "
+              f"(the paper: 43/50). Outcomes: {fields['outcomes']}.\n\n"
+            + markdown_table(["object", "picks", "successes", "paper (of 10)"],
+                             [[r["object"], r["trials"], r["successes"], r["paper_successes_of_10"]] for r in rows])
+            + f"\nThe planned grasp against the object as it lay, over the {error['trials']} planned picks: centre "
+              f"{error['translation_mm_median']} mm from its axis median ({error['translation_mm_p95']} mm p95), "
+              f"closing direction {error['rotation_deg_median']} deg from across it median "
+              f"({error['rotation_deg_p95']} deg p95). Drop error over successes: {fields['drop_error_mm_median']} "
+              f"mm median.\nPerception median {fields['timing_s']['perception_median']} s, planning median "
+              f"{fields['timing_s']['planning_median']} s, trial wall time median "
+              f"{fields['timing_s']['trial_wall_median']} s.\n\n"
+            + ("Failures:\n\n" + "\n".join(f"- {f}" for f in failures) + "\n" if failures else "No failures.\n")
+            + "\nRecords: `trials.jsonl`; chart: `successes.png`.\n")
+    return fields, body
