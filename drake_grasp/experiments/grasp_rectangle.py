@@ -274,6 +274,7 @@ class RectangleTrialResult:
     perception_s: float | None = None
     planning_s: float | None = None
     wall_time_s: float = 0.0
+    modes: list[str] = field(default_factory=list)  # the planner's modes after HOME, in order (the task flow)
     frames: dict[str, np.ndarray] = field(default_factory=dict)
 
     def record(self) -> dict[str, Any]:
@@ -285,7 +286,7 @@ class RectangleTrialResult:
                 "estimate_error_mm": r(self.estimate_error_mm), "estimate_error_deg": r(self.estimate_error_deg),
                 "open_width_mm": r(self.open_width_mm), "serial_frames": self.serial_frames,
                 "serial_failures": self.serial_failures, "perception_s": r(self.perception_s),
-                "planning_s": r(self.planning_s), "wall_time_s": round(self.wall_time_s, 3)}
+                "planning_s": r(self.planning_s), "modes": self.modes, "wall_time_s": round(self.wall_time_s, 3)}
 
 
 def _round(value: float | None, digits: int = 4) -> float | None:
@@ -293,17 +294,17 @@ def _round(value: float | None, digits: int = 4) -> float | None:
 
 
 def grasp_error(X_WO: RigidTransform, name: str, p_W: np.ndarray, yaw: float) -> tuple[float, float]:
-    """How far (mm) a grasp centre lies from the object's axis (a long object: any point along it is a grasp) or
-    centre (a disc), and how far (deg, modulo 180) its closing direction turns from across that axis (a disc:
-    0, any direction closes across it)."""
-    d = (X_WO.inverse() @ np.asarray(p_W, float))
+    """How far (mm, on the bench's plane) a grasp centre lies from the object's axis (a long object: any point along
+    it is a grasp) or centre (a disc), and how far (deg, modulo 180) its closing direction turns from across that
+    axis (a disc: 0, any direction closes across it)."""
+    offset = (np.asarray(p_W, float) - X_WO.translation())[:2]
     if name in ("tape_roll", "bottle_cap"):
-        return float(np.hypot(d[0], d[1]) * 1000.0), 0.0
-    axis_W = X_WO.rotation().col(0 if name in ("screwdriver", "marker") else 2)
-    across = np.arctan2(axis_W[1], axis_W[0]) + np.pi / 2
+        return float(np.linalg.norm(offset) * 1000.0), 0.0
+    axis = X_WO.rotation().col(0 if name in ("screwdriver", "marker") else 2)[:2]
+    axis = axis / np.linalg.norm(axis)
+    across = np.arctan2(axis[1], axis[0]) + np.pi / 2
     turn = abs((np.degrees(yaw - across) + 90.0) % 180.0 - 90.0)
-    off_axis = d[1:] if name in ("screwdriver", "marker") else d[:2]
-    return float(np.linalg.norm(off_axis) * 1000.0), float(turn)
+    return float(abs(np.cross(axis, offset)) * 1000.0), float(turn)
 
 
 def run_trial(spec: RectangleTrialSpec, seed: int, keep_frames: bool = False, meshcat: Meshcat | None = None,
@@ -325,7 +326,8 @@ def run_trial(spec: RectangleTrialSpec, seed: int, keep_frames: bool = False, me
     trial.set_targets([spec.object])
     outcome = trial.run(station.robots[ROBOT].home, [], keep_frames, max_time=MAX_TIME)
     status = outcome.status
-    result = RectangleTrialResult(spec, seed, "planning_failed", sensing, planning_s=status.planning_wall_s)
+    result = RectangleTrialResult(spec, seed, "planning_failed", sensing, planning_s=status.planning_wall_s,
+                                  modes=[mode for mode, _ in status.history])
     if rig.streamer is not None:
         result.serial_frames, result.serial_failures = (now - before for now, before in
                                                         zip(rig.serial_counts(), sent_before))

@@ -1,0 +1,165 @@
+"""grasp-rectangle's robot side: deprojection, the grasp transform and the 5-DOF task flow end to end.
+
+The trials here use a stand-in network (:class:`TruthRectangles`: a rectangle across the object from its true pose)
+so that they test the robot's side alone; the trained network is tested in test_rectangle_models.py."""
+
+import numpy as np
+import pytest
+from pydrake.math import RigidTransform, RollPitchYaw
+
+from drake_grasp.experiments import grasp_rectangle as gr
+from drake_grasp.experiments.grasp_rectangle_experiment import paper_design, summarise
+from drake_grasp.grasping.deprojection import DeprojectionError, deproject
+from drake_grasp.grasping.rectangles import GraspRectangle
+from drake_grasp.grasping.targets import PlanFailure, PlanRequest
+from drake_grasp.perception.camera import CameraModel
+from drake_grasp.perception.detections import RectangleDetection
+from drake_grasp.planning.planner import Mode
+
+
+def _camera(skew: float = 0.0) -> CameraModel:
+    """A camera 1 m above the plane z = 0, tilted 10 deg about its x axis, with skew."""
+    X_WC = RigidTransform(RollPitchYaw(np.radians([190.0, 0.0, -90.0])), [0.0, 0.0, 1.0])
+    return CameraModel(640, 480, 580.0, 575.0, 320.0, 240.0, skew, X_WC)
+
+
+def _render_box(camera: CameraModel, half: tuple[float, float], height: float, yaw: float) -> np.ndarray:
+    """Depth (m along the optical axis) of the plane z = 0 with a box (half sizes, height, yaw) at the origin."""
+    rows, cols = np.mgrid[0:camera.height, 0:camera.width]
+    uv = np.column_stack([cols.ravel(), rows.ravel()]).astype(float)
+    R = camera.X_WC.rotation().matrix()
+    rays = (R @ camera.deproject_camera(uv, 1.0).T).T  # W direction per unit optical depth
+    origin = camera.X_WC.translation()
+    depth = -origin[2] / rays[:, 2]  # on the plane
+    top = (height - origin[2]) / rays[:, 2]  # on the box's top plane
+    p = origin + top[:, None] * rays
+    c, s = np.cos(yaw), np.sin(yaw)
+    local = np.column_stack([c * p[:, 0] + s * p[:, 1], -s * p[:, 0] + c * p[:, 1]])
+    on_top = (np.abs(local[:, 0]) <= half[0]) & (np.abs(local[:, 1]) <= half[1])
+    depth[on_top] = top[on_top]
+    return depth.reshape(camera.height, camera.width)
+
+
+def _rectangle_across(camera: CameraModel, p_W: np.ndarray, closing_yaw: float, opening_m: float,
+                      jaw_m: float) -> GraspRectangle:
+    axis = np.array([np.cos(closing_yaw), np.sin(closing_yaw), 0.0])
+    jaw = np.array([-axis[1], axis[0], 0.0])
+    uv, _ = camera.project(np.vstack([p_W, p_W - axis * opening_m / 2, p_W + axis * opening_m / 2,
+                                      p_W - jaw * jaw_m / 2, p_W + jaw * jaw_m / 2]))
+    d = uv[2] - uv[1]
+    return GraspRectangle(uv[0, 0], uv[0, 1], float(np.arctan2(-d[1], d[0])), float(np.linalg.norm(d)),
+                          float(np.linalg.norm(uv[4] - uv[3])))
+
+
+@pytest.mark.parametrize("skew", [0.0, 3.0])
+def test_deprojection_gives_the_centre_yaw_opening_and_width_on_the_objects_top(skew):
+    camera = _camera(skew)
+    yaw, height = np.radians(25.0), 0.03
+    depth = _render_box(camera, (0.04, 0.01), height, yaw)  # 80 x 20 mm, 30 mm tall
+    closing = yaw + np.pi / 2  # across its 20 mm
+    rectangle = _rectangle_across(camera, np.array([0.0, 0.0, height]), closing, 0.032, 0.016)
+    grasp = deproject(rectangle, depth, camera)
+    np.testing.assert_allclose(grasp.p_W, [0.0, 0.0, height], atol=5e-4)
+    assert abs((grasp.yaw - closing + np.pi / 2) % np.pi - np.pi / 2) < np.radians(0.5)
+    assert grasp.opening == pytest.approx(0.032, abs=5e-4)
+    assert grasp.jaw == pytest.approx(0.016, abs=5e-4)
+    assert grasp.top_height == pytest.approx(height, abs=1e-6)
+    assert grasp.support_height == pytest.approx(0.0, abs=1e-6)
+    assert grasp.width == pytest.approx(0.020, abs=2.5e-3)  # a pixel is 1.7 mm here
+
+
+def test_deprojection_without_depth_is_an_error():
+    camera = _camera()
+    depth = np.full((480, 640), np.nan)
+    with pytest.raises(DeprojectionError, match="no depth"):
+        deproject(GraspRectangle(320, 240, 0.0, 20, 10), depth, camera)
+
+
+class TruthRectangles:
+    """A stand-in network for testing the robot's side: a rectangle across the object at its true pose (the
+    screwdriver at its handle, the tape roll across its wall), or ``offset`` m beside it (along the closing)."""
+
+    def __init__(self, camera: CameraModel, offset: float = 0.0):
+        self.camera, self.offset, self.X_WO, self.name = camera, offset, None, None
+
+    def predict(self, rgb, depth):
+        R, p = self.X_WO.rotation(), self.X_WO.translation()
+        if self.name == "tape_roll":
+            p, closing = p + R.col(0) * 0.0245, R.col(0)
+        else:
+            axis = R.col(0) if self.name in ("screwdriver", "marker") else R.col(2)
+            p = p + axis * (-0.054 if self.name == "screwdriver" else 0.0)
+            closing = np.array([-axis[1], axis[0], 0.0])
+        p = p + closing * self.offset
+        yaw = float(np.arctan2(closing[1], closing[0]))
+        return [(_rectangle_across(self.camera, p, yaw, 0.032, 0.016), 0.9)]
+
+
+@pytest.fixture(scope="module")
+def truth_rig():
+    camera = gr.shipped_camera()
+    network = TruthRectangles(camera)
+    return gr.make_rig(network, camera, serial=gr.SIMULATED), network
+
+
+def _run(rig_and_network, monkeypatch, name: str, trial: int, offset: float = 0.0):
+    rig, network = rig_and_network
+    network.offset = offset
+    resting = gr.resting_pose
+
+    def spy(X_WB, object_name, yaw, xy):
+        network.X_WO, network.name = resting(X_WB, object_name, yaw, xy), object_name
+        return network.X_WO
+
+    monkeypatch.setattr(gr, "resting_pose", spy)
+    return gr.run_trial(gr.RectangleTrialSpec(trial, name, 36.0 * trial), 0, rig=rig)
+
+
+def test_a_pick_runs_the_papers_task_flow_and_streams_the_angles(truth_rig, monkeypatch):
+    result = _run(truth_rig, monkeypatch, "glue_stick", 0)
+    assert result.outcome == "success", result.reason
+    assert result.drop_error_mm < gr.DROP_TOLERANCE * 1000
+    assert result.open_width_mm < 40.0  # opened to the rectangle's 32 mm and a margin, not as wide as it goes
+    assert result.estimate_error_mm < 3.0 and result.estimate_error_deg < 3.0
+    assert result.serial_frames > 50 and result.serial_failures == 0  # 20 Hz over the whole trial
+    rig = truth_rig[0]
+    assert len(rig.microcontroller.received) >= result.serial_frames
+
+
+def test_a_grasp_beside_the_object_fails_the_post_pick_check(truth_rig, monkeypatch):
+    result = _run(truth_rig, monkeypatch, "marker", 1, offset=0.04)
+    assert result.outcome == "dropped" and "post-pick check" in result.reason
+
+
+def test_the_task_flow_is_pre_pick_pick_post_pick_drop_home_again(truth_rig, monkeypatch):
+    result = _run(truth_rig, monkeypatch, "bottle_cap", 2)
+    assert result.outcome == "success", result.reason
+    assert result.modes == [m.value for m in (Mode.GET_POSE, Mode.PRE_GRASP, Mode.GRASP, Mode.CLOSE, Mode.LIFT,
+                                              Mode.PLACE, Mode.OPEN, Mode.RETURN, Mode.DONE)]
+
+
+def test_a_rectangle_wider_than_the_gripper_is_skipped_and_said(truth_rig):
+    rig, _ = truth_rig
+    camera = gr.shipped_camera()
+    station = rig.station
+    context = station.diagram.CreateDefaultContext()
+    depth = station.render(gr.CAMERA, context)["depth"]
+    p_W = rig.X_WB @ np.array([0.08, 0.0, 0.0])
+    wide = _rectangle_across(camera, p_W, 0.0, 0.08, 0.016)
+    request = PlanRequest([RectangleDetection(valid=True, rectangles=[wide])],
+                          station.plant.GetPositions(station.plant_context(context), station.robots[gr.ROBOT].model),
+                          station.robots[gr.ROBOT].home, depth, camera, 0.0)
+    failure = rig.trial.grasp_transform.transform.targets(request, gr.RectangleTask("marker", p_W))
+    assert isinstance(failure, PlanFailure) and failure.outcome == "unreachable" and "the gripper" in failure.reason
+
+
+def test_the_design_is_table_iii_and_the_report_counts_it(tmp_path):
+    design = paper_design()
+    assert len(design) == 50 and {s.object for s in design[:5]} == set(gr.OBJECTS)
+    records = [{"trial": s.trial, "object": s.object, "scenario": s.scenario, "outcome": "success" if s.trial else
+                "dropped", "reason": "", "yaw_deg": s.yaw_deg, "estimate_error_mm": 1.0, "estimate_error_deg": 2.0,
+                "drop_error_mm": 5.0, "perception_s": 0.02, "planning_s": 0.2, "wall_time_s": 10.0}
+               for s in design]
+    fields, body = summarise(records, tmp_path)
+    assert fields["trials"] == 50 and fields["successes"] == 49 and fields["outcomes"] == {"success": 49, "dropped": 1}
+    assert "**49/50**" in body and (tmp_path / "successes.png").is_file()
