@@ -304,7 +304,7 @@ def grasp_error(X_WO: RigidTransform, name: str, p_W: np.ndarray, yaw: float) ->
     axis = axis / np.linalg.norm(axis)
     across = np.arctan2(axis[1], axis[0]) + np.pi / 2
     turn = abs((np.degrees(yaw - across) + 90.0) % 180.0 - 90.0)
-    return float(abs(np.cross(axis, offset)) * 1000.0), float(turn)
+    return float(abs(axis[0] * offset[1] - axis[1] * offset[0]) * 1000.0), float(turn)
 
 
 def run_trial(spec: RectangleTrialSpec, seed: int, keep_frames: bool = False, meshcat: Meshcat | None = None,
