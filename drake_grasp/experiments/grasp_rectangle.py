@@ -15,7 +15,8 @@ AGAIN, the planner's modes HOME, GET_POSE, PRE_GRASP, GRASP + CLOSE, LIFT, PLACE
 
 The robot knows its bench (the reachable region, the drop place), its calibrated camera and its gripper; nothing of
 the object. The planning scene holds the robot as measured and the bench; the simulator's ground truth only places
-the object and scores the trial: success is the object resting on the bench within DROP_TOLERANCE of the drop place.
+the object and scores the trial: success is the object resting on the bench, its nearest point within DROP_TOLERANCE
+of the drop place.
 """
 
 from __future__ import annotations
@@ -64,7 +65,7 @@ RESTING: dict[str, tuple[RotationMatrix, float]] = {
 }
 DROP_B = np.array([-0.02, 0.17])  # m in bench::top: the fixed drop place, beside the workspace, in reach
 DROP_HEIGHT = 0.02  # m above the pick height at which the gripper opens over the drop place
-DROP_TOLERANCE = 0.06  # m: the object rests this close to the drop place (a dropped cylinder rolls a little)
+DROP_TOLERANCE = 0.04  # m: the object's nearest point rests this close to the drop place (a dropped cylinder rolls)
 DROP_TURNS_DEG = (0.0, 90.0, -90.0, 45.0, -45.0)  # the wrist's turn at the drop, tried in order
 MOTION = GraspMotionOptions(pregrasp_distance=0.05, retreat=0.05, lift_height=0.08, approach_clearance=0.001,
                             ik_orientation="approach_closing", hold_margin=0.001, return_home=True)
@@ -350,15 +351,30 @@ def run_trial(spec: RectangleTrialSpec, seed: int, keep_frames: bool = False, me
     return result
 
 
+def drop_distance(station: Station, context: Context, name: str, drop_W: np.ndarray) -> float:
+    """How far (m, on the bench's plane) object ``name``'s nearest collision geometry lies from the drop place (its
+    frame is not where it was held: the screwdriver's lies 5 cm from its handle)."""
+    plant = station.plant
+    plant_context = station.plant_context(context)
+    body = plant.GetBodyByName("body", plant.GetModelInstanceByName(name))
+    p_WO = body.EvalPoseInWorld(plant_context).translation()
+    query = plant.get_geometry_query_input_port().Eval(plant_context)
+    own = {g for g in plant.GetCollisionGeometriesForBody(body)}
+    # The drop place at the object's height, so that the distance is one across the bench.
+    p_WQ = np.array([drop_W[0], drop_W[1], p_WO[2]])
+    distances = [d.distance for d in query.ComputeSignedDistanceToPoint(p_WQ, threshold=1.0) if d.id_G in own]
+    return max(0.0, min(distances)) if distances else float(np.linalg.norm(p_WO[:2] - drop_W[:2]))
+
+
 def score_drop(station: Station, context: Context, name: str, drop_W: np.ndarray, X_WB: RigidTransform, contact
                ) -> tuple[str, str, float]:
-    """Outcome, reason and the object's distance (mm) from the drop place: a ``collision`` if a robot link touched
-    anything but the object at its fingers; ``success`` when the object rests on the bench within DROP_TOLERANCE of
-    the drop place."""
+    """Outcome, reason and the object's distance (mm) from the drop place (:func:`drop_distance`): a ``collision``
+    if a robot link touched anything but the object at its fingers; ``success`` when the object rests on the bench
+    within DROP_TOLERANCE of the drop place."""
     plant = station.plant
     body = plant.GetBodyByName("body", plant.GetModelInstanceByName(name))
     p_WO = body.EvalPoseInWorld(station.plant_context(context)).translation()
-    distance = float(np.linalg.norm(p_WO[:2] - drop_W[:2]))
+    distance = drop_distance(station, context, name, drop_W)
     if contact is not None:
         return "collision", str(contact), distance * 1000.0
     height = p_WO[2] - X_WB.translation()[2]
