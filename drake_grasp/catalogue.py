@@ -95,7 +95,11 @@ def objects_seen_by(method: str) -> list[str]:
 
 
 def perception_methods() -> list[str]:
+    """The pose-estimation methods (each estimates a catalogue object's pose)."""
     return sorted({o.method for o in OBJECTS.values() if o.method is not None})
+
+
+RECTANGLE_METHOD = "grasp-rectangle"  # perceive's other kind of method: grasp rectangles, no object's pose
 
 
 def object_spec(name: str) -> ObjectSpec:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import inspect
 import sys
 import time
 import traceback
@@ -10,7 +11,7 @@ from pathlib import Path
 from typing import Callable, NoReturn, Sequence
 
 from drake_grasp import __version__
-from drake_grasp.catalogue import ARMS, OBJECTS, perception_methods
+from drake_grasp.catalogue import ARMS, OBJECTS, RECTANGLE_METHOD, perception_methods
 from drake_grasp.errors import UserError
 from drake_grasp.experiments.pipelines import SENSING
 from drake_grasp.experiments.pipelines import names as pipeline_names
@@ -24,6 +25,17 @@ class _Parser(argparse.ArgumentParser):
 
 def _out(args: argparse.Namespace, command: str) -> Path:
     return Path(args.out) if args.out else Path("out") / command
+
+
+def _given_options(function: Callable, what: str, **given) -> dict:
+    """The options given on the command line (not None), each of which ``function`` must take: one it lacks is a
+    user error naming ``what`` (the pipeline's command)."""
+    takes = inspect.signature(function).parameters
+    options = {k: v for k, v in given.items() if v is not None}
+    for name in options:
+        if name not in takes:
+            raise UserError(f"--{name}: {what} has no such option")
+    return options
 
 
 def cmd_scene(args: argparse.Namespace) -> int:
@@ -105,14 +117,30 @@ def cmd_perceive(args: argparse.Namespace) -> int:
         if image.shape[:2] != (camera.height, camera.width):
             raise UserError(f"{getattr(args, name[2:])}: image is {image.shape[1]}x{image.shape[0]}, "
                             f"the camera {args.camera} is {camera.width}x{camera.height}")
-    method = make_method(args.method, args.object, args.texture, tuple(args.size) if args.size else None)
-    start = time.perf_counter()
-    estimate = method.estimator.estimate(rgb, depth, camera)
-    result = estimate.to_json() | {"latency_ms": round((time.perf_counter() - start) * 1000, 3),
-                                   "object": method.object_name}
+    if args.method == RECTANGLE_METHOD:
+        from drake_grasp.perception.methods import rectangle_method
+
+        if args.object or args.texture:
+            raise UserError(f"--object and --texture are pose methods' options, not {RECTANGLE_METHOD}'s")
+        rectangles = rectangle_method(Path(args.checkpoint) if args.checkpoint else None)
+        start = time.perf_counter()
+        detection = rectangles.detect(rgb, depth)
+        result = rectangles.to_json(detection) | {"latency_ms": round((time.perf_counter() - start) * 1000, 3)}
+        annotated = rectangles.annotate
+    else:
+        if args.checkpoint:
+            raise UserError(f"--checkpoint is {RECTANGLE_METHOD}'s option, not {args.method}'s")
+        method = make_method(args.method, args.object, args.texture, tuple(args.size) if args.size else None)
+        start = time.perf_counter()
+        detection = method.estimator.estimate(rgb, depth, camera)
+        result = detection.to_json() | {"latency_ms": round((time.perf_counter() - start) * 1000, 3),
+                                        "object": method.object_name}
+
+        def annotated(rgb, detection):
+            return method.annotate(rgb, detection, camera)
     print(json.dumps(result))
     if args.annotate:
-        write_png(Path(args.annotate), method.annotate(rgb, estimate, camera))
+        write_png(Path(args.annotate), annotated(rgb, detection))
     if args.out:
         write_report(Path(args.out), "perceive", None, started, {"method": args.method, **result},
                      f"```json\n{json.dumps(result, indent=2)}\n```\n")
@@ -201,9 +229,10 @@ def cmd_train(args: argparse.Namespace) -> int:
     learning = pipeline(args.pipeline).load_learning()
     started = time.perf_counter()
     out = Path(args.out) if args.out else Path("out") / f"train-{args.pipeline}" / "model.pt"
-    options = {"arch": args.arch} if args.arch else {}
-    fields = learning.train([Path(d) for d in args.data], out, epochs=args.epochs, optimizer=args.optimizer, lr=args.lr,
-                            seed=args.seed, resume=args.resume, **options)
+    options = _given_options(learning.train, f"train {args.pipeline}", epochs=args.epochs, optimizer=args.optimizer,
+                             lr=args.lr, batch=args.batch, arch=args.arch, split=args.split,
+                             backbone=Path(args.backbone) if args.backbone else None)
+    fields = learning.train([Path(d) for d in args.data], out, seed=args.seed, resume=args.resume, **options)
     write_report(out.parent, "train", args.seed, started, fields,
                  f"Trained on {', '.join(f'`{d}`' for d in args.data)}: {fields}\n\nCurves: `{out.with_suffix('.curves.png').name}`.\n")
     print(out)
@@ -212,21 +241,15 @@ def cmd_train(args: argparse.Namespace) -> int:
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
     from drake_grasp.experiments.pipelines import pipeline
-    from drake_grasp.experiments.report import markdown_table, write_report
+    from drake_grasp.experiments.report import write_report
 
     learning = pipeline(args.pipeline).load_learning()
     started = time.perf_counter()
     out = _out(args, f"evaluate-{args.pipeline}")
     checkpoint = Path(args.checkpoint) if args.checkpoint else learning.SHIPPED
-    options = {"split": args.split} if args.split else {}
-    fields = learning.evaluate(Path(args.data), checkpoint, plots=out / "confusion.png", **options)
-    rows = [[r["object"], r["classes"], r["test1_images"], r["test1_error_rate"], r["test2_images"],
-             r["test2_error_rate"]] for r in fields["per_object"]]
-    body = (f"Checkpoint `{checkpoint}` on `{args.data}`: test I error rate {fields['test1']['error_rate']} "
-            f"({fields['test1']['images']} images), test II {fields['test2']['error_rate']} "
-            f"({fields['test2']['images']}); the paper: 5.5 % and 1.1 %.\n\n"
-            + markdown_table(["object", "classes", "test I images", "test I error", "test II images", "test II error"],
-                             rows) + "\nConfusion matrix: `confusion.png`.\n")
+    options = _given_options(learning.evaluate, f"evaluate {args.pipeline}", split=args.split)
+    fields = learning.evaluate(Path(args.data), checkpoint, plots=out / learning.PLOTS, **options)
+    body = learning.summary(fields, checkpoint, Path(args.data))
     write_report(out, "evaluate", None, started, {"checkpoint": str(checkpoint), **fields}, body)
     print(body)
     return 0
@@ -293,14 +316,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--meshcat", action="store_true", help="also serve live Meshcat and print its URL")
     campaign_options(p)
 
-    def pose_method_options(p: argparse.ArgumentParser) -> None:
-        p.add_argument("--method", required=True, choices=perception_methods())
+    def pose_method_options(p: argparse.ArgumentParser, *extra_methods: str) -> None:
+        p.add_argument("--method", required=True, choices=[*perception_methods(), *extra_methods])
         p.add_argument("--object", help=f"shipped object ({', '.join(o for o in OBJECTS if OBJECTS[o].method)})")
         p.add_argument("--texture", help="homography: a photograph of your planar object, registered as its cover")
         p.add_argument("--size", type=float, nargs=2, metavar=("W", "H"), help="--texture's size in metres")
 
-    p = command("perceive", cmd_perceive, "run one pose-estimation method on recorded frames; prints JSON")
-    pose_method_options(p)
+    p = command("perceive", cmd_perceive, "run one perception method on recorded frames (a pose method, or "
+                f"{RECTANGLE_METHOD}'s grasp rectangles); prints JSON")
+    pose_method_options(p, RECTANGLE_METHOD)
+    p.add_argument("--checkpoint", help=f"{RECTANGLE_METHOD}: the model (default: the shipped one)")
     p.add_argument("--rgb", required=True, help="colour image (PNG/JPEG)")
     p.add_argument("--depth", required=True, help="depth: 16-bit PNG in mm, float32 TIFF or .npy in metres")
     p.add_argument("--camera", required=True, help="CAMERA.yaml: width, height, fx, fy, cx, cy, optional skew, X_WC")
@@ -357,14 +382,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("pipeline", choices=pipeline_names())
     p.add_argument("--data", required=True, nargs="+", metavar="DIR",
                    help="the dataset folder (drake-grasp dataset); several: their train splits pooled")
-    p.add_argument("--epochs", type=int, default=150, help="(default 150; the learning rate decays along a cosine)")
-    p.add_argument("--optimizer", choices=["sgd", "adam"], default="adam",
-                   help="adam (default, AdamW's weight decay) or sgd (the paper's, momentum 0.9)")
-    p.add_argument("--lr", type=float, default=0.001, help="initial learning rate (default 0.001)")
+    p.add_argument("--epochs", type=int, help="(default: pose-class 150, grasp-rectangle 40 compact, 50 vgg16, "
+                                              "30 resnet50; the learning rate decays along a cosine)")
+    p.add_argument("--optimizer", choices=["sgd", "adam"],
+                   help="adam (AdamW's weight decay; pose-class's and compact's default) or sgd (the papers', "
+                        "momentum 0.9; vgg16's and resnet50's default)")
+    p.add_argument("--lr", type=float, help="initial learning rate (default: pose-class 0.001, compact 0.002, "
+                                            "vgg16 and resnet50 0.0001)")
+    p.add_argument("--batch", type=int, help="images a step (default: pose-class 32, compact 16, vgg16 and "
+                                             "resnet50 64)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--resume", action="store_true", help="go on from the checkpoint at --out")
     p.add_argument("--arch", help="the model (pose-class: mpcnn; grasp-rectangle: compact, the default, vgg16, "
                                   "resnet50)")
+    p.add_argument("--split", choices=["image", "object"],
+                   help="grasp-rectangle: train on the train side of the image-wise or object-wise split "
+                        "(default object)")
+    p.add_argument("--backbone", metavar="STATE_DICT",
+                   help="grasp-rectangle vgg16/resnet50: a torchvision-style pretrained state_dict for the backbone")
     p.set_defaults(out=None)
 
     p = command("evaluate", cmd_evaluate, "score a model on a dataset's test splits (pose-class: Table I)")
@@ -389,8 +424,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="wait after opening the port (an Arduino resets when its port opens: 2); default 0")
 
     p = command("bench", cmd_bench, "performance benchmarks: real-time factor of each station (cameras on vs off), "
-                "campaign trials a minute against worker count")
-    p.add_argument("--suite", choices=["all", "stations", "campaign", "pose-class"], default="all",
+                "campaign trials a minute against worker count, pose-class's perception, grasp-rectangle's compact "
+                "model against a GR-ConvNet-sized network")
+    p.add_argument("--suite", choices=["all", "stations", "campaign", "pose-class", "grasp-rectangle"], default="all",
                    help="which (default all)")
     p.add_argument("--duration", type=float, default=2.0, help="simulated seconds per station (default 2)")
     p.add_argument("--campaign-trials", type=int, default=4,

@@ -1,7 +1,8 @@
 """``drake-grasp bench``: performance figures, each beside a baseline run in the same process: the stations'
-real-time factor with cameras on against off, campaign throughput against worker count, and pose-class's
+real-time factor with cameras on against off, campaign throughput against worker count, pose-class's
 perception (the MPCNN a crop on one thread, the colour-dictionary segmentation a frame, against K-means on the
-frame)."""
+frame), and grasp-rectangle's shipped compact model (forward pass plus decoding a frame) against a
+GR-ConvNet-sized network on the same input."""
 
 from __future__ import annotations
 
@@ -110,6 +111,39 @@ def pose_class_rows(repeats: int = 200) -> dict[str, Any]:
             "kmeans_ms_per_frame": round(kmeans, 1), "segments_found": len(segment(rgb, dictionary))}
 
 
+def grasp_rectangle_rows(repeats: int = 50) -> dict[str, Any]:
+    """Median milliseconds of the forward pass plus decoding of the shipped compact grasp-rectangle model and of a
+    GR-ConvNet-sized network (1.9 M weights, the same 224x224x4 input and decoding), on the ``arm5_bench``
+    overhead camera's rendered frame, the two timed in turn in each repeat so that a busy machine slows both
+    alike; the ratio compact / GR-ConvNet-sized; and the input's preparation."""
+    import torch
+
+    from drake_grasp.experiments.grasp_rectangle import CAMERA, SCENARIO
+    from drake_grasp.learning.rectangle_models import grconvnet_sized, parameter_count
+    from drake_grasp.learning.rectangle_training import SHIPPED, RectanglePredictor, load_predictor
+
+    compact = load_predictor(SHIPPED, top_k=1)
+    reference = RectanglePredictor(grconvnet_sized(), compact.geometry, top_k=1)
+    station = build_station(load_scenario(SCENARIO))
+    images = station.render(CAMERA, station.diagram.CreateDefaultContext(), ("rgb", "depth"))
+    rgb, depth = images["rgb"], images["depth"]
+    x, _ = compact.prepare(rgb, depth)
+    times: dict[str, list[float]] = {"compact": [], "reference": []}
+    for predictor in (compact, reference):
+        predictor.infer(x)
+    for _ in range(repeats):
+        for name, predictor in (("compact", compact), ("reference", reference)):
+            start = time.perf_counter()
+            predictor.infer(x)
+            times[name].append(time.perf_counter() - start)
+    prepare = _median_ms(lambda: compact.prepare(rgb, depth), repeats)
+    compact_ms, reference_ms = (1000.0 * float(np.median(times[k])) for k in ("compact", "reference"))
+    return {"compact_ms": round(compact_ms, 2), "grconvnet_sized_ms": round(reference_ms, 2),
+            "ratio": round(compact_ms / reference_ms, 3), "prepare_ms": round(prepare, 2),
+            "compact_parameters": parameter_count(compact.net), "grconvnet_sized_parameters": parameter_count(
+                reference.net), "input": list(x.shape[1:]), "threads": torch.get_num_threads()}
+
+
 def _median_ms(run, repeats: int) -> float:
     run()
     times = []
@@ -122,7 +156,8 @@ def _median_ms(run, repeats: int) -> float:
 
 def run_bench(suite: str = "all", duration: float = 2.0, campaign_trials: int = 4,
               campaign_workers: list[int] | None = None, out: Path = Path("out/bench")) -> tuple[dict[str, Any], str]:
-    """The benchmarks of ``suite`` (all, stations, campaign); returns report fields and markdown."""
+    """The benchmarks of ``suite`` (all, stations, campaign, pose-class, grasp-rectangle); returns report fields
+    and markdown."""
     fields: dict[str, Any] = {}
     body = ""
     if suite in ("all", "stations"):
@@ -141,6 +176,16 @@ def run_bench(suite: str = "all", duration: float = 2.0, campaign_trials: int = 
                                    "K-means on the frame (ms)"],
                                   [[row["mpcnn_ms_per_crop_one_thread"], row["segmentation_ms_per_frame"],
                                     row["kmeans_ms_per_frame"]]]))
+    if suite in ("all", "grasp-rectangle"):
+        row = grasp_rectangle_rows()
+        fields["grasp_rectangle"] = row
+        body += (("\n" if body else "") + f"grasp-rectangle model, forward pass plus decoding of one "
+                 f"{'x'.join(map(str, row['input']))} input (median, this machine, {row['threads']} threads):\n\n"
+                 + markdown_table(["compact (ms)", "GR-ConvNet-sized (ms)", "ratio", "compact weights",
+                                   "GR-ConvNet-sized weights", "input preparation (ms)"],
+                                  [[row["compact_ms"], row["grconvnet_sized_ms"], row["ratio"],
+                                    row["compact_parameters"], row["grconvnet_sized_parameters"],
+                                    row["prepare_ms"]]]))
     if suite in ("all", "campaign"):
         rows = campaign_rows(campaign_trials, campaign_workers or [1, 2], out)
         fields["campaign"] = rows

@@ -37,6 +37,7 @@ from drake_grasp.visualization.plots import save_figure
 
 CHECKPOINT_FORMAT = "drake_grasp/mpcnn/1"
 SHIPPED = models_root() / "pose_class" / "mpcnn.pt"  # trained by `drake-grasp train pose-class` (README)
+PLOTS = "confusion.png"  # evaluate's figure, in the report's folder
 
 
 @dataclass
@@ -241,7 +242,7 @@ def _pooled_train_split(folders: list[Path], *, colour: bool) -> tuple[Split, to
 def train(data: Path | Sequence[Path], out: Path, *, epochs: int = 150, optimizer: str = "adam", lr: float = 0.001,
           momentum: float = 0.9, batch: int = 32, seed: int = 0, resume: bool = False, augment: bool = True,
           turn_deg: float = 3.0, shift_px: float = 2.0, tint_spread: float = 0.35, weight_decay: float = 1e-4,
-          label_smoothing: float = 0.05) -> dict[str, Any]:
+          label_smoothing: float = 0.05, arch: str = "mpcnn") -> dict[str, Any]:
     """Train the MPCNN on the train split of ``data`` (a database, or several made from different seeds: their
 train splits pooled); ``out`` is the checkpoint (curves beside it).
 
@@ -253,6 +254,8 @@ train splits pooled); ``out`` is the checkpoint (curves beside it).
     manifest records each training image's yaw): the train split's views 5 deg apart then show the classes'
     edges, which otherwise fall half-way between a class's last view (25 deg into it) and the next class's
     first (30 deg), so test I's views 27 and 29 deg into a class would go to the next one."""
+    if arch != "mpcnn":
+        raise UserError(f"--arch: pose-class trains the MPCNN only (--arch mpcnn), not '{arch}'")
     if epochs < 1:
         raise UserError(f"--epochs must be at least 1 (got {epochs})")
     if optimizer not in ("sgd", "adam"):
@@ -349,6 +352,19 @@ def evaluate(data: Path, checkpoint: Path, *, plots: Path | None = None) -> dict
     if plots is not None:
         _confusion(plots, confusion)
     return fields
+
+
+def summary(fields: dict[str, Any], checkpoint: Path, data: Path) -> str:
+    """report.md's body of :func:`evaluate`'s fields: Table I."""
+    from drake_grasp.experiments.report import markdown_table
+
+    rows = [[r["object"], r["classes"], r["test1_images"], r["test1_error_rate"], r["test2_images"],
+             r["test2_error_rate"]] for r in fields["per_object"]]
+    return (f"Checkpoint `{checkpoint}` on `{data}`: test I error rate {fields['test1']['error_rate']} "
+            f"({fields['test1']['images']} images), test II {fields['test2']['error_rate']} "
+            f"({fields['test2']['images']}); the paper: 5.5 % and 1.1 %.\n\n"
+            + markdown_table(["object", "classes", "test I images", "test I error", "test II images", "test II error"],
+                             rows) + f"\nConfusion matrix: `{PLOTS}`.\n")
 
 
 def _curves(path: Path, history: dict[str, list[float]]) -> None:

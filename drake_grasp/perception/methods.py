@@ -1,18 +1,19 @@
-"""The pose-estimation methods by name: one place that turns a method name and its options into an
-estimator, its annotation and the object's symmetry (for scoring)."""
+"""The perception methods by name: one place that turns a pose method's name and options into an estimator,
+its annotation and the object's symmetry (for scoring), and the grasp-rectangle method (a trained model's grasp
+rectangles, :func:`rectangle_method`)."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Protocol
+from typing import Any, Callable, Protocol
 
 import numpy as np
 
 from drake_grasp.catalogue import Symmetry, perception_methods
 from drake_grasp.errors import UserError
 from drake_grasp.perception.camera import CameraModel
-from drake_grasp.perception.detections import PoseEstimate
+from drake_grasp.perception.detections import PoseEstimate, RectangleDetection
 
 
 class PoseEstimator(Protocol):
@@ -50,3 +51,49 @@ def make_method(method: str, object_name: str | None = None, texture: str | Path
             target = PlanarTarget.for_object(object_name or "sticker_book")
         return PoseMethod(method, target.name, HomographyPoseEstimator(target), annotate, "none")
     raise UserError(f"unknown method '{method}' (known: {', '.join(perception_methods())})")
+
+
+@dataclass
+class RectangleMethod:
+    """grasp-rectangle's perception on one frame: a trained model's best grasp rectangles (image pixels), valid
+    when the best scores at least ``min_score``."""
+
+    predictor: Any  # drake_grasp.learning.rectangle_training.RectanglePredictor
+    min_score: float
+
+    def detect(self, rgb: np.ndarray, depth: np.ndarray) -> RectangleDetection:
+        found = self.predictor.predict(rgb, depth)
+        if not found or found[0][1] < self.min_score:
+            best = f" (best score {found[0][1]:.3f})" if found else ""
+            return RectangleDetection(valid=False, reason=f"no grasp rectangle scores {self.min_score}{best}",
+                                      quality=found[0][1] if found else 0.0)
+        return RectangleDetection(valid=True, quality=found[0][1], rectangles=[r for r, _ in found],
+                                  details={"scores": [s for _, s in found]})
+
+    def to_json(self, detection: RectangleDetection) -> dict[str, Any]:
+        """``{"valid", "rectangles": [{"x", "y", "theta", "w", "h", "score"}]}`` as ``perceive`` prints it."""
+        from drake_grasp.learning.rectangle_training import rectangle_json
+
+        out: dict[str, Any] = {"valid": detection.valid, "rectangles": [
+            rectangle_json((r, s)) for r, s in zip(detection.rectangles, detection.details.get("scores", []))]}
+        if not detection.valid:
+            out["reason"] = detection.reason
+        return out
+
+    def annotate(self, rgb: np.ndarray, detection: RectangleDetection) -> np.ndarray:
+        """The frame with the rectangles drawn, the best thickest."""
+        from drake_grasp.visualization.images import draw_rectangle, draw_text
+
+        image = rgb.copy()
+        for k, r in reversed(list(enumerate(detection.rectangles))):
+            draw_rectangle(image, r.corners(), thickness=2 if k == 0 else 1)
+        return draw_text(image, f"{len(detection.rectangles)} grasp rectangles" if detection.valid
+                         else detection.reason)
+
+
+def rectangle_method(checkpoint: Path | None = None, *, top_k: int = 5, min_score: float = 0.1) -> RectangleMethod:
+    """The grasp-rectangle method with ``checkpoint``'s model (the shipped compact one by default): up to
+    ``top_k`` rectangles."""
+    from drake_grasp.learning.rectangle_training import SHIPPED, load_predictor
+
+    return RectangleMethod(load_predictor(checkpoint or SHIPPED, top_k=top_k), min_score)
