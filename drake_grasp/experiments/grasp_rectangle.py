@@ -1,7 +1,8 @@
 """The grasp-rectangle pipeline end to end (low-cost 5-DOF arm, paper 002); one trial is a pure function of
 (trial spec, seed).
 
-One of the paper's objects lies on the bench in front of the arm, anywhere in its reach, at any yaw. The overhead
+One of the paper's objects lies on the bench in front of the arm, anywhere in its reach (the screwdriver by its
+handle), at any yaw. The overhead
 camera (105 cm above, colour and depth, realistic sensing) sees it; the network's rectangles are the perception
 block's detection (:class:`~drake_grasp.perception.grasp_rectangles.RectangleGraspDetector`, within the reachable
 bench as the calibrated camera sees it); the deprojection is the grasp transform
@@ -49,9 +50,13 @@ from drake_grasp.scenarios.station import Station, build_station
 
 SCENARIO, CAMERA, ROBOT, ARM = "arm5_bench", "overhead", "arm5", "arm"
 MODELS = models_root() / "grasp_rectangle"  # the shipped network and calibrated camera
-# m in bench::top: where object centres are presented, in front of the arm (its shoulder axis at x = -0.2: a top-down
-# grasp at the bench reaches 0.24-0.33 m from it, the elbow within its +-90 deg).
-WORKSPACE_B = ((0.05, 0.11), (-0.09, 0.09))
+# m in bench::top: where objects are presented, in front of the arm: its shoulder axis is at x = -0.2 and a top-down
+# grasp at the bench reaches 0.245-0.315 m from it (the elbow within its +-90 deg; measured with IK), so this area
+# (0.26-0.31 m) leaves a margin for the grasp's own offset.
+WORKSPACE_B = ((0.06, 0.10), (-0.08, 0.08))
+# m along O's x: the part of an object the experimenter puts in the presentation area (the screwdriver by its handle,
+# whose centre is 5.4 cm from O: with O there, the handle may lie out of reach); the others by O.
+PRESENTED_PART_X = {"screwdriver": -0.054}
 ROI_MARGIN = 0.05  # m around WORKSPACE_B in which perception looks for grasps (an object's end may lie there)
 OBJECTS = ("screwdriver", "marker", "tape_roll", "bottle_cap", "glue_stick")  # Table III, the paper's five
 # How each object rests on the bench: its orientation at yaw 0 and its frame's height above the top (the
@@ -67,7 +72,7 @@ DROP_B = np.array([-0.02, 0.17])  # m in bench::top: the fixed drop place, besid
 DROP_HEIGHT = 0.02  # m above the pick height at which the gripper opens over the drop place
 DROP_TOLERANCE = 0.04  # m: the object's nearest point rests this close to the drop place (a dropped cylinder rolls)
 DROP_TURNS_DEG = (0.0, 90.0, -90.0, 45.0, -45.0)  # the wrist's turn at the drop, tried in order
-MOTION = GraspMotionOptions(pregrasp_distance=0.05, retreat=0.05, lift_height=0.08, approach_clearance=0.001,
+MOTION = GraspMotionOptions(pregrasp_distance=0.05, retreat=0.05, lift_height=0.06, approach_clearance=0.001,
                             ik_orientation="approach_closing", hold_margin=0.001, return_home=True)
 FINGERTIP = ARM5_GRIPPER["finger_x1"] - ARM5_GRIPPER["tool_x"]  # m past the tool frame along the approach
 FINGERTIP_CLEARANCE = 0.004  # m above the surface beside the object that the fingertips go down to
@@ -320,7 +325,9 @@ def run_trial(spec: RectangleTrialSpec, seed: int, keep_frames: bool = False, me
     rng = np.random.default_rng([seed, spec.trial])
     trial = TrialRun(rig.trial, (seed, spec.trial))
     xy = np.array([rng.uniform(*WORKSPACE_B[0]), rng.uniform(*WORKSPACE_B[1])])
-    X_WO = resting_pose(X_WB, spec.object, np.radians(spec.yaw_deg + rng.uniform(0.0, 36.0)), xy)
+    yaw = np.radians(spec.yaw_deg + rng.uniform(0.0, 36.0))
+    xy = xy - PRESENTED_PART_X.get(spec.object, 0.0) * np.array([np.cos(yaw), np.sin(yaw)])
+    X_WO = resting_pose(X_WB, spec.object, yaw, xy)
     set_objects(station, trial.context, {spec.object: X_WO})
     drop = X_WB @ np.array([*DROP_B, 0.0])
     trial.set_task(RectangleTask(spec.object, drop))
