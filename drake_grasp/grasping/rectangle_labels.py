@@ -276,13 +276,14 @@ def evaluate(item: Item, others: Sequence[Item], centre: Sequence[float], angle:
     origin = Point(0.0, 0.0)
     axis = local.intersection(LineString([(-_BAND, 0.0), (_BAND, 0.0)]))
     chord = next((g for g in getattr(axis, "geoms", [axis]) if not g.is_empty and g.distance(origin) < 1e-9), None)
-    if chord is None or chord.length == 0:
+    # The fingers, as wide as the jaw, first touch the widest part of the object within their band.
+    band = shapely.clip_by_rect(local, -_BAND, -h, _BAND, h)
+    part = None if chord is None or chord.length == 0 else next(
+        (g for g in getattr(band, "geoms", [band]) if g.geom_type == "Polygon" and g.intersects(chord)), None)
+    if part is None:
         return grasp(0.0, 0.75 * gripper.max_opening, "off the object")
     ta, _, tb, _ = chord.bounds
     t_mid = (ta + tb) / 2
-    # The fingers, as wide as the jaw, first touch the widest part of the object within their band.
-    band = shapely.clip_by_rect(local, -_BAND, -h, _BAND, h)
-    part = next(g for g in getattr(band, "geoms", [band]) if g.intersects(chord))
     t0, _, t1, _ = part.bounds
     opening = 2 * max(t_mid - t0, t1 - t_mid) + 2 * gripper.clearance
     if opening > gripper.max_opening:
@@ -372,7 +373,8 @@ def label_item(item: Item, others: Sequence[Item], rng: np.random.Generator, gri
     return kept + chosen
 
 
-def label_scene(items: Sequence[Item], rng: np.random.Generator, gripper: Gripper = ARM5, **options) -> list[Grasp]:
+def label_scene(items: Sequence[Item], rng: np.random.Generator, gripper: Gripper = ARM5, **options: int
+                ) -> list[Grasp]:
     """:func:`label_item` of every object among the others."""
     return [g for i, item in enumerate(items)
             for g in label_item(item, [o for j, o in enumerate(items) if j != i], rng, gripper, **options)]
