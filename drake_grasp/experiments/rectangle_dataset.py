@@ -154,15 +154,15 @@ def _shapes(seed: int, objects: int) -> list[ShapeSpec]:
 
 
 @cache
-def _sdf_folder() -> Path:
-    """Where this process writes the generated shapes' SDF files."""
-    return Path(tempfile.mkdtemp(prefix="drake_grasp_shapes_"))
+def _sdf_folder() -> tempfile.TemporaryDirectory:
+    """Where this process writes the generated shapes' SDF files (removed when it exits)."""
+    return tempfile.TemporaryDirectory(prefix="drake_grasp_shapes_")
 
 
 def _model_file(shape: ShapeSpec) -> str:
     if shape.file is not None:
         return shape.file
-    path = _sdf_folder() / f"{shape.name}.sdf"
+    path = Path(_sdf_folder().name) / f"{shape.name}.sdf"
     if not path.is_file():
         atomic_write_text(path, shape.sdf())
     return f"file://{path}"
@@ -366,7 +366,7 @@ def _check_rig(shapes: tuple[ShapeSpec, ...]) -> CheckRig:
     scenario.directives = [d for d in scenario.directives if (d.add_model is not None and d.add_model.name == "bench")
                            or (d.add_weld is not None and d.add_weld.child.startswith("bench::"))]
     for name, model in ((GANTRY, gantry()), ("mat", mat())):
-        path = _sdf_folder() / f"{name}.sdf"
+        path = Path(_sdf_folder().name) / f"{name}.sdf"
         atomic_write_text(path, model.xml())
         scenario.directives += [ModelDirective(add_model=AddModel(name=name, file=f"file://{path}")),
                                 ModelDirective(add_weld=AddWeld(parent="bench::top", child=f"{name}::{model.links[0].name}"))]
