@@ -224,7 +224,7 @@ def _ring(rng: np.random.Generator) -> list[Part]:
     n = int(rng.integers(8, 15))
     outer, wall, height = rng.uniform(0.016, 0.04), rng.uniform(0.003, 0.01), rng.uniform(0.008, 0.025)
     middle = outer - wall / 2
-    segment = 2 * middle * math.tan(math.pi / n) * 1.05  # a little overlap: no gaps at the joints
+    segment = 2 * outer * math.tan(math.pi / n)  # outer corners meet: a regular polygon outside, overlaps inside
     colour = _colour(rng)
     return [Part(f"segment{k}", Box((wall, segment, height)),
                  _at(middle * math.cos(2 * math.pi * k / n), middle * math.sin(2 * math.pi * k / n), height / 2,
