@@ -1,8 +1,9 @@
 """``drake-grasp dataset grasp-rectangle``: a synthetic Cornell-format grasp dataset rendered on the arm5's bench.
 
 Each image is a scene on the bench (``arm5_bench``, the arm at its default posture) seen by the overhead camera
-105 cm above it: one object (60 % of the scenes) or 2-4, separated by 4-30 mm, at random yaws with their centres
-in the presented area (:data:`grasp_rectangle.WORKSPACE_B`), resting on the bench top in their analytic stable
+105 cm above it: one object (60 % of the scenes) or 2-4, separated by 4-30 mm, at random yaws, the first one's
+centre in the presented area (:data:`grasp_rectangle.WORKSPACE_B`) and the others' around it within the region
+perception looks at (``ROI_MARGIN``), resting on the bench top in their analytic stable
 pose (no physics), lit by the scenario's light or one of :mod:`drake_grasp.scenarios.illumination`'s, through
 realistic sensing's sensor models (:func:`~drake_grasp.perception.sensing.camera_colour` and
 :func:`~drake_grasp.perception.sensing.kinect_depth`, seeded by the image). The objects are ``--objects``
@@ -58,7 +59,15 @@ from drake_grasp.assets.shapes import DEFAULT_COUNT, ShapeSpec, dataset_shapes
 from drake_grasp.control.drivers import GripperDriver, RobotDriver
 from drake_grasp.errors import UserError
 from drake_grasp.experiments.campaign import Output
-from drake_grasp.experiments.grasp_rectangle import CAMERA, OBJECTS, RESTING, SCENARIO, WORKSPACE_B, bench_top
+from drake_grasp.experiments.grasp_rectangle import (
+    CAMERA,
+    OBJECTS,
+    RESTING,
+    ROI_MARGIN,
+    SCENARIO,
+    WORKSPACE_B,
+    bench_top,
+)
 from drake_grasp.experiments.report import markdown_table, median
 from drake_grasp.grasping.rectangles import fold_angle
 from drake_grasp.grasping.rectangle_labels import (
@@ -233,13 +242,15 @@ def _set_poses(station: Station, context: Context, shapes: tuple[ShapeSpec, ...]
 
 
 def _scene(rig: Rig, names: list[str], rng: np.random.Generator) -> tuple[dict[str, RigidTransform], list[Item]]:
-    """Yaws and positions for ``names`` (centres in the presented area, footprints apart by a gap drawn for the
-    scene); objects that find no room in 50 tries are left out."""
+    """Yaws and positions for ``names``: the first object's centre in the presented area, the others' within the
+    region perception looks at around it (ROI_MARGIN), footprints apart by a gap drawn for the scene; objects that
+    find no room in 50 tries are left out."""
     gap = rng.uniform(*GAP)
-    (x0, x1), (y0, y1) = WORKSPACE_B
     poses, items = {}, []
-    for name in names:
+    for k, name in enumerate(names):
         rest = rig.resting[name]
+        margin = 0.0 if k == 0 else ROI_MARGIN
+        (x0, x1), (y0, y1) = ((lo - margin, hi + margin) for lo, hi in WORKSPACE_B)
         for _ in range(50):
             yaw, xy = rng.uniform(0, 2 * np.pi), rng.uniform([x0, y0], [x1, y1])
             shape = placed(rest.footprint, yaw, xy)
