@@ -34,6 +34,15 @@ from drake_grasp.learning.rectangle_training import (
 BENCH_M, BAR_HEIGHT_M = 1.05, 0.03
 
 
+@pytest.fixture(autouse=True, scope="module")
+def one_thread():
+    """One torch thread: on a machine busy with other work, two threads wait on each other for seconds."""
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(threads)
+
+
 def _bar_scene(rng: np.random.Generator, theta: float, width: float) -> tuple[np.ndarray, np.ndarray, list]:
     """A 640x480 bench with one bar near the centre and three rectangles across it."""
     rgb = np.clip(rng.normal((150, 120, 90), 5, (480, 640, 3)), 0, 255).astype(np.uint8)
@@ -50,12 +59,12 @@ def _bar_scene(rng: np.random.Generator, theta: float, width: float) -> tuple[np
     return rgb, depth, rectangles
 
 
-def _folder(root, *, cloud: bool = False):
-    """Six images of three bars (object ids in z.txt), depth as a TIFF or (``cloud``) only as a PCD cloud."""
+def _folder(root, *, images: int = 6, cloud: bool = False):
+    """Images of three bars (object ids in z.txt), depth as a TIFF or (``cloud``) only as a PCD cloud."""
     root.mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng(3)
     lines = []
-    for i in range(6):
+    for i in range(images):
         rgb, depth, rectangles = _bar_scene(rng, rng.uniform(-1.5, 1.5), 14.0 + 4 * (i % 3))
         if cloud:
             index = np.arange(0, 480 * 640, 2)  # every other pixel; the rest inpainted
@@ -221,7 +230,7 @@ def test_evaluation_fields_on_both_splits(folder, checkpoint, tmp_path):
 
 
 def test_a_folder_of_clouds_without_depth_images_is_scored(checkpoint, tmp_path):
-    clouds = _folder(tmp_path / "clouds", cloud=True)
+    clouds = _folder(tmp_path / "clouds", images=3, cloud=True)
     assert not list(clouds.glob("*d.tiff"))
     fields = evaluate(clouds, checkpoint, split="image")
     assert fields["split"] == "image" and fields["images"] == 1 and "object" not in fields

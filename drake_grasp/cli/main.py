@@ -230,7 +230,7 @@ def cmd_train(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     out = Path(args.out) if args.out else Path("out") / f"train-{args.pipeline}" / "model.pt"
     options = _given_options(learning.train, f"train {args.pipeline}", epochs=args.epochs, optimizer=args.optimizer,
-                             lr=args.lr, batch=args.batch, arch=args.arch, split=args.split,
+                             lr=args.lr, batch=args.batch, arch=args.arch, split=args.split, threads=args.threads,
                              backbone=Path(args.backbone) if args.backbone else None)
     fields = learning.train([Path(d) for d in args.data], out, seed=args.seed, resume=args.resume, **options)
     write_report(out.parent, "train", args.seed, started, fields,
@@ -400,6 +400,8 @@ def build_parser() -> argparse.ArgumentParser:
                         "(default object)")
     p.add_argument("--backbone", metavar="STATE_DICT",
                    help="grasp-rectangle vgg16/resnet50: a torchvision-style pretrained state_dict for the backbone")
+    p.add_argument("--threads", type=int, help="grasp-rectangle: torch threads (default torch's; on a machine "
+                                               "busy with other work 1 is several times faster)")
     p.set_defaults(out=None)
 
     p = command("evaluate", cmd_evaluate, "score a model on a dataset's test splits (pose-class: Table I)")

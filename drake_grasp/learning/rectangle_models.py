@@ -35,6 +35,7 @@ MAP_CHANNELS = ("quality", "cos2theta", "sin2theta", "opening", "jaw")
 SIZE_UNIT_PX = 50.0  # the opening and jaw maps are in units of this many input pixels
 SPREAD = 0.25  # a rectangle's quality bump: its standard deviations over its opening (along) and jaw (across)
 REGRESSED = 0.3  # the angle and size maps are learnt where the quality target is at least this
+NEGATIVE_WEIGHT = 4.0  # the quality loss weighs up to this much more at a bad rectangle's centre
 
 
 def _conv_bn_relu(inputs: int, outputs: int, stride: int = 1, dilation: int = 1) -> nn.Sequential:
@@ -69,15 +70,13 @@ class PixelwiseGraspModel(nn.Module):
         offset = (self.stride - 1) / 2
         return self.stride * cols + offset, self.stride * rows + offset
 
-    def encode(self, rectangles: Sequence[GraspRectangle], input_px: int,
-               rng: np.random.Generator | None = None) -> dict[str, np.ndarray]:
-        """Training targets of one input from its good rectangles (input pixels; ``rng`` unused): ``quality``, the
-        largest of the rectangles' bumps, each a Gaussian about its centre with standard deviations a quarter of its
-        opening along it and of its jaw across it (at least a cell), so that a maximum marks a rectangle's centre;
-        ``maps``, the cos 2theta, sin 2theta, opening and jaw of the rectangle whose bump is the largest there."""
-        size = input_px // self.stride
-        quality = np.zeros((size, size), np.float32)
-        maps = np.zeros((4, size, size), np.float32)
+    def _bumps(self, rectangles: Sequence[GraspRectangle], size: int,
+               maps: np.ndarray | None = None) -> np.ndarray:
+        """The largest of the rectangles' bumps on a ``size`` square of cells: each a Gaussian about the rectangle's
+        centre with standard deviations of :data:`SPREAD` times its opening along it and its jaw across it (at least
+        a cell). With ``maps`` (4, size, size), the cos 2theta, sin 2theta, opening and jaw of the rectangle whose
+        bump is the largest are written there."""
+        largest = np.zeros((size, size), np.float32)
         points, _ = self.cell_point(np.zeros(size), np.arange(size))
         for r in rectangles:
             spread_u, spread_v = (max(SPREAD * extent, float(self.stride)) for extent in (r.opening, r.jaw))
@@ -88,19 +87,33 @@ class PixelwiseGraspModel(nn.Module):
             c, s = np.cos(r.theta), np.sin(r.theta)
             along, across = dx * c - dy * s, dx * s + dy * c  # on the opening axis (cos, -sin) and across it
             bump = np.exp(-0.5 * ((along / spread_u) ** 2 + (across / spread_v) ** 2)).astype(np.float32)
-            here = quality[rows, cols]
+            here = largest[rows, cols]
             larger = bump > here
             here[larger] = bump[larger]
-            maps[:, rows, cols][:, larger] = np.array([np.cos(2 * r.theta), np.sin(2 * r.theta),
-                                                       r.opening / self.size_unit_px, r.jaw / self.size_unit_px],
-                                                      np.float32)[:, None]
-        return {"quality": quality, "maps": maps}
+            if maps is not None:
+                maps[:, rows, cols][:, larger] = np.array([np.cos(2 * r.theta), np.sin(2 * r.theta),
+                                                           r.opening / self.size_unit_px, r.jaw / self.size_unit_px],
+                                                          np.float32)[:, None]
+        return largest
+
+    def encode(self, rectangles: Sequence[GraspRectangle], input_px: int, rng: np.random.Generator | None = None,
+               negatives: Sequence[GraspRectangle] = ()) -> dict[str, np.ndarray]:
+        """Training targets of one input from its good rectangles (input pixels; ``rng`` unused): ``quality``, their
+        bumps (a maximum marks a rectangle's centre), ``maps``, the angle and sizes of the rectangle whose bump is the
+        largest, and ``weight``, each cell's weight in the quality loss: 1, and up to :data:`NEGATIVE_WEIGHT` more
+        under the bumps of the bad rectangles ``negatives`` (hard negatives: too wide, off the object...)."""
+        size = input_px // self.stride
+        maps = np.zeros((4, size, size), np.float32)
+        quality = self._bumps(rectangles, size, maps)
+        weight = 1.0 + NEGATIVE_WEIGHT * self._bumps(negatives, size)
+        return {"quality": quality, "maps": maps, "weight": weight}
 
     def loss(self, output: torch.Tensor, targets: Mapping[str, torch.Tensor]) -> tuple[torch.Tensor, dict[str, float]]:
         """Binary cross-entropy of the quality map over every cell plus the smooth-L1 error of the angle and size
         maps about the rectangles' centres (where decoding reads them)."""
         quality = targets["quality"].float()
-        quality_loss = F.binary_cross_entropy_with_logits(output[:, 0], quality, pos_weight=torch.tensor(4.0))
+        quality_loss = F.binary_cross_entropy_with_logits(output[:, 0], quality, weight=targets["weight"],
+                                                          pos_weight=torch.tensor(4.0))
         inside = (quality >= REGRESSED).unsqueeze(1).expand(-1, 4, -1, -1)
         maps = output[:, 1:]
         regression = (F.smooth_l1_loss(maps[inside], targets["maps"][inside], beta=0.1) if inside.any()
@@ -230,10 +243,10 @@ class TwoHeadGraspModel(nn.Module):
         f = self.pooled(x)
         return torch.cat([self.angle_head(f), self.rect_head(f)], 1)
 
-    def encode(self, rectangles: Sequence[GraspRectangle], input_px: int,
-               rng: np.random.Generator | None = None) -> dict[str, np.ndarray]:
+    def encode(self, rectangles: Sequence[GraspRectangle], input_px: int, rng: np.random.Generator | None = None,
+               negatives: Sequence[GraspRectangle] = ()) -> dict[str, np.ndarray]:
         """One of the good rectangles whose centre lies in the input (any, when none does), drawn by ``rng``
-        (the first without one): its angle class and its box in tenths of the input."""
+        (the first without one): its angle class and its box in tenths of the input (``negatives`` unused)."""
         inside = [r for r in rectangles if 0 <= r.x < input_px and 0 <= r.y < input_px] or list(rectangles)
         r = inside[int(rng.integers(len(inside))) if rng is not None else 0]
         unit = self.rect_unit_px

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import io
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
@@ -185,6 +185,7 @@ class _Window:
     offset: tuple[float, float]  # (x, y) of the window's top-left pixel in the image
     shape: tuple[int, int]  # the whole image's (rows, columns)
     positives: tuple[GraspRectangle, ...]
+    negatives: tuple[GraspRectangle, ...]
 
 
 MAX_TURN_SCALE = 0.05  # augmentation: scale by up to this fraction either way
@@ -201,19 +202,20 @@ def _window(image: CornellImage, geometry: InputGeometry, max_shift_px: float) -
     move = np.array([[1.0, 0.0, -x0], [0.0, 1.0, -y0]])
     rgb = cv2.warpAffine(rgb, move, (side, side), flags=cv2.INTER_NEAREST, borderMode=cv2.BORDER_REPLICATE)
     depth = cv2.warpAffine(depth, move, (side, side), flags=cv2.INTER_NEAREST, borderMode=cv2.BORDER_REPLICATE)
-    return _Window(rgb, depth, (float(x0), float(y0)), (rows, cols), image.positives)
+    return _Window(rgb, depth, (float(x0), float(y0)), (rows, cols), image.positives, image.negatives)
 
 
 def _augmented(window: _Window, geometry: InputGeometry, recipe: Recipe,
-               rng: np.random.Generator) -> tuple[np.ndarray, list[GraspRectangle]]:
-    """One random training input of an image and its good rectangles in the input's pixels: the whole input, or
-    (``recipe.train_px`` smaller than it) a square of that side around one of the rectangles, for speed."""
+               rng: np.random.Generator) -> tuple[np.ndarray, list[GraspRectangle], list[GraspRectangle]]:
+    """One random training input of an image and its good and bad rectangles in the input's pixels: the whole
+    input, or (``recipe.train_px`` smaller than it) a square of that side around one of the good ones, for speed."""
     shift = recipe.max_shift_px
     matrix = geometry.matrix(window.shape, shift=tuple(rng.uniform(-shift, shift, 2)),
                              angle=float(rng.uniform(0, 2 * np.pi)),
                              scale=float(np.exp(rng.uniform(-MAX_TURN_SCALE, MAX_TURN_SCALE))),
                              mirror=bool(rng.random() < 0.5))
     rectangles = [r.transformed(matrix) for r in window.positives]
+    negatives = [r.transformed(matrix) for r in window.negatives]
     size = recipe.train_px or geometry.input_px
     if size < geometry.input_px:  # a corner on the networks' coarsest grid, 8 px
         around = rectangles[int(rng.integers(len(rectangles)))]
@@ -221,6 +223,7 @@ def _augmented(window: _Window, geometry: InputGeometry, recipe: Recipe,
                            // 8 * 8) for c in (around.x, around.y))
         matrix = matrix - np.array([[0.0, 0.0, left], [0.0, 0.0, top]])
         rectangles = [r.translated(-left, -top) for r in rectangles]
+        negatives = [r.translated(-left, -top) for r in negatives]
     local = matrix.copy()
     local[:, 2] += matrix[:, :2] @ np.array(window.offset)
     colour, depth = geometry.warp(window.rgb, window.depth, local, size=size)
@@ -232,7 +235,7 @@ def _augmented(window: _Window, geometry: InputGeometry, recipe: Recipe,
     depth = depth + tilt[0] * ramp[None, :] + tilt[1] * ramp[:, None]
     depth += rng.standard_normal(depth.shape, dtype=np.float32) * np.float32(rng.uniform(0, 0.002))
     depth[rng.random(depth.shape, dtype=np.float32) < rng.uniform(0, 0.01)] = np.nan
-    return geometry.normalise(np.clip(colour, 0, 1), depth), rectangles
+    return geometry.normalise(np.clip(colour, 0, 1), depth), rectangles, negatives
 
 
 def _save(path: Path, state: dict[str, Any]) -> Path:
@@ -342,11 +345,13 @@ def _collate(targets: list[dict[str, np.ndarray]]) -> dict[str, torch.Tensor]:
 def train(data: Path | Sequence[Path], out: Path, *, arch: str = "compact", epochs: int | None = None,
           optimizer: str | None = None, lr: float | None = None, momentum: float = 0.9, batch: int | None = None,
           seed: int = 0, resume: bool = False, split: str = "object", backbone: Path | None = None,
-          weight_decay: float = 1e-4) -> dict[str, Any]:
+          weight_decay: float = 1e-4, threads: int | None = None) -> dict[str, Any]:
     """Train ``arch`` (:data:`~drake_grasp.learning.rectangle_models.ARCHS`) on the train side of ``split`` of
     each folder of ``data`` (pooled); ``out`` is the checkpoint (its curves beside it). Options left None take
     the arch's :data:`RECIPES`. ``backbone``: a torchvision-style state_dict for a paper arch's backbone
-    (:func:`~drake_grasp.learning.rectangle_models.load_backbone_state_dict`)."""
+    (:func:`~drake_grasp.learning.rectangle_models.load_backbone_state_dict`). ``threads``: torch's threads
+    while training (None: torch's default; on a machine whose cores are busy with other work, 1 is several times
+    faster than more)."""
     if arch not in ARCHS:
         raise UserError(f"--arch: unknown grasp-rectangle model '{arch}' (known: {', '.join(ARCHS)})")
     recipe = RECIPES[arch]
@@ -360,6 +365,8 @@ def train(data: Path | Sequence[Path], out: Path, *, arch: str = "compact", epoc
         raise UserError(f"--batch must be at least 2 (got {batch}): the models normalise over a batch")
     if optimizer not in ("sgd", "adam"):
         raise UserError(f"--optimizer must be sgd or adam (got '{optimizer}')")
+    if threads is not None and threads < 1:
+        raise UserError(f"--threads must be at least 1 (got {threads})")
     folders = [Path(data)] if isinstance(data, (str, Path)) else [Path(d) for d in data]
     if not folders:
         raise UserError("--data: no folder given")
@@ -379,8 +386,7 @@ def train(data: Path | Sequence[Path], out: Path, *, arch: str = "compact", epoc
         raise UserError(f"--data: {len(windows)} training images with a good rectangle, fewer than a batch of {batch}")
     step = (torch.optim.SGD(net.parameters(), lr=lr, momentum=momentum, weight_decay=weight_decay)
             if optimizer == "sgd" else torch.optim.AdamW(net.parameters(), lr=lr, weight_decay=weight_decay))
-    batches = len(windows) // batch  # the last incomplete batch dropped
-    total_steps = epochs * batches
+    total_steps = epochs * (len(windows) // batch)
     schedule = torch.optim.lr_scheduler.LambdaLR(
         step, lambda i: float(0.5 * (1.0 + np.cos(np.pi * min(i, total_steps) / total_steps))))
     trained_on = [str(f.resolve()) for f in folders]
@@ -397,6 +403,33 @@ def train(data: Path | Sequence[Path], out: Path, *, arch: str = "compact", epoc
         step.load_state_dict(state["optimizer"])
         schedule.load_state_dict(state["schedule"])
         history, first = state["history"], int(state["epoch"])
+    about = {"format": CHECKPOINT_FORMAT, "arch": arch, "config": {"in_channels": geometry.in_channels, **recipe.config},
+             "geometry": geometry.as_dict(), "epochs": epochs, "data": trained_on,
+             "split": {"kind": split, "seed": SPLIT_SEED, "test_fraction": TEST_FRACTION},
+             "train_images": len(windows), "seed": seed,
+             "recipe": {"optimizer": optimizer, "lr": lr, "momentum": momentum, "batch": batch,
+                        "weight_decay": weight_decay, "max_shift_px": recipe.max_shift_px, "train_px": recipe.train_px,
+                        "backbone": None if backbone is None else str(backbone)}}
+
+    def save(epoch: int) -> None:
+        _save(out, {**about, "model": net.state_dict(), "optimizer": step.state_dict(),
+                    "schedule": schedule.state_dict(), "epoch": epoch + 1, "history": history})
+
+    with _torch_threads(threads):
+        _epochs(net, step, schedule, windows, geometry, recipe, history, first=first, epochs=epochs, batch=batch,
+                seed=seed, save=save)
+    _curves(out.with_suffix(".curves.png"), history)
+    return {"checkpoint": str(out), "arch": arch, "parameters": parameter_count(net), "epochs": epochs,
+            "split": split, "train_images": len(windows), "final_loss": round(history["loss"][-1], 5),
+            "optimizer": optimizer, "lr": lr, "batch": batch, "geometry": geometry.as_dict()}
+
+
+def _epochs(net: nn.Module, step: torch.optim.Optimizer, schedule: torch.optim.lr_scheduler.LRScheduler,
+            windows: list[_Window], geometry: InputGeometry, recipe: Recipe, history: dict[str, list[float]], *,
+            first: int, epochs: int, batch: int, seed: int, save: Callable[[int], None]) -> None:
+    """Epochs ``first`` .. ``epochs`` - 1 of training, each on every image once, augmented (the last incomplete
+    batch dropped), its mean losses appended to ``history`` and ``save(epoch)`` called after it."""
+    batches = len(windows) // batch
     for epoch in progress(range(first, epochs), desc="epochs", unit="epoch", initial=first, total=epochs):
         net.train()
         rng = np.random.default_rng([seed, epoch])
@@ -406,9 +439,9 @@ def train(data: Path | Sequence[Path], out: Path, *, arch: str = "compact", epoc
         for b in progress(range(batches), desc=f"epoch {epoch + 1}", unit="batch", leave=False):
             inputs, targets = [], []
             for i in order[b * batch:(b + 1) * batch]:
-                x, rectangles = _augmented(windows[i], geometry, recipe, rng)
+                x, rectangles, negatives = _augmented(windows[i], geometry, recipe, rng)
                 inputs.append(x)
-                targets.append(net.encode(rectangles, x.shape[-1], rng))
+                targets.append(net.encode(rectangles, x.shape[-1], rng, negatives))
             loss, parts = net.loss(net(torch.from_numpy(np.stack(inputs))), _collate(targets))
             step.zero_grad()
             loss.backward()
@@ -418,20 +451,7 @@ def train(data: Path | Sequence[Path], out: Path, *, arch: str = "compact", epoc
                 sums[k] = sums.get(k, 0.0) + v
         for k, v in sums.items():
             history.setdefault(k, []).append(v / batches)
-        _save(out, {"format": CHECKPOINT_FORMAT, "arch": arch, "config": {"in_channels": geometry.in_channels,
-                                                                           **recipe.config},
-                    "geometry": geometry.as_dict(), "model": net.state_dict(), "optimizer": step.state_dict(),
-                    "schedule": schedule.state_dict(), "epoch": epoch + 1, "epochs": epochs, "history": history,
-                    "data": trained_on, "split": {"kind": split, "seed": SPLIT_SEED, "test_fraction": TEST_FRACTION},
-                    "train_images": len(windows), "seed": seed,
-                    "recipe": {"optimizer": optimizer, "lr": lr, "momentum": momentum, "batch": batch,
-                               "weight_decay": weight_decay, "max_shift_px": recipe.max_shift_px,
-                               "train_px": recipe.train_px,
-                               "backbone": None if backbone is None else str(backbone)}})
-    _curves(out.with_suffix(".curves.png"), history)
-    return {"checkpoint": str(out), "arch": arch, "parameters": parameter_count(net), "epochs": epochs,
-            "split": split, "train_images": len(windows), "final_loss": round(history["loss"][-1], 5),
-            "optimizer": optimizer, "lr": lr, "batch": batch, "geometry": geometry.as_dict()}
+        save(epoch)
 
 
 @dataclass
