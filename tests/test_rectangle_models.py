@@ -210,6 +210,8 @@ def test_training_checkpoints_resume_and_the_predictor(folder, checkpoint, tmp_p
     assert 1 <= len(found) <= 3 and all(isinstance(r, GraspRectangle) for r, _ in found)
     assert [s for _, s in found] == sorted((s for _, s in found), reverse=True)
     assert all(208 <= r.x <= 432 and 128 <= r.y <= 352 for r, _ in found)  # full-image pixels of the centre crop
+    assert set(load_predictor(checkpoint).latency(rgb, depth, repeats=2)) == {"prepare_ms_median",
+                                                                             "forward_decode_ms_median"}
 
     (tmp_path / "bad.pt").write_bytes(b"garbage")
     with pytest.raises(UserError, match="bad.pt: not a drake-grasp grasp-rectangle checkpoint"):
@@ -217,6 +219,20 @@ def test_training_checkpoints_resume_and_the_predictor(folder, checkpoint, tmp_p
     torch.save({"format": "drake_grasp/mpcnn/1"}, tmp_path / "mpcnn.pt")
     with pytest.raises(UserError, match="format 'drake_grasp/mpcnn/1'"):
         load_checkpoint(tmp_path / "mpcnn.pt")
+
+
+def test_a_paper_arch_trains_evaluates_and_predicts(folder, tmp_path):
+    model = tmp_path / "resnet50.pt"
+    fields = train(folder, model, arch="resnet50", epochs=1, batch=2)
+    state = load_checkpoint(model)
+    assert fields["optimizer"] == "sgd" and state["recipe"]["momentum"] == 0.9  # the paper's
+    assert state["geometry"]["crop_px"] == 320 and state["geometry"]["channels"] == "rgd"
+    assert evaluate(folder, model, split="image")["images"] == 1
+    rgb, depth, _ = _bar_scene(np.random.default_rng(9), 0.2, 16.0)
+    (rectangle, score), = load_predictor(model, top_k=1).predict(rgb, depth)
+    assert isinstance(rectangle, GraspRectangle) and 0 < score <= 1
+    with pytest.raises(UserError, match="--backbone loads a VGG-16 or ResNet-50 state_dict: not for --arch compact"):
+        train(folder, tmp_path / "c.pt", backbone=tmp_path / "any.pth")
 
 
 def test_evaluation_fields_on_both_splits(folder, checkpoint, tmp_path):

@@ -114,8 +114,9 @@ def pose_class_rows(repeats: int = 200) -> dict[str, Any]:
 def grasp_rectangle_rows(repeats: int = 50) -> dict[str, Any]:
     """Median milliseconds of the forward pass plus decoding of the shipped compact grasp-rectangle model and of a
     GR-ConvNet-sized network (1.9 M weights, the same 224x224x4 input and decoding), on the ``arm5_bench``
-    overhead camera's rendered frame, the two timed in turn in each repeat so that a busy machine slows both
-    alike; the ratio compact / GR-ConvNet-sized; and the input's preparation."""
+    overhead camera's rendered frame, both on the predictor's torch threads (one) and timed in turn in each
+    repeat so that a busy machine slows both alike; the ratio compact / GR-ConvNet-sized; and the input's
+    preparation."""
     import torch
 
     from drake_grasp.experiments.grasp_rectangle import CAMERA, SCENARIO
@@ -141,7 +142,7 @@ def grasp_rectangle_rows(repeats: int = 50) -> dict[str, Any]:
     return {"compact_ms": round(compact_ms, 2), "grconvnet_sized_ms": round(reference_ms, 2),
             "ratio": round(compact_ms / reference_ms, 3), "prepare_ms": round(prepare, 2),
             "compact_parameters": parameter_count(compact.net), "grconvnet_sized_parameters": parameter_count(
-                reference.net), "input": list(x.shape[1:]), "threads": torch.get_num_threads()}
+                reference.net), "input": list(x.shape[1:]), "threads": compact.threads or torch.get_num_threads()}
 
 
 def _median_ms(run, repeats: int) -> float:

@@ -63,10 +63,10 @@ IMAGENET_MEAN, IMAGENET_STD = (0.485, 0.456, 0.406), (0.229, 0.224, 0.225)
 
 @dataclass(frozen=True)
 class InputGeometry:
-    """How a camera image becomes a network input: the ``crop_px`` square about ``centre``, resized to ``input_px``, as
-    ``channels``: "rgbh" (RGB and the height above the window's median depth in units of ``depth_scale_m``,
-    no depth (NaN, inf, 0) counting as that median) or "rgd" (the paper's RG-D: blue replaced by the depth, 0.5-2.5 m over
-    0-255); then each channel less ``mean`` over ``std`` (colours in 0-1)."""
+    """How a camera image becomes a network input: the ``crop_px`` square about ``centre``, resized to
+    ``input_px``, as ``channels``: "rgbh" (RGB and the height above the window's median depth in units of
+    ``depth_scale_m``, no depth (NaN, inf, 0) counting as that median) or "rgd" (the paper's RG-D: blue replaced
+    by the depth, 0.5-2.5 m over 0-255); then each channel less ``mean`` over ``std`` (colours in 0-1)."""
 
     crop_px: int
     input_px: int
@@ -403,8 +403,8 @@ def train(data: Path | Sequence[Path], out: Path, *, arch: str = "compact", epoc
         step.load_state_dict(state["optimizer"])
         schedule.load_state_dict(state["schedule"])
         history, first = state["history"], int(state["epoch"])
-    about = {"format": CHECKPOINT_FORMAT, "arch": arch, "config": {"in_channels": geometry.in_channels, **recipe.config},
-             "geometry": geometry.as_dict(), "epochs": epochs, "data": trained_on,
+    about = {"format": CHECKPOINT_FORMAT, "arch": arch,
+             "config": {"in_channels": geometry.in_channels, **recipe.config}, "geometry": geometry.as_dict(), "epochs": epochs, "data": trained_on,
              "split": {"kind": split, "seed": SPLIT_SEED, "test_fraction": TEST_FRACTION},
              "train_images": len(windows), "seed": seed,
              "recipe": {"optimizer": optimizer, "lr": lr, "momentum": momentum, "batch": batch,
@@ -580,22 +580,25 @@ PLOTS = "predictions.png"  # evaluate's figure, in the report's folder
 
 
 def _annotate(path: Path, rgb: np.ndarray, image: CornellImage, scored: _Scored, geometry: InputGeometry) -> None:
-    """The image's centre window (the network's), enlarged to at least 448 px, with the good rectangles (jaws red,
+    """The network's window of the image, enlarged to at least 448 px, with the good rectangles (jaws red,
     opening sides blue) and the prediction (yellow)."""
-    canvas = rgb.copy()
-    for r in image.positives:
-        draw_rectangle(canvas, r.corners(), thickness=1)
-    if scored.prediction:
-        draw_polygon(canvas, scored.prediction[0].corners(), thickness=1)
-    rows, cols = canvas.shape[:2]
+    rows, cols = rgb.shape[:2]
     side = min(geometry.crop_px, rows, cols)
-    top, left = (rows - side) // 2, (cols - side) // 2
-    window = canvas[top:top + side, left:left + side]
+    x, y = geometry.centre_of((rows, cols))
+    left, top = (int(np.clip(round(v - (side - 1) / 2), 0, n - side)) for v, n in ((x, cols), (y, rows)))
     f = max(1, int(np.ceil(448 / side)))
-    window = cv2.resize(window, (side * f, side * f), interpolation=cv2.INTER_NEAREST)
+    canvas = cv2.resize(rgb[top:top + side, left:left + side], (side * f, side * f), interpolation=cv2.INTER_NEAREST)
+
+    def placed(r: GraspRectangle) -> np.ndarray:
+        return (r.corners() - [left - 0.5, top - 0.5]) * f - 0.5
+
+    for r in image.positives:
+        draw_rectangle(canvas, placed(r), thickness=1)
+    if scored.prediction:
+        draw_polygon(canvas, placed(scored.prediction[0]), thickness=2)
     verdict = "match" if scored.correct else "no match"
-    score = f" score {scored.prediction[1]:.2f}" if scored.prediction else ""
-    write_png(path, draw_text(window, f"pcd{image.number:04d}: {verdict}, IoU {scored.iou:.2f}{score}"))
+    score = f", score {scored.prediction[1]:.2f}" if scored.prediction else ""
+    write_png(path, draw_text(canvas, f"pcd{image.number:04d}: {verdict}, IoU {scored.iou:.2f}{score}"))
 
 
 def _accuracy_plot(path: Path, results: dict[str, Any]) -> None:
