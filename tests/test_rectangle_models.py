@@ -151,6 +151,9 @@ def test_decoding_a_synthetic_quality_map():
     assert best.jaw == pytest.approx(8, abs=1e-4) and score > weaker
     assert (second.x, second.y) == pytest.approx((40.5, 180.5))
     assert len(net.decode(maps, top_k=2, min_score=0.5)) == 1
+    maps[0] = -10.0
+    maps[0, 110:, 110:] = 10.0  # a maximum in the corner
+    assert net.decode(maps)[0][0].x == pytest.approx(2 * 111 + 0.5, abs=1.0)
 
     truth = GraspRectangle(100.0, 70.0, -1.2, 30.0, 10.0)  # encoding then decoding gives the rectangle back
     targets = net.encode([truth], 224)

@@ -136,7 +136,7 @@ class PixelwiseGraspModel(nn.Module):
         height, width = quality.shape
         predictions = []
         for row, col in zip(*np.divmod(index, width)):
-            rows, cols = slice(max(row - 1, 0), row + 2), slice(max(col - 1, 0), col + 2)
+            rows, cols = slice(max(row - 1, 0), min(row + 2, height)), slice(max(col - 1, 0), min(col + 2, width))
             weight = quality[rows, cols] / quality[rows, cols].sum()
             grid_rows, grid_cols = np.mgrid[rows, cols]
             x, y = self.cell_point((weight * grid_rows).sum(), (weight * grid_cols).sum())

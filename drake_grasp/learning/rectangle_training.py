@@ -158,7 +158,7 @@ class Recipe:
 _RGD = InputGeometry(320, 224, "rgd", IMAGENET_MEAN, IMAGENET_STD)
 RECIPES: dict[str, Recipe] = {
     "compact": Recipe(InputGeometry(224, 224, "rgbh", (0.5, 0.5, 0.5, 0.0), (0.25, 0.25, 0.25, 1.0)),
-                      "adam", 2e-3, 40, 16, 24.0, train_px=160, centre_on_labels=True),
+                      "adam", 2e-3, 40, 16, 24.0, train_px=128, centre_on_labels=True),
     # The paper's (sec. V-B): SGD with momentum 0.9, learning rate 1e-4, batch 64, 50 (VGG-16) and 30 epochs.
     "vgg16": Recipe(_RGD, "sgd", 1e-4, 50, 64, 50.0),
     "resnet50": Recipe(_RGD, "sgd", 1e-4, 30, 64, 50.0),
