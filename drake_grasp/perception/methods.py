@@ -55,18 +55,15 @@ def make_method(method: str, object_name: str | None = None, texture: str | Path
 
 @dataclass
 class RectangleMethod:
-    """grasp-rectangle's perception on one frame: a trained model's best grasp rectangles (image pixels), valid
-    when the best scores at least ``min_score``."""
+    """grasp-rectangle's perception on one frame: a trained model's best grasp rectangles (image pixels) that
+    score at least the predictor's ``min_score``; valid when there is one."""
 
     predictor: Any  # drake_grasp.learning.rectangle_training.RectanglePredictor
-    min_score: float
 
     def detect(self, rgb: np.ndarray, depth: np.ndarray) -> RectangleDetection:
         found = self.predictor.predict(rgb, depth)
-        if not found or found[0][1] < self.min_score:
-            best = f" (best score {found[0][1]:.3f})" if found else ""
-            return RectangleDetection(valid=False, reason=f"no grasp rectangle scores {self.min_score}{best}",
-                                      quality=found[0][1] if found else 0.0)
+        if not found:
+            return RectangleDetection.invalid(f"no grasp rectangle scores {self.predictor.min_score} or more")
         return RectangleDetection(valid=True, quality=found[0][1], rectangles=[r for r, _ in found],
                                   details={"scores": [s for _, s in found]})
 
@@ -93,7 +90,7 @@ class RectangleMethod:
 
 def rectangle_method(checkpoint: Path | None = None, *, top_k: int = 5, min_score: float = 0.1) -> RectangleMethod:
     """The grasp-rectangle method with ``checkpoint``'s model (the shipped compact one by default): up to
-    ``top_k`` rectangles."""
+    ``top_k`` rectangles scoring at least ``min_score``."""
     from drake_grasp.learning.rectangle_training import SHIPPED, load_predictor
 
-    return RectangleMethod(load_predictor(checkpoint or SHIPPED, top_k=top_k), min_score)
+    return RectangleMethod(load_predictor(checkpoint or SHIPPED, top_k=top_k, min_score=min_score))
