@@ -118,29 +118,27 @@ def cmd_perceive(args: argparse.Namespace) -> int:
             raise UserError(f"{getattr(args, name[2:])}: image is {image.shape[1]}x{image.shape[0]}, "
                             f"the camera {args.camera} is {camera.width}x{camera.height}")
     if args.method == RECTANGLE_METHOD:
-        from drake_grasp.perception.methods import rectangle_method
+        from drake_grasp.perception.grasp_rectangles import annotate
+        from drake_grasp.perception.methods import rectangle_detector, rectangles_json
 
         if args.object or args.texture:
             raise UserError(f"--object and --texture are pose methods' options, not {RECTANGLE_METHOD}'s")
-        rectangles = rectangle_method(Path(args.checkpoint) if args.checkpoint else None)
-        start = time.perf_counter()
-        detection = rectangles.detect(rgb, depth)
-        result = rectangles.to_json(detection) | {"latency_ms": round((time.perf_counter() - start) * 1000, 3)}
-        annotated = rectangles.annotate
+        estimator, to_json = rectangle_detector(Path(args.checkpoint) if args.checkpoint else None), rectangles_json
+        extra = {}
     else:
         if args.checkpoint:
             raise UserError(f"--checkpoint is {RECTANGLE_METHOD}'s option, not {args.method}'s")
         method = make_method(args.method, args.object, args.texture, tuple(args.size) if args.size else None)
-        start = time.perf_counter()
-        detection = method.estimator.estimate(rgb, depth, camera)
-        result = detection.to_json() | {"latency_ms": round((time.perf_counter() - start) * 1000, 3),
-                                        "object": method.object_name}
+        estimator, annotate, extra = method.estimator, method.annotate, {"object": method.object_name}
 
-        def annotated(rgb, detection):
-            return method.annotate(rgb, detection, camera)
+        def to_json(estimate):
+            return estimate.to_json()
+    start = time.perf_counter()
+    detection = estimator.estimate(rgb, depth, camera)
+    result = to_json(detection) | {"latency_ms": round((time.perf_counter() - start) * 1000, 3), **extra}
     print(json.dumps(result))
     if args.annotate:
-        write_png(Path(args.annotate), annotated(rgb, detection))
+        write_png(Path(args.annotate), annotate(rgb, detection, camera))
     if args.out:
         write_report(Path(args.out), "perceive", None, started, {"method": args.method, **result},
                      f"```json\n{json.dumps(result, indent=2)}\n```\n")

@@ -1,6 +1,6 @@
 """The perception methods by name: one place that turns a pose method's name and options into an estimator,
 its annotation and the object's symmetry (for scoring), and the grasp-rectangle method (a trained model's grasp
-rectangles, :func:`rectangle_method`)."""
+rectangles, :func:`rectangle_detector`)."""
 
 from __future__ import annotations
 
@@ -14,6 +14,7 @@ from drake_grasp.catalogue import Symmetry, perception_methods
 from drake_grasp.errors import UserError
 from drake_grasp.perception.camera import CameraModel
 from drake_grasp.perception.detections import PoseEstimate, RectangleDetection
+from drake_grasp.perception.grasp_rectangles import RectangleGraspDetector
 
 
 class PoseEstimator(Protocol):
@@ -53,44 +54,24 @@ def make_method(method: str, object_name: str | None = None, texture: str | Path
     raise UserError(f"unknown method '{method}' (known: {', '.join(perception_methods())})")
 
 
-@dataclass
-class RectangleMethod:
-    """grasp-rectangle's perception on one frame: a trained model's best grasp rectangles (image pixels) that
-    score at least the predictor's ``min_score``; valid when there is one."""
 
-    predictor: Any  # drake_grasp.learning.rectangle_training.RectanglePredictor
-
-    def detect(self, rgb: np.ndarray, depth: np.ndarray) -> RectangleDetection:
-        found = self.predictor.predict(rgb, depth)
-        if not found:
-            return RectangleDetection.invalid(f"no grasp rectangle scores {self.predictor.min_score} or more")
-        return RectangleDetection(valid=True, quality=found[0][1], rectangles=[r for r, _ in found],
-                                  details={"scores": [s for _, s in found]})
-
-    def to_json(self, detection: RectangleDetection) -> dict[str, Any]:
-        """``{"valid", "rectangles": [{"x", "y", "theta", "w", "h", "score"}]}`` as ``perceive`` prints it."""
-        from drake_grasp.learning.rectangle_training import rectangle_json
-
-        out: dict[str, Any] = {"valid": detection.valid, "rectangles": [
-            rectangle_json((r, s)) for r, s in zip(detection.rectangles, detection.details.get("scores", []))]}
-        if not detection.valid:
-            out["reason"] = detection.reason
-        return out
-
-    def annotate(self, rgb: np.ndarray, detection: RectangleDetection) -> np.ndarray:
-        """The frame with the rectangles drawn, the best thickest."""
-        from drake_grasp.visualization.images import draw_rectangle, draw_text
-
-        image = rgb.copy()
-        for k, r in reversed(list(enumerate(detection.rectangles))):
-            draw_rectangle(image, r.corners(), thickness=2 if k == 0 else 1)
-        return draw_text(image, f"{len(detection.rectangles)} grasp rectangles" if detection.valid
-                         else detection.reason)
-
-
-def rectangle_method(checkpoint: Path | None = None, *, top_k: int = 5, min_score: float = 0.1) -> RectangleMethod:
-    """The grasp-rectangle method with ``checkpoint``'s model (the shipped compact one by default): up to
-    ``top_k`` rectangles scoring at least ``min_score``."""
+def rectangle_detector(checkpoint: Path | None = None, *, top_k: int = 5,
+                       min_score: float = 0.1) -> RectangleGraspDetector:
+    """The grasp-rectangle method: grasp-rectangle's perception block's detector with ``checkpoint``'s model (the
+    shipped compact one by default), looking anywhere in the frame: up to ``top_k`` rectangles scoring at least
+    ``min_score``."""
     from drake_grasp.learning.rectangle_training import SHIPPED, load_predictor
 
-    return RectangleMethod(load_predictor(checkpoint or SHIPPED, top_k=top_k, min_score=min_score))
+    return RectangleGraspDetector(load_predictor(checkpoint or SHIPPED), top_k=top_k, min_score=min_score)
+
+
+def rectangles_json(detection: RectangleDetection) -> dict[str, Any]:
+    """``{"valid", "rectangles": [{"x", "y", "theta", "w", "h", "score"}]}`` (pixels, theta in rad, w the opening
+    and h the jaw as Cornell's), as ``perceive`` prints a grasp-rectangle detection."""
+    from drake_grasp.learning.rectangle_training import rectangle_json
+
+    out: dict[str, Any] = {"valid": detection.valid, "rectangles": [
+        rectangle_json((r, s)) for r, s in zip(detection.rectangles, detection.details.get("scores", []))]}
+    if not detection.valid:
+        out["reason"] = detection.reason
+    return out
