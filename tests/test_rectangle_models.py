@@ -253,6 +253,11 @@ def test_a_folder_of_clouds_without_depth_images_is_scored(checkpoint, tmp_path)
     assert not list(clouds.glob("*d.tiff"))
     fields = evaluate(clouds, checkpoint, split="image")
     assert fields["split"] == "image" and fields["images"] == 1 and "object" not in fields
+    (clouds / "z.txt").unlink()  # no object ids: the object-wise split is skipped, the image-wise one reported
+    fields = evaluate(clouds, checkpoint)
+    assert fields["split"] == "image" and "no object id" in fields["object"]["skipped"]
+    with pytest.raises(UserError, match="no object id"):
+        evaluate(clouds, checkpoint, split="object")
 
 
 def test_command_line(folder, checkpoint, tmp_path, capsys):
