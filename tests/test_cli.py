@@ -81,8 +81,8 @@ def test_bad_option_is_one_line(capsys):
     assert "nonsense" in line
 
 
-@pytest.mark.parametrize("argv", [["--pipeline", "grasp-rectangle"], ["--trials", "1"],
-                                  ["--pipeline", "pose-class", "--trials", "1"]])
+@pytest.mark.parametrize("argv", [["--trials", "1"], ["--pipeline", "pose-class", "--trials", "1"],
+                                  ["--pipeline", "grasp-rectangle", "--trials", "1"]])
 def test_demo_writes_the_contract_files(tmp_path, argv):
     out = tmp_path / "demo"
     assert main(["demo", "--out", str(out), "--seed", "3", *argv]) == 0
@@ -92,7 +92,7 @@ def test_demo_writes_the_contract_files(tmp_path, argv):
     assert report["seed"] == 3
     assert (out / "report.md").is_file() and (out / "recording.html").is_file()
     assert list((out / "frames").glob("*.png"))
-    if "--trials" in argv:  # trained-grasp, pose-class: real trials, one record each
+    if "--trials" in argv:  # real trials, one record each
         assert report["trials"] == 1 and len((out / "trials.jsonl").read_text().splitlines()) == 1
         assert {"object", "grasp", "scenario", "arm", "trials", "successes"} <= set(report["rows"][0])
         assert report["sensing"] == "realistic" and json.loads((out / "trials.jsonl").read_text())["sensing"] == "realistic"

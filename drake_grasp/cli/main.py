@@ -406,8 +406,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("pipeline", choices=pipeline_names())
     p.add_argument("--data", required=True, help="the dataset folder (drake-grasp dataset)")
     p.add_argument("--checkpoint", help="the model (default: the shipped one)")
-    p.add_argument("--split", choices=["image", "object"],
-                   help="grasp-rectangle: score the test side of the image-wise or object-wise split (default: both)")
+    p.add_argument("--split", choices=["image", "object", "all"],
+                   help="grasp-rectangle: score the test side of the image-wise or object-wise split, or all the "
+                        "images (a folder none of the model's training came from); default: each")
 
     p = command("stream", cmd_stream, "replay a planned 5-DOF joint trajectory to the arm's microcontroller over the "
                 "serial link (framed, checksummed, acknowledged), or to a simulated one")

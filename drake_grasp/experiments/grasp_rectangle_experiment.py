@@ -22,6 +22,7 @@ from pydrake.geometry import Meshcat
 
 from drake_grasp.experiments.campaign import Output
 from drake_grasp.experiments.grasp_rectangle import (
+    MODELS,
     OBJECTS,
     SIMULATED,
     RectangleTrialResult,
@@ -39,6 +40,7 @@ PICKS = 10  # per object (Table III)
 PAPER_PICKS = {"screwdriver": 9, "marker": 8, "tape_roll": 9, "bottle_cap": 8, "glue_stick": 9}  # of 10: 43/50
 PAPER_TABLE_II = {"vgg16": {"accuracy": 0.782, "mean_iou": 0.45}, "resnet50": {"accuracy": 0.833, "mean_iou": 0.52}}
 TABLE_II = "table2.json"
+MANIFEST = MODELS / "models.json"  # the shipped models and how each was trained
 DEMO_TRIALS = [RectangleTrialSpec(0, "screwdriver", 30.0), RectangleTrialSpec(1, "tape_roll", 0.0),
                RectangleTrialSpec(2, "glue_stick", 120.0)]
 
@@ -67,13 +69,10 @@ class GraspRectangleExperiment:
         if options.trials is not None:
             return
         from drake_grasp.experiments.rectangle_dataset import run_dataset
-        from drake_grasp.learning.rectangle_training import shipped_models, table_ii_row
 
         dataset = out / "dataset"
         run_dataset(dataset, seed, workers=workers, backend=backend, resume=resume)
-        rows = [table_ii_row(dataset, checkpoint, plots=out / f"table2_{checkpoint.stem}.png")
-                for checkpoint in shipped_models()]
-        write_json(out / TABLE_II, {"seed": seed, "dataset": str(dataset), "models": rows})
+        write_json(out / TABLE_II, {"seed": seed, "dataset": str(dataset), "models": table_ii(dataset, out)})
 
     def trial(self, spec: RectangleTrialSpec, options: TrialOptions) -> Output:
         if not options.keep_files:
@@ -94,6 +93,23 @@ class GraspRectangleExperiment:
 
 
 EXPERIMENT = GraspRectangleExperiment()
+
+
+def table_ii(dataset: Path, out: Path) -> list[dict[str, Any]]:
+    """Every shipped model (``models/grasp_rectangle/models.json``: what each was trained on, with what compute,
+    its accuracy on its own training images) scored on ``dataset``: its object-wise test side, and all of it (a
+    dataset from a fresh seed: every shape unseen bar the paper's five objects)."""
+    from drake_grasp.learning.rectangle_training import evaluate
+
+    rows = []
+    for entry in json.loads(MANIFEST.read_text())["models"]:
+        checkpoint = MANIFEST.parent / entry["checkpoint"]
+        fields = evaluate(dataset, checkpoint, plots=out / f"table2_{checkpoint.stem}.png", split="object")
+        rows.append({**{k: entry[k] for k in ("arch", "parameters", "trained_on", "compute", "train_accuracy",
+                                              "train_mean_iou")},
+                     "checkpoint": entry["checkpoint"], "images": fields["images"], "accuracy": fields["accuracy"],
+                     "mean_iou": fields["mean_iou"], "latency_ms": fields["latency_ms"]["median"]})
+    return rows
 
 
 def summarise(records: list[dict[str, Any]], out: Path) -> tuple[dict[str, Any], str]:
@@ -131,9 +147,9 @@ def summarise(records: list[dict[str, Any]], out: Path) -> tuple[dict[str, Any],
         table_ii_body = (
             f"**Table II** (detection; dataset from seed {table_ii['seed']} in `dataset/`, its shapes unseen by "
             "every model bar the paper's five objects; rectangle metric, top-1):\n\n"
-            + markdown_table(["model", "parameters", "train accuracy", "test accuracy", "test mean IoU",
+            + markdown_table(["model", "parameters", "train accuracy", "test accuracy (object-wise)", "test mean IoU",
                               "latency ms", "trained on", "compute"],
-                             [[m["arch"], m["parameters"], m.get("train_accuracy"), m["accuracy"], m["mean_iou"],
+                             [[m["arch"], m["parameters"], m["train_accuracy"], m["accuracy"], m["mean_iou"],
                                m["latency_ms"], m["trained_on"], m["compute"]] for m in table_ii["models"]])
             + "\nThe paper (Cornell, its split): VGG-16 78.2 % (IoU 0.45), ResNet-50 83.3 % (IoU 0.52).\n\n")
     bar_chart(out / "successes.png", [r["object"] for r in rows], [r["trials"] for r in rows],

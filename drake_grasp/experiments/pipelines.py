@@ -114,7 +114,8 @@ PIPELINES: dict[str, Pipeline] = {p.name: p for p in (
              dataset="drake_grasp.experiments.pose_database:run_dataset",
              learning="drake_grasp.learning.pose_training"),
     Pipeline("grasp-rectangle", "a CNN's 5-D grasp rectangles on RG-D images, a low-cost 5-DOF arm", "arm5",
-             ("arm5_bench",), dataset="drake_grasp.experiments.rectangle_dataset:run_dataset",
+             ("arm5_bench",), experiment="drake_grasp.experiments.grasp_rectangle_experiment:EXPERIMENT",
+             dataset="drake_grasp.experiments.rectangle_dataset:run_dataset",
              learning="drake_grasp.learning.rectangle_training"),
 )}
 

@@ -56,6 +56,7 @@ from drake_grasp.visualization.plots import save_figure
 CHECKPOINT_FORMAT = "drake_grasp/grasp_rectangle/1"
 SHIPPED = models_root() / "grasp_rectangle" / "compact.pt"  # trained by `drake-grasp train grasp-rectangle` (README)
 SPLITS = ("image", "object")
+EVALUATION_SPLITS = (*SPLITS, "all")  # "all": every image, the test of a folder no training came from
 SPLIT_SEED = 0  # the splits' shuffle, the same for training and evaluation
 TEST_FRACTION = 0.2
 IMAGENET_MEAN, IMAGENET_STD = (0.485, 0.456, 0.406), (0.229, 0.224, 0.225)
@@ -168,9 +169,11 @@ RECIPES: dict[str, Recipe] = {
 def split_images(folder: Path, split: str, *, seed: int = SPLIT_SEED,
                  test_fraction: float = TEST_FRACTION) -> tuple[list[CornellImage], list[CornellImage]]:
     """(train, test) of a Cornell folder's images: ``split`` "image" (shuffled) or "object" (no object on both
-    sides; the folder needs object ids, Cornell's z.txt), shuffled by ``seed``."""
-    if split not in SPLITS:
-        raise UserError(f"--split must be one of {', '.join(SPLITS)} (got '{split}')")
+    sides; the folder needs object ids, Cornell's z.txt), shuffled by ``seed``; "all": none to train, all to test."""
+    if split not in EVALUATION_SPLITS:
+        raise UserError(f"--split must be one of {', '.join(EVALUATION_SPLITS)} (got '{split}')")
+    if split == "all":
+        return [], find_cornell(folder)
     splitter = image_wise_split if split == "image" else object_wise_split
     return splitter(find_cornell(folder), np.random.default_rng(seed), test_fraction)
 
@@ -354,6 +357,8 @@ def train(data: Path | Sequence[Path], out: Path, *, arch: str = "compact", epoc
     faster than more)."""
     if arch not in ARCHS:
         raise UserError(f"--arch: unknown grasp-rectangle model '{arch}' (known: {', '.join(ARCHS)})")
+    if split not in SPLITS:
+        raise UserError(f"--split: a model trains on the image-wise or object-wise split's train side (got '{split}')")
     recipe = RECIPES[arch]
     epochs = recipe.epochs if epochs is None else epochs
     optimizer = optimizer or recipe.optimizer
@@ -510,7 +515,7 @@ def evaluate(data: Path, checkpoint: Path, *, plots: Path | None = None, split: 
     state = load_checkpoint(checkpoint)
     predictor = RectanglePredictor(_model(state), InputGeometry.from_dict(state["geometry"]), top_k=1)
     data = Path(data)
-    wanted = [split] if split else list(SPLITS)
+    wanted = [split] if split else list(EVALUATION_SPLITS)
     scored: dict[tuple[str, int], _Scored] = {}
     results: dict[str, Any] = {}
     trained_here = str(data.resolve()) in state["data"]
@@ -557,14 +562,29 @@ def evaluate(data: Path, checkpoint: Path, *, plots: Path | None = None, split: 
             "latency_ms": top["latency_ms"], **results}
 
 
+def training_accuracy(checkpoint: Path, *, limit: int | None = 300) -> dict[str, float | int]:
+    """The rectangle metric (top-1) and mean Jaccard index of ``checkpoint`` on the images it was trained on (the
+    train sides of its folders' splits; at most ``limit``, spread over them): Table II's train columns."""
+    state = load_checkpoint(checkpoint)
+    predictor = RectanglePredictor(_model(state), InputGeometry.from_dict(state["geometry"]), top_k=1)
+    images = [im for folder in state["data"] for im in split_images(
+        Path(folder), state["split"]["kind"], seed=state["split"]["seed"],
+        test_fraction=state["split"]["test_fraction"])[0] if im.positives]
+    if limit is not None and len(images) > limit:
+        images = images[::len(images) // limit][:limit]
+    rows = [_score(predictor, im)[0] for im in progress(images, desc="training images", unit="image")]
+    return {"images": len(rows), "accuracy": round(sum(r.correct for r in rows) / len(rows), 5),
+            "mean_iou": round(float(np.mean([r.iou for r in rows])), 5)}
+
+
 def summary(fields: dict[str, Any], checkpoint: Path, data: Path) -> str:
     """report.md's body of :func:`evaluate`'s fields."""
     from drake_grasp.experiments.report import markdown_table
 
     rows = [[k, v["images"], v["objects"], v["accuracy"], v["mean_iou"], v["latency_ms"]["median"],
-             v["seen_in_training"]] for k, v in fields.items() if k in SPLITS and "images" in v]
+             v["seen_in_training"]] for k, v in fields.items() if k in EVALUATION_SPLITS and "images" in v]
     skipped = "".join(f"\n{k}-wise split skipped: {v['skipped']}\n" for k, v in fields.items()
-                      if k in SPLITS and "skipped" in v)
+                      if k in EVALUATION_SPLITS and "skipped" in v)
     return (f"Checkpoint `{checkpoint}` ({fields['arch']}, trained on the {fields['trained_split']}-wise split) on "
             f"`{data}`: rectangle-metric accuracy (top-1) {fields['accuracy']:.1%} over {fields['images']} test "
             f"images of the {fields['split']}-wise split, mean Jaccard index {fields['mean_iou']:.3f}, forward pass "
