@@ -163,3 +163,18 @@ def test_the_design_is_table_iii_and_the_report_counts_it(tmp_path):
     fields, body = summarise(records, tmp_path)
     assert fields["trials"] == 50 and fields["successes"] == 49 and fields["outcomes"] == {"success": 49, "dropped": 1}
     assert "**49/50**" in body and (tmp_path / "successes.png").is_file()
+
+
+def test_the_report_shows_table_ii_when_the_run_made_one(tmp_path):
+    from drake_grasp.io import write_json
+
+    write_json(tmp_path / "table2.json", {"seed": 4, "dataset": "dataset", "models": [
+        {"arch": "compact", "parameters": 299093, "train_accuracy": 0.95, "train_mean_iou": 0.7, "accuracy": 0.92,
+         "mean_iou": 0.62, "latency_ms": 13.0, "trained_on": "seeds 101-103", "compute": "CPU, 1 thread, 20 min",
+         "checkpoint": "compact.pt", "images": 150}]})
+    records = [{"trial": 0, "object": "marker", "scenario": gr.SCENARIO, "outcome": "success", "reason": "",
+                "yaw_deg": 0.0, "estimate_error_mm": 1.0, "estimate_error_deg": 2.0, "drop_error_mm": 5.0,
+                "perception_s": 0.02, "planning_s": 0.2, "wall_time_s": 10.0}]
+    fields, body = summarise(records, tmp_path)
+    assert fields["table_ii"][0]["accuracy"] == 0.92
+    assert "**Table II**" in body and "vgg16 train 84.4% (IoU 0.48), test 78.2% (IoU 0.45)" in body

@@ -37,8 +37,9 @@ from drake_grasp.io import write_json
 from drake_grasp.visualization.plots import bar_chart
 
 PICKS = 10  # per object (Table III)
-PAPER_PICKS = {"screwdriver": 9, "marker": 8, "tape_roll": 9, "bottle_cap": 8, "glue_stick": 9}  # of 10: 43/50
-PAPER_TABLE_II = {"vgg16": {"accuracy": 0.782, "mean_iou": 0.45}, "resnet50": {"accuracy": 0.833, "mean_iou": 0.52}}
+PAPER_PICKS = {"screwdriver": 9, "marker": 10, "tape_roll": 7, "bottle_cap": 8, "glue_stick": 9}  # of 10 (Table III): 43/50
+PAPER_TABLE_II = {"vgg16": {"train_iou": 0.48, "train_accuracy": 0.844, "iou": 0.45, "accuracy": 0.782},
+                  "resnet50": {"train_iou": 0.62, "train_accuracy": 0.92, "iou": 0.52, "accuracy": 0.833}}
 TABLE_II = "table2.json"
 MANIFEST = MODELS / "models.json"  # the shipped models and how each was trained
 DEMO_TRIALS = [RectangleTrialSpec(0, "screwdriver", 30.0), RectangleTrialSpec(1, "tape_roll", 0.0),
@@ -151,7 +152,9 @@ def summarise(records: list[dict[str, Any]], out: Path) -> tuple[dict[str, Any],
                               "latency ms", "trained on", "compute"],
                              [[m["arch"], m["parameters"], m["train_accuracy"], m["accuracy"], m["mean_iou"],
                                m["latency_ms"], m["trained_on"], m["compute"]] for m in table_ii["models"]])
-            + "\nThe paper (Cornell, its split): VGG-16 78.2 % (IoU 0.45), ResNet-50 83.3 % (IoU 0.52).\n\n")
+            + "\nThe paper (Cornell, its split): " + "; ".join(
+                f"{arch} train {p['train_accuracy']:.1%} (IoU {p['train_iou']}), test {p['accuracy']:.1%} (IoU {p['iou']})"
+                for arch, p in PAPER_TABLE_II.items()) + ".\n\n")
     bar_chart(out / "successes.png", [r["object"] for r in rows], [r["trials"] for r in rows],
               [r["successes"] for r in rows])
     failures = [f"trial {r['trial']} ({r['object']}, yaw {r['yaw_deg']:.0f} deg): {r['outcome']} {r['reason']}"
