@@ -245,7 +245,8 @@ def test_evaluation_fields_on_both_splits(folder, checkpoint, tmp_path):
     assert fields["object"]["seen_in_training"] == 0 and fields["image"]["images"] == 1
     assert len(fields["object"]["per_image"]) == 2 and {"correct", "iou", "rectangle"} <= set(
         fields["object"]["per_image"][0])
-    assert (tmp_path / "predictions.png").is_file() and len(list((tmp_path / "predictions").glob("*.png"))) == 3
+    assert fields["all"]["images"] == 6 and fields["all"]["seen_in_training"] == 4  # every image, trained on or not
+    assert (tmp_path / "predictions.png").is_file() and len(list((tmp_path / "predictions").glob("*.png"))) == 3 + 6
 
 
 def test_a_folder_of_clouds_without_depth_images_is_scored(checkpoint, tmp_path):

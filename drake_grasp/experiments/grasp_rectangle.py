@@ -30,8 +30,6 @@ from typing import Any
 import numpy as np
 from pydrake.geometry import Meshcat
 from pydrake.math import RigidTransform, RotationMatrix
-from pydrake.multibody.math import SpatialVelocity
-from pydrake.multibody.parsing import AddModel, ModelDirective
 from pydrake.systems.framework import Context
 
 from drake_grasp.assets.robots import ARM5_GRIPPER
@@ -45,7 +43,7 @@ from drake_grasp.perception.camera import CameraModel, plane_region_mask
 from drake_grasp.perception.detections import RectangleDetection
 from drake_grasp.perception.grasp_rectangles import RectangleGraspDetector, RectanglePredictor, annotate
 from drake_grasp.planning.grasp_motion import GraspMotionOptions, gripper_opening
-from drake_grasp.scenarios.scenario import load_scenario
+from drake_grasp.scenarios.scenario import load_scenario, with_objects
 from drake_grasp.scenarios.station import Station, build_station
 
 SCENARIO, CAMERA, ROBOT, ARM = "arm5_bench", "overhead", "arm5", "arm"
@@ -81,7 +79,6 @@ OPENING_MARGIN = 0.006  # m wider than the rectangle's opening that the gripper 
 # m the gripper closes past the object's width as the depth between the jaws shows it: held firmly, not crushed (a
 # 2 g bottle cap squeezed with the gripper's whole 10 N stays stuck between the soft pads when they open)
 SQUEEZE = 0.004
-PARKED = RigidTransform([-1.2, 1.6, 0.1])  # on the floor, out of the camera's view and the arm's reach
 MAX_TIME = 25.0  # s of simulated time a trial may take
 
 
@@ -90,18 +87,13 @@ def grasp_rectangle_station(sensing: str = "realistic", meshcat: Meshcat | None 
     """The 5-DOF arm's bench with the paper's five objects (model instances named as the objects)."""
     scenario = load_scenario(SCENARIO)
     scenario.sensing = sensing
-    scenario.directives = [d for d in scenario.directives if d.add_model is None or d.add_model.name not in OBJECTS]
-    for name in OBJECTS:
-        scenario.directives.append(ModelDirective(add_model=AddModel(
-            name=name, file=f"package://drake_grasp/objects/{name}.sdf")))
-    return build_station(scenario, meshcat=meshcat, source=f"{SCENARIO} with the grasp-rectangle objects")
+    return build_station(with_objects(scenario, OBJECTS), meshcat=meshcat,
+                         source=f"{SCENARIO} with the grasp-rectangle objects")
 
 
 def bench_top(station: Station, context: Context) -> RigidTransform:
     """X_WB of the bench's top (the rig's known furniture)."""
-    plant = station.plant
-    return plant.GetFrameByName("top", plant.GetModelInstanceByName("bench")).CalcPoseInWorld(
-        station.plant_context(context))
+    return station.fixture_top(context, "bench")
 
 
 def resting_pose(X_WB: RigidTransform, name: str, yaw: float, xy: np.ndarray) -> RigidTransform:
@@ -111,12 +103,8 @@ def resting_pose(X_WB: RigidTransform, name: str, yaw: float, xy: np.ndarray) ->
 
 
 def set_objects(station: Station, context: Context, poses: dict[str, RigidTransform]) -> None:
-    """Each object of ``poses`` there, the others parked (each its own spot on the floor), at rest."""
-    plant, plant_context = station.plant, station.plant_context(context)
-    for k, name in enumerate(OBJECTS):
-        body = plant.GetBodyByName("body", plant.GetModelInstanceByName(name))
-        plant.SetFreeBodyPose(plant_context, body, poses.get(name, RigidTransform([0.3 * k, 0.0, 0.0]) @ PARKED))
-        plant.SetFreeBodySpatialVelocity(plant_context, body, SpatialVelocity(np.zeros(3), np.zeros(3)))
+    """Each object of ``poses`` there, the others parked, at rest."""
+    station.place_objects(context, OBJECTS, poses)
 
 
 # ------------------------------------------------------------------------------------------- grasping

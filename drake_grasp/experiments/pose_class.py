@@ -25,8 +25,6 @@ import numpy as np
 from shapely.geometry import LineString
 from pydrake.geometry import Meshcat
 from pydrake.math import RigidTransform, RotationMatrix
-from pydrake.multibody.math import SpatialVelocity
-from pydrake.multibody.parsing import AddModel, ModelDirective
 from pydrake.systems.framework import Context
 
 from drake_grasp.catalogue import POSE_CLASS_OBJECTS
@@ -41,7 +39,7 @@ from drake_grasp.perception.pose_class import ObjectModel, PoseClassifier, annot
 from drake_grasp.perception.segmentation import ColourDictionary
 from drake_grasp.planning.grasp_motion import GraspMotionOptions
 from drake_grasp.scenarios.illumination import under_illumination
-from drake_grasp.scenarios.scenario import load_scenario
+from drake_grasp.scenarios.scenario import load_scenario, with_objects
 from drake_grasp.scenarios.station import Station, build_station
 
 SCENARIO, CAMERA, ROBOT, ARM = "lwa4d_table", "workspace", "lwa4d", "arm"
@@ -62,7 +60,6 @@ GRASP_HEIGHT_MIN = 0.0315  # m above the table for the tool frame: the fingertip
 # below a pen's equator (6 mm up), where closing holds it rather than pushes it down and rides over it
 SEPARATION = 0.02  # m between two objects' footprints (circles of half their length) in a scene
 MAX_TIME = 30.0  # s of simulated time a trial may take (the LWA 4D's joints turn at 0.42-1.26 rad/s)
-PARKED = RigidTransform([-1.2, 1.6, 0.1])  # on the floor, out of the camera's view and the arm's reach
 # Lying on the table: the object's long axis along the world's +x at yaw 0, and its centre's height above the top.
 LYING: dict[str, tuple[RotationMatrix, float]] = {
     "box": (RotationMatrix(), 0.02),
@@ -108,17 +105,13 @@ def pose_class_station(illumination: str | None = None, sensing: str = "ideal", 
     if illumination is not None:
         scenario = under_illumination(scenario, CAMERA, illumination)
     scenario.directives = [d for d in scenario.directives if d.add_model is None or d.add_model.name != "box"]
-    for name in POSE_CLASS_OBJECTS:
-        scenario.directives.append(ModelDirective(add_model=AddModel(
-            name=name, file=f"package://drake_grasp/objects/{name}.sdf")))
-    return build_station(scenario, meshcat=meshcat, source=f"{SCENARIO} with the pose-class objects")
+    return build_station(with_objects(scenario, POSE_CLASS_OBJECTS), meshcat=meshcat,
+                         source=f"{SCENARIO} with the pose-class objects")
 
 
 def table_top(station: Station, context: Context) -> RigidTransform:
     """X_WT of the table's top (the rig's known furniture)."""
-    plant = station.plant
-    return plant.GetFrameByName("top", plant.GetModelInstanceByName("table")).CalcPoseInWorld(
-        station.plant_context(context))
+    return station.fixture_top(context, "table")
 
 
 def object_pose(X_WT: RigidTransform, name: str, upright: bool, yaw: float, xy: np.ndarray) -> RigidTransform:
@@ -129,13 +122,8 @@ def object_pose(X_WT: RigidTransform, name: str, upright: bool, yaw: float, xy: 
 
 
 def set_objects(station: Station, context: Context, poses: dict[str, RigidTransform]) -> None:
-    """Each object of ``poses`` there, the others parked (each its own spot on the floor), at rest."""
-    plant, plant_context = station.plant, station.plant_context(context)
-    for k, name in enumerate(POSE_CLASS_OBJECTS):
-        body = plant.GetBodyByName("body", plant.GetModelInstanceByName(name))
-        X_WO = poses.get(name, RigidTransform([0.3 * k, 0.0, 0.0]) @ PARKED)
-        plant.SetFreeBodyPose(plant_context, body, X_WO)
-        plant.SetFreeBodySpatialVelocity(plant_context, body, SpatialVelocity(np.zeros(3), np.zeros(3)))
+    """Each object of ``poses`` there, the others parked, at rest."""
+    station.place_objects(context, POSE_CLASS_OBJECTS, poses)
 
 
 # ------------------------------------------------------------------------------------------- perception

@@ -11,7 +11,6 @@ yaws), per object too. An image the segmentation missed (no crop) counts as an e
 
 from __future__ import annotations
 
-import io
 import json
 from collections import Counter
 from collections.abc import Sequence
@@ -27,9 +26,9 @@ from torch import nn
 
 from drake_grasp.catalogue import POSE_CLASS_OBJECTS
 from drake_grasp.errors import UserError
+from drake_grasp.learning import checkpoints
 from drake_grasp.experiments.campaign import RECORDS
 from drake_grasp.grasping.pose_classes import CLASS_SPAN_DEG, pose_classes
-from drake_grasp.io import atomic_write_bytes
 from drake_grasp.learning.mpcnn import CLASSES, MPCNN
 from drake_grasp.paths import models_root
 from drake_grasp.progress import progress
@@ -97,23 +96,9 @@ def tinted_grey(colour: torch.Tensor, generator: torch.Generator, spread: float 
     return (colour * weights[:, :, None, None]).sum(1, keepdim=True)
 
 
-def _save(path: Path, state: dict[str, Any]) -> Path:
-    buffer = io.BytesIO()
-    torch.save(state, buffer)
-    return atomic_write_bytes(path, buffer.getvalue())
-
-
 def load_checkpoint(path: str | Path) -> dict[str, Any]:
     """A checkpoint written by :func:`train` (``weights_only=True``: tensors and plain values only)."""
-    try:
-        state = torch.load(path, map_location="cpu", weights_only=True)
-    except FileNotFoundError:
-        raise UserError(f"{path}: no such checkpoint") from None
-    except Exception as e:  # a truncated or foreign file, or one that needs pickled objects
-        raise UserError(f"{path}: not a drake-grasp MPCNN checkpoint ({type(e).__name__})") from None
-    if not isinstance(state, dict) or state.get("format") != CHECKPOINT_FORMAT:
-        raise UserError(f"{path}: not a drake-grasp MPCNN checkpoint (format {state.get('format')!r})")
-    return state
+    return checkpoints.load_checkpoint(path, CHECKPOINT_FORMAT, "MPCNN")
 
 
 def load_model(path: str | Path) -> MPCNN:
@@ -312,7 +297,7 @@ train splits pooled); ``out`` is the checkpoint (curves beside it).
             count += len(index)
         history["loss"].append(total / count)
         history["accuracy"].append(correct / count)
-        _save(out, {"format": CHECKPOINT_FORMAT, "model": net.state_dict(), "optimizer": step.state_dict(),
+        checkpoints.save_checkpoint(out, {"format": CHECKPOINT_FORMAT, "model": net.state_dict(), "optimizer": step.state_dict(),
                     "schedule": schedule.state_dict(), "epoch": epoch + 1, "history": history, "classes": CLASSES})
     _curves(out.with_suffix(".curves.png"), history)
     return {"checkpoint": str(out), "epochs": epochs, "train_images": len(split.labels),

@@ -21,7 +21,6 @@ bar and the loss curves.
 
 from __future__ import annotations
 
-import io
 import time
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
@@ -36,8 +35,9 @@ from matplotlib.figure import Figure
 from torch import nn
 
 from drake_grasp.errors import UserError
+from drake_grasp.learning import checkpoints
 from drake_grasp.grasping.rectangles import MATCH_MAX_ANGLE, GraspRectangle, angle_difference, iou, matches_any
-from drake_grasp.io import atomic_write_bytes, write_png
+from drake_grasp.io import write_png
 from drake_grasp.learning.cornell import (
     CornellImage,
     find_cornell,
@@ -241,24 +241,9 @@ def _augmented(window: _Window, geometry: InputGeometry, recipe: Recipe,
     return geometry.normalise(np.clip(colour, 0, 1), depth), rectangles, negatives
 
 
-def _save(path: Path, state: dict[str, Any]) -> Path:
-    buffer = io.BytesIO()
-    torch.save(state, buffer)
-    return atomic_write_bytes(path, buffer.getvalue())
-
-
 def load_checkpoint(path: str | Path) -> dict[str, Any]:
     """A checkpoint written by :func:`train` (``weights_only=True``: tensors and plain values only)."""
-    try:
-        state = torch.load(path, map_location="cpu", weights_only=True)
-    except FileNotFoundError:
-        raise UserError(f"{path}: no such checkpoint") from None
-    except Exception as e:  # a truncated or foreign file, or one that needs pickled objects
-        raise UserError(f"{path}: not a drake-grasp grasp-rectangle checkpoint ({type(e).__name__})") from None
-    if not isinstance(state, dict) or state.get("format") != CHECKPOINT_FORMAT:
-        found = state.get("format") if isinstance(state, dict) else type(state).__name__
-        raise UserError(f"{path}: not a drake-grasp grasp-rectangle checkpoint (format {found!r})")
-    return state
+    return checkpoints.load_checkpoint(path, CHECKPOINT_FORMAT, "grasp-rectangle")
 
 
 def _model(state: dict[str, Any]) -> nn.Module:
@@ -417,7 +402,7 @@ def train(data: Path | Sequence[Path], out: Path, *, arch: str = "compact", epoc
                         "backbone": None if backbone is None else str(backbone)}}
 
     def save(epoch: int) -> None:
-        _save(out, {**about, "model": net.state_dict(), "optimizer": step.state_dict(),
+        checkpoints.save_checkpoint(out, {**about, "model": net.state_dict(), "optimizer": step.state_dict(),
                     "schedule": schedule.state_dict(), "epoch": epoch + 1, "history": history})
 
     with _torch_threads(threads):

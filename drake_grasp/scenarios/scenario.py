@@ -20,7 +20,7 @@ from typing import Any, Iterator
 import yaml
 from pydrake.common.schema import Transform
 from pydrake.common.yaml import yaml_load_typed
-from pydrake.multibody.parsing import ModelDirective, PackageMap
+from pydrake.multibody.parsing import AddModel, ModelDirective, PackageMap
 from pydrake.multibody.plant import MultibodyPlantConfig
 from pydrake.systems.sensors import CameraConfig
 
@@ -56,6 +56,16 @@ class Scenario:
     # "ideal": rendered images and the cameras' true poses; "realistic": sensor noise and camera poses from the
     # robot's encoders (drake_grasp.perception.sensing). Grasp trials choose with --sensing (default realistic).
     sensing: str = "ideal"
+
+
+def with_objects(scenario: Scenario, names: typing.Iterable[str]) -> Scenario:
+    """``scenario`` with each shipped object of ``names`` added once (``package://drake_grasp/objects/<name>.sdf``,
+    the model instance named as the object), replacing a directive of the scenario's that adds one of them."""
+    names = list(names)
+    scenario.directives = [d for d in scenario.directives if d.add_model is None or d.add_model.name not in names]
+    scenario.directives += [ModelDirective(add_model=AddModel(name=name, file=f"package://drake_grasp/objects/{name}.sdf"))
+                            for name in names]
+    return scenario
 
 
 def package_map() -> PackageMap:

@@ -34,6 +34,7 @@ from pydrake.geometry import (
     SceneGraph,
 )
 from pydrake.math import RigidTransform
+from pydrake.multibody.math import SpatialVelocity
 from pydrake.multibody.parsing import ModelDirectives, Parser, ProcessModelDirectives
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant
 from pydrake.multibody.tree import Body, Frame, ModelInstanceIndex, MultibodyConstraintId
@@ -53,6 +54,9 @@ from drake_grasp.errors import UserError
 from drake_grasp.perception.camera import CameraModel
 from drake_grasp.perception.sensing import KinematicCameraPose, NoisyImage, set_sensing_seed
 from drake_grasp.scenarios.scenario import Hold, Scenario, package_map
+
+
+PARKING = np.array([-1.2, 1.6, 0.1])  # m in W: on the floor, out of every shipped camera's view and robot's reach
 
 
 @dataclass
@@ -124,6 +128,21 @@ class Station:
         if config.label and "label" in kinds:
             images["label"] = sensor.label_image_output_port().Eval(sensor_context).data[:, :, 0].copy()
         return images
+
+    def fixture_top(self, context: Context, fixture: str) -> RigidTransform:
+        """X_WT of a fixture's ``top`` frame (a table's or bench's top surface, the robot's known furniture)."""
+        plant = self.plant
+        return plant.GetFrameByName("top", plant.GetModelInstanceByName(fixture)).CalcPoseInWorld(
+            self.plant_context(context))
+
+    def place_objects(self, context: Context, names: tuple[str, ...], poses: dict[str, RigidTransform]) -> None:
+        """Each free object of ``names`` (its body ``body``) at its pose in ``poses``, the others parked (each its
+        own spot on the floor, out of every shipped camera's view and robot's reach), all at rest."""
+        plant, plant_context = self.plant, self.plant_context(context)
+        for k, name in enumerate(names):
+            body = plant.GetBodyByName("body", plant.GetModelInstanceByName(name))
+            plant.SetFreeBodyPose(plant_context, body, poses.get(name, RigidTransform(PARKING + [0.3 * k, 0.0, 0.0])))
+            plant.SetFreeBodySpatialVelocity(plant_context, body, SpatialVelocity(np.zeros(3), np.zeros(3)))
 
     def set_sensing_seed(self, context: Context, seed: tuple[int, int]) -> None:
         """Seed the realistic sensor models for one trial (no effect under ideal sensing)."""
