@@ -325,7 +325,9 @@ def _bottle_cap() -> Model:
         _z_rod("cap", 0.015, -0.006, 0.006, BLUE),
         _z_rod("logo", 0.011, 0.006, 0.0065, WHITE, visual_only=True),
     ]
-    return _object("bottle_cap", 0.002, shapes, "bounding-box centre, +z along the axis out of the closed top.")
+    # 10 g, not a real cap's 2-3 g: SAP's regularised friction holds a 2 g body on a finger pad it barely touches
+    # (0.02 N of weight against a near-zero normal force), so an opened gripper would carry it away.
+    return _object("bottle_cap", 0.01, shapes, "bounding-box centre, +z along the axis out of the closed top.")
 
 
 def _glue_stick() -> Model:

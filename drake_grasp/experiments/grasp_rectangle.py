@@ -76,9 +76,10 @@ FINGERTIP = ARM5_GRIPPER["finger_x1"] - ARM5_GRIPPER["tool_x"]  # m past the too
 FINGERTIP_CLEARANCE = 0.004  # m above the surface beside the object that the fingertips go down to
 PAD_DEPTH = 0.03  # m below the object's top that the fingertips need go at most (the pads are 4 cm long)
 OPENING_MARGIN = 0.006  # m wider than the rectangle's opening that the gripper opens at PRE-PICK
-# m the gripper closes past the object's width as the depth between the jaws shows it: held firmly, not crushed (a
-# 2 g bottle cap squeezed with the gripper's whole 10 N stays stuck between the soft pads when they open)
-SQUEEZE = 0.004
+# m the gripper closes past the object's width as the depth between the jaws shows it: its fingers' position gains
+# (300 N/m each) make that about 1.8 N a finger, a grip that holds a 9 cm glue stick taken a little off its middle
+# (4 mm let it pivot into the palm) without all the gripper's 10 N
+SQUEEZE = 0.012
 MAX_TIME = 25.0  # s of simulated time a trial may take
 
 
