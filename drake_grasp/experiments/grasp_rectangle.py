@@ -32,6 +32,7 @@ from pydrake.geometry import Meshcat
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import Context
 
+from drake_grasp.assets.objects import TAPE_RADII
 from drake_grasp.assets.robots import ARM5_GRIPPER
 from drake_grasp.control.serial_link import SerialLink, SerialStreamer, SimulatedMicrocontroller, arm5_servo_limits
 from drake_grasp.experiments.trials import TrialRig, TrialRun, build_trial_rig
@@ -290,11 +291,16 @@ def _round(value: float | None, digits: int = 4) -> float | None:
 
 def grasp_error(X_WO: RigidTransform, name: str, p_W: np.ndarray, yaw: float) -> tuple[float, float]:
     """How far (mm, on the bench's plane) a grasp centre lies from the object's axis (a long object: any point along
-    it is a grasp) or centre (a disc), and how far (deg, modulo 180) its closing direction turns from across that
-    axis (a disc: 0, any direction closes across it)."""
+    it is a grasp), its centre (the cap) or its wall's middle circle (the tape roll), and how far (deg, modulo 180)
+    its closing direction turns from across that axis (from the radius for the tape roll; the cap: 0, any
+    direction closes across it)."""
     offset = (np.asarray(p_W, float) - X_WO.translation())[:2]
-    if name in ("tape_roll", "bottle_cap"):
+    if name == "bottle_cap":
         return float(np.linalg.norm(offset) * 1000.0), 0.0
+    if name == "tape_roll":  # taken across its wall: from the wall's middle circle, closing along the radius
+        radial = np.degrees(np.arctan2(offset[1], offset[0]))
+        return (float(abs(np.linalg.norm(offset) - np.mean(TAPE_RADII)) * 1000.0),
+                float(abs((np.degrees(yaw) - radial + 90.0) % 180.0 - 90.0)))
     axis = X_WO.rotation().col(0 if name in ("screwdriver", "marker") else 2)[:2]
     axis = axis / np.linalg.norm(axis)
     across = np.arctan2(axis[1], axis[0]) + np.pi / 2
