@@ -290,3 +290,21 @@ def test_command_line(folder, checkpoint, tmp_path, capsys):
     assert "error: --split: evaluate pose-class has no such option" in capsys.readouterr().err
     with pytest.raises(UserError, match="MPCNN only"):
         pose_training.train(folder, tmp_path / "m.pt", arch="compact")
+
+
+def test_heights_are_measured_from_the_fitted_surface_so_a_clouds_range_reads_flat():
+    from drake_grasp.learning.rectangle_training import InputGeometry
+
+    rows, cols = np.mgrid[0:224, 0:224].astype(np.float32)
+    x, y = (cols - 40.0) / 577.0, (rows - 10.0) / 577.0  # a window off the image's centre, as the bench's is
+    z = np.full((224, 224), 1.05, np.float32)
+    z[90:130, 100:140] -= 0.03  # a 3 cm tall box
+    range_depth = z * np.sqrt(1 + x * x + y * y)  # what a loader taking each point's range reads
+    colour = np.zeros((224, 224, 3), np.float32)
+    box, floor = (slice(95, 125), slice(105, 135)), (slice(0, 40), slice(0, 224))
+    for depth in (z, range_depth):
+        surface = InputGeometry(224, 224, "rgbh", (0.0,) * 4, (1.0,) * 4, reference="surface")
+        height = surface.normalise(colour, depth)[3] * surface.depth_scale_m
+        assert np.abs(height[floor]).max() < 0.004 and abs(np.median(height[box]) - 0.03) < 0.004
+    median = InputGeometry(224, 224, "rgbh", (0.0,) * 4, (1.0,) * 4, reference="median")
+    assert np.abs(median.normalise(colour, range_depth)[3][floor] * median.depth_scale_m).max() > 0.01  # the bowl

@@ -62,6 +62,36 @@ TEST_FRACTION = 0.2
 IMAGENET_MEAN, IMAGENET_STD = (0.485, 0.456, 0.406), (0.229, 0.224, 0.225)
 
 
+SURFACE_BAND_M = (-0.006, 0.02)  # m about the fitted surface a depth counts as the background's (objects are nearer)
+
+
+def background_surface(depth: np.ndarray, valid: np.ndarray, iterations: int = 3) -> np.ndarray:
+    """HxW float32: the quadratic surface d(u, v) fitted by least squares to the valid depths of a window (every
+    4th pixel), refitted on those within SURFACE_BAND_M of it, so that what stands on the surface is left out."""
+    rows, cols = depth.shape
+    v, u = np.mgrid[0:rows:4, 0:cols:4]
+    sample = valid[::4, ::4]
+    if sample.sum() < 6:
+        return np.full(depth.shape, np.median(depth[valid]) if valid.any() else 0.0, np.float32)
+
+    def basis(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+        x, y = u / cols * 2 - 1, v / rows * 2 - 1
+        return np.stack([np.ones_like(x), x, y, x * x, x * y, y * y], axis=-1)
+
+    A, d = basis(u[sample], v[sample]), depth[::4, ::4][sample]
+    keep = np.ones(len(d), bool)
+    for _ in range(iterations):
+        coefficients = np.linalg.lstsq(A[keep], d[keep], rcond=None)[0]
+        residual = d - A @ coefficients
+        inside = (residual > SURFACE_BAND_M[0]) & (residual < SURFACE_BAND_M[1])
+        if inside.sum() < 6:
+            break
+        keep = inside
+    v_all, u_all = np.mgrid[0:rows, 0:cols]
+    return (basis(u_all.astype(np.float32), v_all.astype(np.float32)) @ coefficients.astype(np.float32)).astype(
+        np.float32)
+
+
 @dataclass(frozen=True)
 class InputGeometry:
     """How a camera image becomes a network input: the ``crop_px`` square about ``centre``, resized to
@@ -76,6 +106,10 @@ class InputGeometry:
     std: tuple[float, ...]
     depth_scale_m: float = 0.1
     centre: tuple[float, float] | None = None  # px (x, y) of the window's centre; None: the image's
+    # "rgbh"'s reference the heights are measured from: "median" (the window's median depth) or "surface" (a
+    # quadratic surface fitted to the window's depth, robust to the objects on it: a tilted camera's plane, or the
+    # bowl of a depth taken as each point's range, as the reference loaders read Cornell's clouds, come out flat)
+    reference: str = "median"
 
     def centre_of(self, image_shape: tuple[int, int]) -> tuple[float, float]:
         """The window's centre (x, y) in an image of ``image_shape`` (rows, columns)."""
@@ -113,8 +147,8 @@ class InputGeometry:
             image = rgd.astype(np.float32) / 255.0
         else:
             valid = np.isfinite(depth) & (depth > 0)
-            sample = depth[::4, ::4][valid[::4, ::4]]
-            reference = float(np.median(sample)) if sample.size else 0.0
+            reference = background_surface(depth, valid) if self.reference == "surface" else np.float32(
+                np.median(depth[::4, ::4][valid[::4, ::4]]) if valid[::4, ::4].any() else 0.0)
             height = (reference - np.where(valid, depth, reference)) / self.depth_scale_m
             image = np.dstack([colour, np.clip(height, -0.5, 2.0)])
         image = (image - np.asarray(self.mean, np.float32)) / np.asarray(self.std, np.float32)
@@ -158,7 +192,8 @@ class Recipe:
 
 _RGD = InputGeometry(320, 224, "rgd", IMAGENET_MEAN, IMAGENET_STD)
 RECIPES: dict[str, Recipe] = {
-    "compact": Recipe(InputGeometry(224, 224, "rgbh", (0.5, 0.5, 0.5, 0.0), (0.25, 0.25, 0.25, 1.0)),
+    "compact": Recipe(InputGeometry(224, 224, "rgbh", (0.5, 0.5, 0.5, 0.0), (0.25, 0.25, 0.25, 1.0),
+                                    reference="surface"),
                       "adam", 2e-3, 40, 16, 24.0, train_px=128, centre_on_labels=True),
     # The paper's (sec. V-B): SGD with momentum 0.9, learning rate 1e-4, batch 64, 50 (VGG-16) and 30 epochs.
     "vgg16": Recipe(_RGD, "sgd", 1e-4, 50, 64, 50.0),
