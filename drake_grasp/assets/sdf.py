@@ -85,7 +85,47 @@ class Mesh:
         return f"<mesh><uri>{self.uri}</uri><scale>{_fmt((self.scale,) * 3)}</scale></mesh>"
 
 
-Geometry = Box | Cylinder | Sphere | Mesh
+@dataclass(frozen=True)
+class Capsule:
+    """A capsule along the geometry frame's z axis: a cylinder of ``length`` capped by two half balls."""
+
+    radius: float
+    length: float
+
+    def xml(self) -> str:
+        return f"<capsule><radius>{self.radius:.15g}</radius><length>{self.length:.15g}</length></capsule>"
+
+    def volume(self) -> float:
+        return math.pi * self.radius ** 2 * (self.length + 4 / 3 * self.radius)
+
+    def unit_inertia(self) -> tuple[float, float, float]:
+        r, h = self.radius, self.length
+        cylinder, balls = math.pi * r * r * h, 4 / 3 * math.pi * r ** 3
+        total = cylinder + balls
+        izz = (cylinder * r * r / 2 + balls * 2 * r * r / 5) / total
+        ixx = (cylinder * (h * h / 12 + r * r / 4) + balls * (2 * r * r / 5 + h * h / 4 + 3 * h * r / 8)) / total
+        return (ixx, ixx, izz)
+
+
+@dataclass(frozen=True)
+class Ellipsoid:
+    """An ellipsoid with semi-axes ``radii`` along the geometry frame's x, y and z."""
+
+    radii: tuple[float, float, float]
+
+    def xml(self) -> str:
+        return "<ellipsoid><radii>" + " ".join(f"{r:.15g}" for r in self.radii) + "</radii></ellipsoid>"
+
+    def volume(self) -> float:
+        a, b, c = self.radii
+        return 4 / 3 * math.pi * a * b * c
+
+    def unit_inertia(self) -> tuple[float, float, float]:
+        a, b, c = self.radii
+        return ((b * b + c * c) / 5, (a * a + c * c) / 5, (a * a + b * b) / 5)
+
+
+Geometry = Box | Cylinder | Sphere | Capsule | Ellipsoid | Mesh
 
 
 @dataclass(frozen=True)

@@ -26,7 +26,19 @@ from functools import cache
 import numpy as np
 
 from drake_grasp.assets.objects import FRICTION, OBJECT_CONTACT
-from drake_grasp.assets.sdf import Box, Cylinder, Hydroelastic, Link, Model, Pose, Rgba, Shape, Sphere
+from drake_grasp.assets.sdf import (
+    Box,
+    Capsule,
+    Cylinder,
+    Ellipsoid,
+    Hydroelastic,
+    Link,
+    Model,
+    Pose,
+    Rgba,
+    Shape,
+    Sphere,
+)
 
 DEFAULT_COUNT = 240  # generated shapes in a dataset unless told otherwise
 MAX_MASS = 0.1  # kg: the arm5's payload
@@ -35,46 +47,6 @@ DENSITY = (300.0, 1200.0)  # kg/m^3: foam and wood to plastics
 FAMILIES = ("box", "cylinder", "disc", "capsule", "ellipsoid", "screwdriver", "tee", "ell", "ring", "dumbbell")
 STEEL: Rgba = (0.72, 0.73, 0.76, 1.0)
 _SALT = 91_357  # keeps shape streams apart from other uses of (seed, index)
-
-
-@dataclass(frozen=True)
-class Capsule:
-    """A capsule along the geometry frame's z axis: a cylinder of ``length`` capped by two half balls."""
-
-    radius: float
-    length: float
-
-    def xml(self) -> str:
-        return f"<capsule><radius>{self.radius:.15g}</radius><length>{self.length:.15g}</length></capsule>"
-
-    def volume(self) -> float:
-        return math.pi * self.radius ** 2 * (self.length + 4 / 3 * self.radius)
-
-    def unit_inertia(self) -> tuple[float, float, float]:
-        r, h = self.radius, self.length
-        cylinder, balls = math.pi * r * r * h, 4 / 3 * math.pi * r ** 3
-        total = cylinder + balls
-        izz = (cylinder * r * r / 2 + balls * 2 * r * r / 5) / total
-        ixx = (cylinder * (h * h / 12 + r * r / 4) + balls * (2 * r * r / 5 + h * h / 4 + 3 * h * r / 8)) / total
-        return (ixx, ixx, izz)
-
-
-@dataclass(frozen=True)
-class Ellipsoid:
-    """An ellipsoid with semi-axes ``radii`` along the geometry frame's x, y and z."""
-
-    radii: tuple[float, float, float]
-
-    def xml(self) -> str:
-        return "<ellipsoid><radii>" + " ".join(f"{r:.15g}" for r in self.radii) + "</radii></ellipsoid>"
-
-    def volume(self) -> float:
-        a, b, c = self.radii
-        return 4 / 3 * math.pi * a * b * c
-
-    def unit_inertia(self) -> tuple[float, float, float]:
-        a, b, c = self.radii
-        return ((b * b + c * c) / 5, (a * a + c * c) / 5, (a * a + b * b) / 5)
 
 
 Primitive = Box | Cylinder | Sphere | Capsule | Ellipsoid
