@@ -369,7 +369,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = command("dataset", cmd_dataset, "generate a rendered dataset (pose-class: the 44-class pose database)")
     p.add_argument("pipeline", choices=pipeline_names())
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--images", type=int, default=None, metavar="N", help="only N images spread over the design")
+    p.add_argument("--images", type=int, default=None, metavar="N",
+                   help="pose-class: only N images spread over the design; grasp-rectangle: the dataset's size (default 3 a "
+                        "shape)")
     p.add_argument("--fit-dictionary", action="store_true",
                    help="pose-class: fit a colour dictionary from the seed's renders (default: the shipped one)")
     p.add_argument("--objects", type=int, default=None, metavar="N",
