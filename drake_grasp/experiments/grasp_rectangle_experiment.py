@@ -31,7 +31,7 @@ from drake_grasp.experiments.grasp_rectangle import (
     run_trial,
 )
 from drake_grasp.experiments.pipelines import DesignOptions, TrialOptions
-from drake_grasp.experiments.report import markdown_table, median, percentile
+from drake_grasp.experiments.report import estimate_error_fields, markdown_table, median, timing_fields
 from drake_grasp.experiments.trials import recorded_output
 from drake_grasp.io import write_json
 from drake_grasp.visualization.plots import bar_chart
@@ -122,23 +122,13 @@ def summarise(records: list[dict[str, Any]], out: Path) -> tuple[dict[str, Any],
             rows.append({"object": name, "grasp": "top", "scenario": own[0]["scenario"], "arm": "arm",
                          "trials": len(own), "successes": sum(r["outcome"] == "success" for r in own),
                          "paper_successes_of_10": PAPER_PICKS[name]})
-    planned = [r for r in records if r.get("estimate_error_mm") is not None]
     fields: dict[str, Any] = {
         "pipeline": "grasp-rectangle",
         "sensing": ", ".join(sorted({r.get("sensing", "realistic") for r in records})),
         "trials": len(records), "successes": sum(r["outcome"] == "success" for r in records), "rows": rows,
         "outcomes": dict(Counter(r["outcome"] for r in records)),
-        "timing_s": {"perception_median": median([r["perception_s"] for r in records]),
-                     "planning_median": median([r["planning_s"] for r in records]),
-                     "trial_wall_median": median([r["wall_time_s"] for r in records])},
-        # The planned grasp against the object as it lay: the centre's distance from its axis (a disc: its
-        # centre) and the closing direction's turn from across that axis.
-        "estimate_error": {
-            "trials": len(planned),
-            "translation_mm_median": median([r["estimate_error_mm"] for r in planned]),
-            "translation_mm_p95": percentile([r["estimate_error_mm"] for r in planned], 95),
-            "rotation_deg_median": median([r["estimate_error_deg"] for r in planned]),
-            "rotation_deg_p95": percentile([r["estimate_error_deg"] for r in planned], 95)},
+        "timing_s": timing_fields(records),
+        "estimate_error": estimate_error_fields(records),
         "drop_error_mm_median": median([r["drop_error_mm"] for r in records if r["outcome"] == "success"]),
     }
     table_ii_body = ""

@@ -27,7 +27,7 @@ from drake_grasp.experiments.campaign import Output
 from drake_grasp.experiments.pipelines import DesignOptions, TrialOptions
 from drake_grasp.experiments.trials import recorded_output
 from drake_grasp.experiments.pose_class import TABLE_II_OBJECTS, PoseTrialResult, PoseTrialSpec, pose_class_rig, run_trial
-from drake_grasp.experiments.report import markdown_table, median, percentile
+from drake_grasp.experiments.report import estimate_error_fields, markdown_table, median, timing_fields
 from drake_grasp.io import write_json
 from drake_grasp.scenarios.illumination import TEST
 from drake_grasp.visualization.plots import bar_chart
@@ -121,7 +121,6 @@ def summarise(records: list[dict[str, Any]], out: Path) -> tuple[dict[str, Any],
                 "grasp_failures_recognised": sum(r["outcome"] != "success" and r["recognition"] == "correct"
                                                  for r in own),
                 "paper_grasp_failures": PAPER[name]})
-    detected = [r for r in records if r.get("estimate_error_mm") is not None]
     fields: dict[str, Any] = {
         "pipeline": "pose-class",
         "sensing": ", ".join(sorted({r.get("sensing", "realistic") for r in records})),
@@ -129,15 +128,8 @@ def summarise(records: list[dict[str, Any]], out: Path) -> tuple[dict[str, Any],
         "table_ii": table_ii,
         "outcomes": dict(Counter(r["outcome"] for r in records)),
         "recognition": dict(Counter(r["recognition"] for r in records)),
-        "timing_s": {"perception_median": median([r["perception_s"] for r in records]),
-                     "planning_median": median([r["planning_s"] for r in records]),
-                     "trial_wall_median": median([r["wall_time_s"] for r in records])},
-        "estimate_error": {
-            "trials": len(detected),
-            "translation_mm_median": median([r["estimate_error_mm"] for r in detected]),
-            "translation_mm_p95": percentile([r["estimate_error_mm"] for r in detected], 95),
-            "rotation_deg_median": median([r["estimate_error_deg"] for r in detected]),
-            "rotation_deg_p95": percentile([r["estimate_error_deg"] for r in detected], 95)},
+        "timing_s": timing_fields(records),
+        "estimate_error": estimate_error_fields(records),
         "place_error_mm_median": median([r["place_error_mm"] for r in records if r["outcome"] == "success"]),
     }
     table_i_body = ""

@@ -48,7 +48,6 @@ import numpy as np
 from pydrake.geometry import CollisionFilterDeclaration, GeometrySet
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.parsing import AddModel, AddWeld, ModelDirective
-from pydrake.multibody.math import SpatialVelocity
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Context
 
@@ -105,7 +104,6 @@ MAT = (0.4, 0.5, 0.01)  # m: the check rig's rubber mat on the bench
 CHECK_STEP = 0.002  # s: the check rig's plant step (SAP: stable; the same outcomes as 1 ms, in half the time)
 HELD = 0.5  # of the lift the object must rise to be held (a little tilted between the fingers is held)
 FIRST_NUMBER = 100  # Cornell's numbering starts at pcd0100 in folder 01
-PARKED = np.array([2.0, 2.0, 0.1])  # m in W, on the floor out of the camera's view; one spot a shape, 0.3 m apart
 
 
 @dataclass(frozen=True)
@@ -231,16 +229,6 @@ def _pose(rig: Rig, name: str, yaw: float, xy: np.ndarray) -> RigidTransform:
     return rig.X_WT @ RigidTransform(RotationMatrix.MakeZRotation(yaw) @ rest.R_TB, [xy[0], xy[1], rest.height])
 
 
-def _set_poses(station: Station, context: Context, shapes: tuple[ShapeSpec, ...],
-               poses: dict[str, RigidTransform]) -> None:
-    """The scene's objects at ``poses`` (X_WB), every other shape parked, all at rest."""
-    plant, plant_context = station.plant, station.plant_context(context)
-    for k, shape in enumerate(shapes):
-        body = plant.GetBodyByName("body", plant.GetModelInstanceByName(shape.name))
-        plant.SetFreeBodyPose(plant_context, body, poses.get(shape.name, RigidTransform(PARKED + [0.3 * k, 0, 0])))
-        plant.SetFreeBodySpatialVelocity(plant_context, body, SpatialVelocity(np.zeros(3), np.zeros(3)))
-
-
 def _scene(rig: Rig, names: list[str], rng: np.random.Generator) -> tuple[dict[str, RigidTransform], list[Item]]:
     """Yaws and positions for ``names``: the first object's centre in the presented area, the others' within the
     region perception looks at around it (ROI_MARGIN), footprints apart by a gap drawn for the scene; objects that
@@ -287,7 +275,7 @@ def image_task(spec: ImageSpec, seed: int, objects: int, images: int, folder: st
         if any(g.positive for g in grasps):
             break
     t = time.perf_counter()
-    _set_poses(rig.station, rig.context, batch, poses)
+    rig.station.place_objects(rig.context, tuple(shape.name for shape in batch), poses)
     colour_camera = CAMERA if spec.illumination == "scenario" else illuminated(CAMERA, spec.illumination)
     rgb = camera_colour(rig.station.render(colour_camera, rig.context, ("rgb",))["rgb"], rng,
                         rng.uniform(*EXPOSURE_RANGE))
@@ -334,7 +322,7 @@ def failed_image(spec: ImageSpec, reason: str, seed: int, objects: int, images: 
 GANTRY = "gantry"
 FINGERS = (f"{GANTRY}_gripper_l_finger_joint", f"{GANTRY}_gripper_r_finger_joint")
 AXES = ("x", "y", "z", "yaw")
-FINGERTIP = ARM5_GRIPPER["finger_x1"]  # m from the palm frame (x down) to the fingertips
+PALM_TO_FINGERTIP = ARM5_GRIPPER["finger_x1"]  # m from the palm frame (x down) to the fingertips
 
 
 def gantry() -> Model:
@@ -404,12 +392,12 @@ def simulated_grasp(shapes: tuple[ShapeSpec, ...], poses: dict[str, RigidTransfo
     station, simulator = rig.station, rig.simulator
     context = simulator.get_mutable_context()
     context.SetTime(0.0)
-    _set_poses(station, context, shapes, poses)
+    station.place_objects(context, tuple(shape.name for shape in shapes), poses)
     plant, plant_context = station.plant, station.plant_context(context)
     x, y = grasp.centre  # the gantry stands at the bench top: its x and y are T's
     yaw = fold_angle(grasp.angle - np.pi / 2)  # the closing direction is the wrist's y
-    above = grasp.height + 0.015 + FINGERTIP
-    down = ARM5.fingertip_height + FINGERTIP
+    above = grasp.height + 0.015 + PALM_TO_FINGERTIP
+    down = ARM5.fingertip_height + PALM_TO_FINGERTIP
     opening = float(np.clip(grasp.opening, ARM5.min_opening, ARM5.max_opening))
     model = plant.GetModelInstanceByName(GANTRY)
     q, v = plant.GetPositions(plant_context), plant.GetVelocities(plant_context)

@@ -44,3 +44,20 @@ def percentile(values: list[float | None], q: float) -> float | None:
     """The ``q``-th percentile of the values that are not None (None when there are none), rounded."""
     values = [v for v in values if v is not None]
     return round(float(np.percentile(values, q)), 4) if values else None
+
+
+def timing_fields(records: list[dict[str, Any]]) -> dict[str, float | None]:
+    """A grasp campaign's ``timing_s``: the trials' perception, planning and wall-time medians (s)."""
+    return {"perception_median": median([r["perception_s"] for r in records]),
+            "planning_median": median([r["planning_s"] for r in records]),
+            "trial_wall_median": median([r["wall_time_s"] for r in records])}
+
+
+def estimate_error_fields(records: list[dict[str, Any]]) -> dict[str, Any]:
+    """A grasp campaign's ``estimate_error``: its trials' own perception error against the truth (the records'
+    ``estimate_error_mm`` and ``estimate_error_deg``), median and p95, over the trials that have one."""
+    detected = [r for r in records if r.get("estimate_error_mm") is not None]
+    millimetres, degrees = [r["estimate_error_mm"] for r in detected], [r.get("estimate_error_deg") for r in detected]
+    return {"trials": len(detected), "translation_mm_median": median(millimetres),
+            "translation_mm_p95": percentile(millimetres, 95), "rotation_deg_median": median(degrees),
+            "rotation_deg_p95": percentile(degrees, 95)}

@@ -24,7 +24,7 @@ from pydrake.geometry import Meshcat
 from drake_grasp.experiments.campaign import Output
 from drake_grasp.experiments.dual_arm import HOLDERS, dual_design, run_dual_trial
 from drake_grasp.experiments.pipelines import DesignOptions, TrialOptions
-from drake_grasp.experiments.report import markdown_table, median, percentile
+from drake_grasp.experiments.report import estimate_error_fields, markdown_table, median, timing_fields
 from drake_grasp.experiments.trials import recorded_output
 from drake_grasp.experiments.trained_grasp import TrialResult, TrialSpec, held_objects_rig, run_trial, trial_rig
 from drake_grasp.grasping.taught import TaughtGrasp, load_taught_grasps
@@ -121,7 +121,6 @@ def summarise(records: list[dict[str, Any]], out: Path) -> tuple[dict[str, Any],
              "successes": sum(1 for r in records if key(r) == k and r["outcome"] == "success")}
             for k in keys for o, g, s, a in [k]]
     successes = [r for r in records if r["outcome"] == "success"]
-    detected = [r for r in records if r.get("estimate_error_mm") is not None]
     fields = {
         "pipeline": "trained-grasp",
         "sensing": ", ".join(sorted({r.get("sensing", "ideal") for r in records})),
@@ -130,16 +129,9 @@ def summarise(records: list[dict[str, Any]], out: Path) -> tuple[dict[str, Any],
         "rows": rows,
         "outcomes": dict(Counter(r["outcome"] for r in records)),
         "arms": dict(Counter(str(r["arm"]) for r in records)),
-        "timing_s": {"perception_median": median([r["perception_s"] for r in records]),
-                     "planning_median": median([r["planning_s"] for r in records]),
-                     "trial_wall_median": median([r["wall_time_s"] for r in records]),
+        "timing_s": {**timing_fields(records),
                      "grasp_done_after_pose_median": median([r["grasp_done_after_pose_s"] for r in records])},
-        "estimate_error": {
-            "trials": len(detected),
-            "translation_mm_median": median([r["estimate_error_mm"] for r in detected]),
-            "translation_mm_p95": percentile([r["estimate_error_mm"] for r in detected], 95),
-            "rotation_deg_median": median([r.get("estimate_error_deg") for r in detected]),
-            "rotation_deg_p95": percentile([r.get("estimate_error_deg") for r in detected], 95)},
+        "estimate_error": estimate_error_fields(records),
         "grasp_pose_error": {"translation_mm_median": median([r["translation_error_mm"] for r in successes]),
                              "rotation_deg_median": median([r["rotation_error_deg"] for r in successes])},
         "grasp_done_after_pose_max_s": max((r["grasp_done_after_pose_s"] for r in successes

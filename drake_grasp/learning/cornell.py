@@ -337,18 +337,23 @@ def rgd_image(rgb: np.ndarray, depth: np.ndarray) -> np.ndarray:
     return rgd
 
 
-def input_transform(image_shape: tuple[int, int], shift: tuple[float, float] = (0.0, 0.0),
-                    angle: float = 0.0) -> np.ndarray:
-    """2x3 pixel map from a full image (rows, columns) to the networks' 224x224 input: the centre 320x320 crop,
-    shifted by ``shift`` (dx, dy) px, turned by ``angle`` rad counter-clockwise on screen about the crop's centre,
-    resized to 224 (pixel edges kept, as ``cv2.resize`` does)."""
+def input_transform(image_shape: tuple[int, int], shift: tuple[float, float] = (0.0, 0.0), angle: float = 0.0, *,
+                    crop_px: int = CROP_PX, input_px: int = INPUT_PX, centre: tuple[float, float] | None = None,
+                    scale: float = 1.0, mirror: bool = False) -> np.ndarray:
+    """2x3 pixel map from a full image (rows, columns) to a network's input: the ``crop_px`` square about ``centre``
+    (x, y; default the image's: the paper's centre 320x320 crop), shifted by ``shift`` (dx, dy) px, turned by
+    ``angle`` rad counter-clockwise on screen and scaled by ``scale`` about the crop's centre, mirrored left-right
+    with ``mirror``, resized to ``input_px`` (pixel edges kept, as ``cv2.resize`` does)."""
     rows, cols = image_shape
-    crop = np.array([[1.0, 0.0, shift[0] - (cols - CROP_PX) / 2], [0.0, 1.0, shift[1] - (rows - CROP_PX) / 2], [0, 0, 1]])
-    centre = (CROP_PX - 1) / 2
-    turn = np.vstack([rotation_matrix(angle, (centre, centre)), [0, 0, 1]])
-    f = INPUT_PX / CROP_PX
-    resize = np.array([[f, 0.0, (f - 1) / 2], [0.0, f, (f - 1) / 2], [0, 0, 1]])
-    return (resize @ turn @ crop)[:2]
+    x, y = centre if centre is not None else ((cols - 1) / 2, (rows - 1) / 2)
+    c = (crop_px - 1) / 2
+    crop = np.array([[1.0, 0.0, shift[0] - (x - c)], [0.0, 1.0, shift[1] - (y - c)], [0.0, 0.0, 1.0]])
+    grow = np.array([[scale, 0.0, (1 - scale) * c], [0.0, scale, (1 - scale) * c], [0.0, 0.0, 1.0]])
+    turn = grow @ np.vstack([rotation_matrix(angle, (c, c)), [0.0, 0.0, 1.0]])
+    flip = np.array([[-1.0, 0.0, 2 * c], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]) if mirror else np.eye(3)
+    f = input_px / crop_px
+    resize = np.array([[f, 0.0, (f - 1) / 2], [0.0, f, (f - 1) / 2], [0.0, 0.0, 1.0]])
+    return (resize @ flip @ turn @ crop)[:2]
 
 
 def to_input(image: np.ndarray, rectangles: Sequence[GraspRectangle], shift: tuple[float, float] = (0.0, 0.0),

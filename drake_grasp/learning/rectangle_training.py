@@ -42,6 +42,7 @@ from drake_grasp.learning.cornell import (
     CornellImage,
     find_cornell,
     image_wise_split,
+    input_transform,
     object_wise_split,
     read_depth,
     read_rgb,
@@ -121,14 +122,8 @@ class InputGeometry:
         """2x3 pixel map from a full image (rows, columns) to the input: the window shifted by ``shift``
         (dx, dy), turned by ``angle`` rad counter-clockwise on screen and scaled by ``scale`` about its centre,
         mirrored left-right with ``mirror``, resized (pixel edges kept, as ``cv2.resize`` does)."""
-        c = (self.crop_px - 1) / 2
-        x, y = self.centre_of(image_shape)
-        crop = np.array([[1.0, 0.0, shift[0] - (x - c)], [0.0, 1.0, shift[1] - (y - c)], [0.0, 0.0, 1.0]])
-        turn = np.vstack([cv2.getRotationMatrix2D((c, c), float(np.degrees(angle)), float(scale)), [0.0, 0.0, 1.0]])
-        flip = np.array([[-1.0, 0.0, 2 * c], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]) if mirror else np.eye(3)
-        f = self.input_px / self.crop_px
-        resize = np.array([[f, 0.0, (f - 1) / 2], [0.0, f, (f - 1) / 2], [0.0, 0.0, 1.0]])
-        return (resize @ flip @ turn @ crop)[:2]
+        return input_transform(image_shape, shift, angle, crop_px=self.crop_px, input_px=self.input_px,
+                               centre=self.centre_of(image_shape), scale=scale, mirror=mirror)
 
     def warp(self, rgb: np.ndarray, depth: np.ndarray, matrix: np.ndarray,
              size: int | None = None) -> tuple[np.ndarray, np.ndarray]:
