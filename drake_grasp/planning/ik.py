@@ -173,7 +173,7 @@ class ArmScene(MovingScene):
         layout = station.robots[robot]
         driver = station.scenario.robots[robot].arms[arm]
         self.station, self.robot, self.arm = station, robot, arm
-        self.context = _planning_context(station)
+        self.context = planning_context(station)
         self.plant_context = station.plant_context(self.context)
         joints = [plant.GetJointByName(j, layout.model) for j in driver.joints]
         self.arm_indices = np.array([j.position_start() for j in joints])  # in the plant's q
@@ -264,7 +264,7 @@ def _bounding_radius(shape: Shape) -> float:
     raise NotImplementedError(f"no bounding radius for a {type(shape).__name__} on a robot arm")
 
 
-def _cache(station: Station) -> dict:
+def planning_state(station: Station) -> dict:
     """Planning state kept on ``station`` itself (so freed with it): ``"context"``, the planning context,
     and ``(robot, arm)`` -> :class:`ArmScene`."""
     return station.__dict__.setdefault("_planning_cache", {})
@@ -272,7 +272,7 @@ def _cache(station: Station) -> dict:
 
 def arm_scene(station: Station, robot: str, arm: str) -> ArmScene:
     """The (cached) :class:`ArmScene` of ``robot``'s ``arm``."""
-    cache = _cache(station)
+    cache = planning_state(station)
     if (robot, arm) not in cache:
         cache[robot, arm] = ArmScene(station, robot, arm)
     return cache[robot, arm]
@@ -305,8 +305,8 @@ def _drop_plant_welds(ik: InverseKinematics) -> None:
             ik.prog().RemoveConstraint(binding)
 
 
-def _planning_context(station: Station) -> Context:
-    cache = _cache(station)
+def planning_context(station: Station) -> Context:
+    cache = planning_state(station)
     if "context" not in cache:
         cache["context"] = station.diagram.CreateDefaultContext()
     return cache["context"]
