@@ -8,7 +8,8 @@ alternate between the sticker book and the cartoon book. The report comes from t
 (:meth:`TrainedGraspExperiment.report`), so ``--report-only`` rebuilds it from a finished or interrupted run.
 
 Beyond the paper (its future work), ``--dual-arm N`` adds N dual-arm trials after the design
-(:mod:`drake_grasp.experiments.dual_arm`: two objects, both arms planned together), reported apart.
+(:mod:`drake_grasp.experiments.dual_arm`: two objects, both arms planned together, one waiting where their
+paths would cross), reported apart with the waits.
 """
 
 from __future__ import annotations
@@ -22,11 +23,11 @@ from typing import Any
 from pydrake.geometry import Meshcat
 
 from drake_grasp.experiments.campaign import Output
-from drake_grasp.experiments.dual_arm import HOLDERS, dual_design, run_dual_trial
+from drake_grasp.experiments.dual_arm import HOLDERS, DualTrialResult, dual_design, run_dual_trial
 from drake_grasp.experiments.pipelines import DesignOptions, TrialOptions
 from drake_grasp.experiments.report import estimate_error_fields, markdown_table, median, timing_fields
-from drake_grasp.experiments.trials import recorded_output
 from drake_grasp.experiments.trained_grasp import TrialResult, TrialSpec, held_objects_rig, run_trial, trial_rig
+from drake_grasp.experiments.trials import recorded_output
 from drake_grasp.grasping.taught import TaughtGrasp, load_taught_grasps
 from drake_grasp.paths import models_root
 from drake_grasp.visualization.plots import bar_chart
@@ -85,7 +86,8 @@ class TrainedGraspExperiment:
 
     def failed(self, spec: TrialSpec, reason: str, seed: int, sensing: str) -> dict[str, Any]:
         """The record of a trial that raised."""
-        return TrialResult(spec, seed, "error", sensing, reason=reason).record()
+        result = DualTrialResult if spec.setting == "dual-arm" else TrialResult
+        return result(spec, seed, "error", sensing, reason=reason).record()
 
     def diagram_dot(self, spec: TrialSpec, sensing: str) -> str:
         """The Graphviz of ``spec``'s trial diagram (the station as one box)."""
@@ -110,6 +112,7 @@ def _setting(record: dict[str, Any]) -> str:
 def summarise(records: list[dict[str, Any]], out: Path) -> tuple[dict[str, Any], str]:
     """The report from the records alone: the paper's design, and the dual-arm trials apart."""
     dual = [r for r in records if _setting(r) == "dual-arm"]
+    waits = [r.get("waits") or [] for r in dual]  # none in a record that did not plan (or predates them)
     records = [r for r in records if _setting(r) != "dual-arm"]
 
     def key(r: dict[str, Any]) -> tuple:
@@ -138,7 +141,8 @@ def summarise(records: list[dict[str, Any]], out: Path) -> tuple[dict[str, Any],
                                             if r["grasp_done_after_pose_s"] is not None), default=None),
         "dual_arm": {"trials": len(dual), "successes": sum(r["outcome"] == "success" for r in dual),
                      "outcomes": dict(Counter(r["outcome"] for r in dual)),
-                     "planning_median_s": median([r["planning_s"] for r in dual])},
+                     "planning_median_s": median([r["planning_s"] for r in dual]),
+                     "trials_waited": sum(1 for w in waits if w), "waits": sum(len(w) for w in waits)},
     }
     labels = [f"{r['setting']}: {r['object']} {r['grasp']} ({r['arm']})" for r in rows]
     bar_chart(out / "successes.png", labels, [r["trials"] for r in rows], [r["successes"] for r in rows])
@@ -162,7 +166,9 @@ def summarise(records: list[dict[str, Any]], out: Path) -> tuple[dict[str, Any],
               f"after the pose estimate (paper: about 5 s), trial wall time median {timing['trial_wall_median']} s.\n\n"
             + ("Failures:\n\n" + "\n".join(f"- {f}" for f in failures) + "\n" if failures else "No failures.\n")
             + (f"\nDual-arm (beyond the paper: two objects, both arms planned together): "
-               f"**{fields['dual_arm']['successes']}/{len(dual)}**, outcomes {fields['dual_arm']['outcomes']}.\n"
+               f"**{fields['dual_arm']['successes']}/{len(dual)}**, outcomes {fields['dual_arm']['outcomes']}; "
+               f"an arm waited for the other in {fields['dual_arm']['trials_waited']} trials "
+               f"({fields['dual_arm']['waits']} waits).\n"
                + "".join(f"- trial {r['trial']} ({r['object']} {r['grasp']}): {r['outcome']} {r['reason']}\n"
                          for r in dual if r["outcome"] != "success") if dual else "")
             + "\nRecords: `trials.jsonl`; chart: `successes.png`.\n")

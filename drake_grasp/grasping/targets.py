@@ -10,7 +10,7 @@ them, each an arm -> :class:`GraspTarget` map.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 from pydrake.math import RigidTransform
@@ -18,6 +18,9 @@ from pydrake.systems.framework import Context
 
 from drake_grasp.perception.camera import CameraModel
 from drake_grasp.perception.detections import Detection
+
+if TYPE_CHECKING:
+    from drake_grasp.planning.world import PerceivedWorld
 
 
 @dataclass
@@ -30,6 +33,8 @@ class PlanRequest:
     depth: np.ndarray | None  # HxW float32 metres: the held frame the detections came from (NaN: no return)
     camera: CameraModel | None  # intrinsics and the pose the robot believes the held frame was taken from
     time: float
+    # Every depth frame of the search, the held one last, each with the camera as the robot believes it took it.
+    views: list[tuple[np.ndarray, CameraModel]] = field(default_factory=list)
 
 
 @dataclass
@@ -54,14 +59,16 @@ class GraspTargets:
     """Per object, the alternatives to try in order (each an arm -> target map), in a planning scene.
 
     ``scene`` is a station context holding the planning scene (the robot as measured, the objects as
-    estimated, obstacles); IK and trajectory optimisation plan in it. ``preferred`` is the arm tried first.
-    With several objects each is grasped by its own arm, all at once.
+    estimated, obstacles); IK and trajectory optimisation plan in it, against ``world`` when the robot models
+    only itself (obstacles seen by its camera; None: the station's own models). ``preferred`` is the arm tried
+    first. With several objects each is grasped by its own arm, all at once.
     """
 
     scene: Context
     objects: list[list[dict[str, GraspTarget]]]
     preferred: str | None = None
     info: dict[str, Any] = field(default_factory=dict)
+    world: PerceivedWorld | None = None
 
 
 @dataclass

@@ -5,6 +5,7 @@ or FAILED with an outcome. At the end of LIFT a plan with a ``hold_check`` check
 apart by at least that much: something is between them; else ``dropped``); RETURN takes the arm home again. In GET_POSE it waits for a valid detection of every object (an object's first valid
 detection is kept: the objects wait to be grasped); when one is still missing after ``timeout`` it looks again
 from the next of ``looks`` (postures, e.g. the head turned), and fails with ``no_detection`` when none is left.
+The depth frame of every look is kept, for a planning scene built from all the camera saw.
 
 Once every object is seen, its ``request`` output carries a :class:`PlanRequest` (the kept detections, the
 measured robot state, the held depth frame and the camera pose as the robot knows it), which flows through
@@ -102,6 +103,7 @@ class PlannerStatus:
     planning_wall_s: float | None = None
     q_hold: np.ndarray | None = None
     looks: list[np.ndarray] = field(default_factory=list)  # postures still to look from
+    views: list[tuple[np.ndarray, CameraModel]] = field(default_factory=list)  # the frames of the looks done
     history: list[tuple[str, float]] = field(default_factory=list)
 
 
@@ -198,13 +200,17 @@ class GraspPlanner(LeafSystem):
         if not detections or not all(d.valid for d in detections):
             output.set_value(None)
             return
-        depth = camera = None
-        if self._depth.HasValue(context) and self._camera is not None:
-            depth = depth_with_gaps(self._depth.Eval(context).data[:, :, 0])
-            camera = self._camera.with_pose(self._X_WC.Eval(context))
+        depth, camera = self._view(context) or (None, None)
+        views = [*status.views, (depth, camera)] if depth is not None else list(status.views)
         q_robot = self._robot_state.Eval(context)[:self._num_robot_positions].copy()
         output.set_value(PlanRequest(detections, q_robot, self._measured.Eval(context).copy(), depth, camera,
-                                     context.get_time()))
+                                     context.get_time(), views))
+
+    def _view(self, context: Context) -> tuple[np.ndarray, CameraModel] | None:
+        """The held depth frame (NaN: no return) and the camera as the robot believes it took it, if connected."""
+        if not self._depth.HasValue(context) or self._camera is None:
+            return None
+        return depth_with_gaps(self._depth.Eval(context).data[:, :, 0]), self._camera.with_pose(self._X_WC.Eval(context))
 
     # ------------------------------------------------------------------ the state machine
     def _update(self, context: Context, state: State) -> None:
@@ -232,9 +238,11 @@ class GraspPlanner(LeafSystem):
                         "planning_failed", "the plan input is not connected"))
                     new = Mode.FAILED
             elif elapsed > self._timeout and status.looks:
-                # Look again from elsewhere: restart GET_POSE holding the next look posture.
+                # Look again from elsewhere (keeping this look's frame): restart GET_POSE at the next posture.
+                view = self._view(context)
                 state.get_mutable_abstract_state(int(self._status)).set_value(replace(
                     status, mode_start=t, q_hold=status.looks[0], looks=status.looks[1:],
+                    views=[*status.views, view] if view is not None else status.views,
                     history=[*status.history, ("look", t)]))
                 return
             elif elapsed > self._timeout:
@@ -288,22 +296,37 @@ class GraspPlanner(LeafSystem):
             status.mode == Mode.DONE and status.plan.place is None) else status.plan.open_width
 
 
-def merge_plans(plans: list[GraspPlan], rows: list[np.ndarray]) -> GraspPlan:
+def merge_plans(plans: list[GraspPlan], rows: list[np.ndarray], delays: dict[str, list[float]] | None = None
+                ) -> GraspPlan:
     """One plan that runs ``plans`` together, plan i moving only posture entries ``rows[i]`` (its arm): each
-    phase lasts as long as the slowest plan's, the others slowed to fit (the same paths at lower speeds)."""
+    phase lasts as long as the slowest plan's, the others slowed to fit (the same paths at lower speeds). In a
+    phase of ``delays`` (phase -> a start delay per plan, s) plan i instead holds its start for its delay, then
+    moves at its own speed; the phase lasts the longest delay plus own duration."""
 
-    def together(phases: list[Trajectory]) -> Trajectory:
-        duration = max(p.end_time() for p in phases)
+    def together(name: str, phases: list[Trajectory]) -> Trajectory:
+        wait = (delays or {}).get(name)
+        if wait is None:
+            duration = max(p.end_time() for p in phases)
+        else:
+            duration = max(w + p.end_time() for w, p in zip(wait, phases, strict=True))
+
+        def own(k: int, t: float) -> np.ndarray:
+            """Plan k's posture at time t of the merged phase."""
+            phase = phases[k]
+            if wait is None:
+                return phase.value(t * phase.end_time() / duration).ravel()
+            return phase.value(min(max(t - wait[k], 0.0), phase.end_time())).ravel()
+
         times = np.linspace(0.0, duration, max(_MERGE_SAMPLES, int(duration * _MERGE_RATE)))
-        samples = np.column_stack([phases[0].value(t * phases[0].end_time() / duration).ravel() for t in times])
-        for phase, own in zip(phases[1:], rows[1:]):
-            samples[own] = np.column_stack([phase.value(t * phase.end_time() / duration).ravel() for t in times])[own]
+        samples = np.column_stack([own(0, t) for t in times])
+        for k, entries in enumerate(rows[1:], start=1):
+            samples[entries] = np.column_stack([own(k, t) for t in times])[entries]
         zero = np.zeros(samples.shape[0])
         return PiecewisePolynomial.CubicWithContinuousSecondDerivatives(times, samples, zero, zero)
 
-    return GraspPlan(tuple(g for p in plans for g in p.grippers), together([p.to_pregrasp for p in plans]),
-                     together([p.approach for p in plans]), together([p.lift for p in plans]),
+    return GraspPlan(tuple(g for p in plans for g in p.grippers),
+                     together("to_pregrasp", [p.to_pregrasp for p in plans]),
+                     together("approach", [p.approach for p in plans]), together("lift", [p.lift for p in plans]),
                      plans[0].open_width, plans[0].close_width, max(p.close_time for p in plans),
                      max(p.settle_time for p in plans), release_hold=any(p.release_hold for p in plans),
                      info={"plans": plans})
-

@@ -12,7 +12,8 @@ In a trial's diagram they sit between the grasp transform and the robot::
 * :class:`TrajectoryOptimizationSystem`: ``solutions`` -> ``plan`` (``GraspPlan | PlanFailure``): the shared
   grasp motion (:mod:`drake_grasp.planning.grasp_motion`) for each solution until one plans end to end; with
   several objects, each object's arm in turn (the arm planned first standing at its grasp), both orders,
-  then the arms run together and checked against each other.
+  then the arms run together and checked against each other (:func:`run_together`: where their paths would
+  cross, one arm waits for the other).
 * :class:`TrajectorySource`: the planner's ``mode`` -> ``position_command``, ``velocity_command``: the plan's
   phase trajectories as the planner steps through them.
 
@@ -42,11 +43,15 @@ from drake_grasp.planning.ik import (
 )
 from drake_grasp.planning.planner import GraspPlan, PlannerStatus, commanded_posture, commanded_velocity, merge_plans
 from drake_grasp.planning.trajectory import check_arms_trajectory
+from drake_grasp.planning.world import use_world
 from drake_grasp.scenarios.station import Station
 
 MAX_CANDIDATES = 6  # (alternative, arm) candidates of one object tried before the planner gives up
 # m between the arms (and everything else) when several run together, per phase.
 TOGETHER_CLEARANCE = {"to_pregrasp": 0.005, "approach": 0.002, "lift": 0.002}
+# Where arms running a phase together would pass too close, one waits this many times the other's phase, the
+# shortest wait that clears taken (1: until the other has finished).
+WAIT_FRACTIONS = (0.25, 0.5, 0.75, 1.0, 1.5)
 
 
 @dataclass
@@ -110,6 +115,7 @@ class IkSystem(LeafSystem):
     def solutions(self, targets: GraspTargets | PlanFailure | None) -> IkSolutions | PlanFailure | None:
         if not isinstance(targets, GraspTargets):
             return targets
+        use_world(self._station, targets.world)
         return IkSolutions(self._station, self._robot, targets, self._options)
 
     def _calc(self, context: Context, output: AbstractValue) -> None:
@@ -136,9 +142,13 @@ class TrajectoryOptimizationSystem(LeafSystem):
              ) -> GraspPlan | PlanFailure | None:
         if not isinstance(solutions, IkSolutions) or request is None:
             return solutions
+        use_world(self._station, solutions.targets.world)
         if len(solutions.targets.objects) == 1:
-            return self._plan_object(solutions, 0, request.q_posture)
-        return self._plan_together(solutions, request.q_posture)
+            plan = self._plan_object(solutions, 0, request.q_posture)
+        else:
+            plan = self._plan_together(solutions, request.q_posture)
+        plan.info["scene"] = solutions.targets.info  # what the transform found (e.g. the planning scene's build)
+        return plan
 
     def _calc(self, context: Context, output: AbstractValue) -> None:
         output.set_value(self.plan(self._solutions.Eval(context), self._request.Eval(context)))
@@ -196,18 +206,51 @@ class TrajectoryOptimizationSystem(LeafSystem):
             q_start[rows] = plan.approach.value(plan.approach.end_time()).ravel()[rows]
             _set_posture(station, scene, robot, q_start)
         # Each plan starts from its own q_start; only its arm's entries are taken, so all start from q_now.
-        ordered = [plans[i] for i in range(len(arms))]
-        moving = [p.info["arm"] for p in ordered]
-        both = merge_plans(ordered, [arm_scene(station, robot, arm).arm_in_posture for arm in moving])
         allowed = tuple(t.object for alternatives in solutions.targets.objects
                         for t in next(iter(alternatives)).values())
-        for phase, clearance in TOGETHER_CLEARANCE.items():
-            distance, pair = check_arms_trajectory(station, scene, robot, moving, getattr(both, phase), clearance,
-                                                   () if phase == "to_pregrasp" else allowed)
-            if distance < clearance - DISTANCE_SLACK:
-                return PlanFailure("planning_failed", f"together, the arms' {phase} passes {pair} at "
-                                                      f"{distance * 1e3:.1f} mm", {"arm": "both"})
-        return both
+        return run_together(station, scene, robot, [plans[i] for i in range(len(arms))], allowed)
+
+
+def run_together(station: Station, scene: Context, robot: str, plans: list[GraspPlan],
+                 allowed: tuple[str, ...] = ()) -> GraspPlan | PlanFailure:
+    """``plans`` (each moving its ``info["arm"]``) merged into one and checked phase by phase against
+    TOGETHER_CLEARANCE (approach and lift may touch the ``allowed`` objects). Where a phase fails, one arm waits:
+    held at its start for WAIT_FRACTIONS of the longest other arm's phase, the shortest wait first, until the
+    phase is clear; ``info["waits"]`` lists each wait (phase, arm, delay_s)."""
+    moving = [p.info["arm"] for p in plans]
+    rows = [arm_scene(station, robot, arm).arm_in_posture for arm in moving]
+
+    def short(plan: GraspPlan, phase: str) -> tuple[float, str] | None:
+        """The clearance and closest pair of ``plan``'s ``phase`` when short of TOGETHER_CLEARANCE, else None."""
+        clearance = TOGETHER_CLEARANCE[phase]
+        distance, pair = check_arms_trajectory(station, scene, robot, moving, getattr(plan, phase), clearance,
+                                               () if phase == "to_pregrasp" else allowed)
+        return (distance, pair) if distance < clearance - DISTANCE_SLACK else None
+
+    delays: dict[str, list[float]] = {}
+    both, waits = merge_plans(plans, rows), []
+    for phase in TOGETHER_CLEARANCE:
+        failed = short(both, phase)
+        if failed is None:
+            continue
+        durations = [getattr(p, phase).end_time() for p in plans]
+        offsets = sorted((fraction * max(d for j, d in enumerate(durations) if j != k), k)
+                         for fraction in WAIT_FRACTIONS for k in range(len(plans)))
+        for delay, k in offsets:
+            waited = {**delays, phase: [delay if j == k else 0.0 for j in range(len(plans))]}
+            candidate = merge_plans(plans, rows, waited)
+            if short(candidate, phase) is None:
+                both, delays = candidate, waited
+                waits.append({"phase": phase, "arm": moving[k], "delay_s": round(delay, 3)})
+                break
+        else:
+            distance, pair = failed
+            return PlanFailure("planning_failed", f"together, the arms' {phase} passes {pair} at "
+                                                  f"{distance * 1e3:.1f} mm, and waiting did not help (each arm in "
+                                                  f"turn held up to {max(WAIT_FRACTIONS)} times the other's {phase})",
+                               {"arm": "both"})
+    both.info["waits"] = waits
+    return both
 
 
 def _set_posture(station: Station, scene: Context, robot: str, q: np.ndarray) -> None:
