@@ -37,7 +37,7 @@ from drake_grasp.perception.methods import PoseEstimator
 from drake_grasp.perception.systems import PoseEstimatorSystem
 from drake_grasp.planning.grasp_motion import GraspMotionOptions, gripper_opening
 from drake_grasp.planning.ik import IkOptions
-from drake_grasp.planning.planner import GraspPlanner, Mode, PlannerStatus
+from drake_grasp.planning.planner import CLOSED_MODES, GraspPlanner, Mode, PlannerStatus
 from drake_grasp.planning.systems import IkSystem, TrajectoryOptimizationSystem, TrajectorySource
 from drake_grasp.scenarios.station import Station
 from drake_grasp.visualization.meshcat import draw_triad
@@ -77,8 +77,9 @@ class ContactMonitor(LeafSystem):
         model = station.robots[robot].model
         self._robot_bodies = {int(b) for b in plant.GetBodyIndices(model)}
         driver = station.scenario.robots[robot]
-        self._fingers = {int(plant.GetJointByName(j, model).child_body().index())
-                         for g in driver.grippers.values() for j in g.joints}
+        self._grippers = [frozenset(int(plant.GetJointByName(j, model).child_body().index()) for j in g.joints)
+                          for g in driver.grippers.values()]
+        self._fingers = frozenset().union(*self._grippers)
         self._plant = plant
         self._targets = self.DeclareAbstractParameter(AbstractValue.Make(self._bodies(targets)))
         self._names = {i: plant.get_body(BodyIndex(i)).scoped_name().get_full() for i in range(plant.num_bodies())}
@@ -87,6 +88,7 @@ class ContactMonitor(LeafSystem):
         self._contacts = self.DeclareAbstractInputPort("contact_results", AbstractValue.Make(ContactResults()))
         self._mode = self.DeclareAbstractInputPort("mode", AbstractValue.Make(PlannerStatus()))
         self._first = self.DeclareAbstractState(AbstractValue.Make(None))
+        self._pushes = self.DeclareAbstractState(AbstractValue.Make({}))  # target body -> (N, time) at most
         self.DeclarePerStepUnrestrictedUpdateEvent(self._check)
 
     def _bodies(self, instances: Sequence[str]) -> frozenset[int]:
@@ -101,29 +103,65 @@ class ContactMonitor(LeafSystem):
         """Whether robot body ``robot_body`` may touch body ``other``: a finger, a grasp target."""
         return robot_body in self._fingers and other in context.get_abstract_parameter(int(self._targets)).get_value()
 
-    def _pairs(self, contacts: ContactResults) -> list[tuple[int, int]]:
-        pairs = []
+    def _forces(self, contacts: ContactResults) -> list[tuple[int, int, np.ndarray]]:
+        """Each contact above CONTACT_FORCE: (body A, body B, the force f_A_W on A)."""
+        forces = []
         for i in range(contacts.num_point_pair_contacts()):
             info = contacts.point_pair_contact_info(i)
-            if np.linalg.norm(info.contact_force()) >= CONTACT_FORCE:
-                pairs.append((int(info.bodyA_index()), int(info.bodyB_index())))
+            if np.linalg.norm(info.contact_force()) >= CONTACT_FORCE:  # contact_force() acts on body B
+                forces.append((int(info.bodyA_index()), int(info.bodyB_index()), -info.contact_force()))
         for i in range(contacts.num_hydroelastic_contacts()):
             info = contacts.hydroelastic_contact_info(i)
-            if np.linalg.norm(info.F_Ac_W().translational()) >= CONTACT_FORCE:
+            f_A_W = info.F_Ac_W().translational()  # on the body of geometry M
+            if np.linalg.norm(f_A_W) >= CONTACT_FORCE:
                 surface = info.contact_surface()
-                pairs.append((self._body_of_geometry[surface.id_M()], self._body_of_geometry[surface.id_N()]))
-        return pairs
+                forces.append((self._body_of_geometry[surface.id_M()], self._body_of_geometry[surface.id_N()], f_A_W))
+        return forces
+
+    def gripping(self, context: Context, body: int, force: float = 1.0) -> bool:
+        """Whether both fingers of one gripper press ``body`` (a body index) with at least ``force`` N now."""
+        pressing: dict[int, float] = {}
+        for a, b, f_A_W in self._forces(self._contacts.Eval(context)):
+            for finger, other in ((a, b), (b, a)):
+                if other == body and finger in self._fingers:
+                    pressing[finger] = pressing.get(finger, 0.0) + float(np.linalg.norm(f_A_W))
+        return any(all(pressing.get(f, 0.0) >= force for f in fingers) for fingers in self._grippers)
+
+    def push(self, context: Context, body: int) -> tuple[float, float] | None:
+        """The largest net force (N) the robot put on ``body`` while the gripper approached it open (PRE_GRASP,
+        GRASP), and when; None if it never touched it then."""
+        return context.get_abstract_state(self._pushes).get_value().get(body)
 
     def _check(self, context: Context, state: State) -> None:
+        forces = self._forces(self._contacts.Eval(context))
+        mode = self._mode.Eval(context).mode
+        if mode in (Mode.PRE_GRASP, Mode.GRASP):
+            self._record_pushes(context, state, forces)
         if context.get_abstract_state(self._first).get_value() is not None:
             return
-        for a, b in self._pairs(self._contacts.Eval(context)):
+        for a, b, _ in forces:
             for mine, other in ((a, b), (b, a)):
                 if mine in self._robot_bodies and not self.allowed(context, mine, other):
-                    mode = self._mode.Eval(context).mode.value
                     state.get_mutable_abstract_state(self._first).set_value(
-                        Contact(self._names[mine], self._names[other], context.get_time(), mode))
+                        Contact(self._names[mine], self._names[other], context.get_time(), mode.value))
                     return
+
+    def _record_pushes(self, context: Context, state: State, forces: list[tuple[int, int, np.ndarray]]) -> None:
+        targets = context.get_abstract_parameter(int(self._targets)).get_value()
+        net: dict[int, np.ndarray] = {}
+        for a, b, f_A_W in forces:
+            if b in targets and a in self._robot_bodies:
+                net[b] = net.get(b, 0.0) - f_A_W
+            elif a in targets and b in self._robot_bodies:
+                net[a] = net.get(a, 0.0) + f_A_W
+        if not net:
+            return
+        pushes = dict(context.get_abstract_state(self._pushes).get_value())
+        for body, force in net.items():
+            magnitude = float(np.linalg.norm(force))
+            if magnitude > pushes.get(body, (0.0, 0.0))[0]:
+                pushes[body] = (magnitude, context.get_time())
+        state.get_mutable_abstract_state(self._pushes).set_value(pushes)
 
     def first_contact(self, context: Context) -> Contact | None:
         return context.get_abstract_state(self._first).get_value()
@@ -244,13 +282,32 @@ def build_trial_rig(station: Station, *, robot: str, camera: str, estimators: Se
 
 
 @dataclass
+class HandOver:
+    """What became of one held object's hold: when its holder let go (None: never; a holder lets go once the
+    gripper holds the object) and, for a holder that gives way (a person's hand), the push (N) that made it
+    let go before the gripper had closed (None: it was not pushed out)."""
+
+    released: float | None = None
+    pushed: float | None = None
+
+    def failure(self) -> str | None:
+        """Why the hand-over failed, if it did."""
+        if self.pushed is not None:
+            return f"the gripper pushed the object out of its holder ({self.pushed:.0f} N at {self.released:.2f} s)"
+        if self.released is None:
+            return "the holder never let go: the gripper never held the object"
+        return None
+
+
+@dataclass
 class TrialOutcome:
     """What a simulated trial leaves for its scorer: the planner's last status, the first forbidden contact
-    (None: none), and with ``keep_frames`` the annotated camera frames."""
+    (None: none), each hold's hand-over, and with ``keep_frames`` the annotated camera frames."""
 
     status: PlannerStatus
     contact: Contact | None
     frames: dict[str, np.ndarray]
+    hand_overs: list[HandOver] = field(default_factory=list)
 
     def unfinished(self) -> tuple[str, str] | None:
         """(outcome, reason) of a trial the planner did not finish: its failure, a ``collision`` where a robot
@@ -300,8 +357,8 @@ class TrialRun:
     def run(self, q_home: np.ndarray, looks: list[np.ndarray], keep_frames: bool = False,
             max_time: float = MAX_SIM_TIME) -> TrialOutcome:
         """Simulate until the planner is done or failed (at most ``max_time`` s), having looked from
-        ``looks`` in turn while an object was not found: the holders let go in the planner's RELEASE_HOLD; the
-        contact monitor watches every step."""
+        ``looks`` in turn while an object was not found: the holders hand their objects over
+        (:meth:`_hand_over`); the contact monitor watches every step."""
         rig, station, context = self.rig, self.rig.station, self.context
         station.initialize(context)
         planner_context = rig.diagram.GetMutableSubsystemContext(rig.planner, self.root)
@@ -309,7 +366,9 @@ class TrialRun:
         self.simulator.Initialize()
         if station.visualizer is not None:
             station.visualizer.StartRecording()
-        released, frames, drawn = False, {}, False
+        frames, drawn = {}, False
+        hand_overs = [HandOver() for _ in station.holds]
+        monitor_context = rig.diagram.GetSubsystemContext(rig.contact_monitor, self.root)
         while self.root.get_time() < max_time:
             self.simulator.AdvanceTo(self.root.get_time() + CHUNK)
             status = rig.planner.status(planner_context)
@@ -326,11 +385,7 @@ class TrialRun:
                 for annotate, estimate in zip(rig.annotators, status.estimates):
                     image = annotate(image, estimate, camera)
                 frames["perceived"] = image
-            if status.mode in (Mode.RELEASE_HOLD, Mode.LIFT, Mode.DONE) and not released and (
-                    status.plan is not None and status.plan.release_hold):
-                for index in range(len(station.holds)):
-                    station.release(context, index)
-                released = True
+            self._hand_over(status, hand_overs, monitor_context)
             if status.mode in (Mode.DONE, Mode.FAILED):
                 break
         if station.visualizer is not None:
@@ -338,8 +393,24 @@ class TrialRun:
             station.visualizer.PublishRecording()
         if keep_frames:
             frames["final"] = station.render(rig.camera, context)["rgb"]
-        monitor_context = rig.diagram.GetSubsystemContext(rig.contact_monitor, self.root)
-        return TrialOutcome(status, rig.contact_monitor.first_contact(monitor_context), frames)
+        return TrialOutcome(status, rig.contact_monitor.first_contact(monitor_context), frames, hand_overs)
+
+    def _hand_over(self, status: PlannerStatus, hand_overs: list[HandOver], monitor_context: Context) -> None:
+        """Play the holders: each lets go once a closed gripper holds its object (a person feels the pull); a
+        holder that gives way at ``yields_at`` N lets go when the open gripper pushes the object harder."""
+        station, monitor, t = self.rig.station, self.rig.contact_monitor, self.root.get_time()
+        for index, (hold, hand_over) in enumerate(zip(station.scenario.holds, hand_overs)):
+            if hand_over.released is not None:
+                continue
+            body = int(station.holds[index].object.body().index())
+            push = monitor.push(monitor_context, body)
+            if hold.yields_at is not None and push is not None and push[0] > hold.yields_at:
+                hand_over.released, hand_over.pushed = t, push[0]
+            elif (status.plan is not None and status.plan.release_hold and status.mode in CLOSED_MODES
+                  and monitor.gripping(monitor_context, body)):
+                hand_over.released = t
+            if hand_over.released is not None:
+                station.release(self.context, index)
 
 
 def _draw_plan(meshcat: Meshcat, status: PlannerStatus, t: float) -> None:

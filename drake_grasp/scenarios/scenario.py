@@ -33,11 +33,14 @@ from drake_grasp.paths import scenarios_dir, sdf_root
 class Hold:
     """``object_frame`` O (e.g. ``wrench::body``) welded at ``X_HO`` from ``holder_frame`` H (e.g.
     ``tripod::grip``) until released. The holder model's joints are locked where the scenario (or a trial)
-    sets them, and the object does not collide with the holder (it is held through the weld)."""
+    sets them; while held the object does not collide with the holder (it is held through the weld), once
+    released it does. ``yields_at`` (N): a holder that gives way (a person's hand) lets go when pushed harder
+    than this; None: it holds whatever pushes it (a clamp)."""
 
     holder_frame: str = ""
     object_frame: str = ""
     X_HO: Transform = dc.field(default_factory=Transform)
+    yields_at: float | None = None
 
 
 def _default_plant_config() -> MultibodyPlantConfig:

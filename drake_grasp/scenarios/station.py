@@ -103,8 +103,19 @@ class Station:
             self.plant.SetConstraintActiveStatus(plant_context, hold.constraint, True)
 
     def release(self, context: Context, index: int = 0) -> None:
-        """Let go of held object ``index`` (the holder stops holding; contact and friction remain)."""
-        self.plant.SetConstraintActiveStatus(self.plant_context(context), self.holds[index].constraint, False)
+        """Let go of held object ``index``: the holder stops holding, and from now on the object collides with
+        it (a lift through a clamp or a hand's fingers pulls the object against them). Pairs of their shapes
+        that overlap as it lets go (the fingertips of a pinch, which open) stay apart."""
+        hold = self.holds[index]
+        self.plant.SetConstraintActiveStatus(self.plant_context(context), hold.constraint, False)
+        scene_graph_context = self.diagram.GetMutableSubsystemContext(self.scene_graph, context)
+        query = self.scene_graph.get_query_output_port().Eval(scene_graph_context)
+        declaration = CollisionFilterDeclaration()
+        for a in self.plant.GetCollisionGeometriesForBody(hold.object.body()):
+            for b in _geometries(self.plant, hold.holder.model_instance()):
+                if query.ComputeSignedDistancePairClosestPoints(a, b).distance >= 0.0:
+                    declaration.AllowBetween(GeometrySet(a), GeometrySet(b))
+        self.scene_graph.collision_filter_manager(scene_graph_context).Apply(declaration)
 
     def camera_model(self, name: str, context: Context, held: bool = False) -> CameraModel:
         """Intrinsics and the current pose X_WC of camera ``name`` (``held``: the pose its held frames were
@@ -350,10 +361,13 @@ def _add_hold(plant: MultibodyPlant, i: int, hold: Hold, source: str) -> HeldObj
     return HeldObject(constraint, holder, obj, X_HO)
 
 
+def _geometries(plant: MultibodyPlant, model: ModelInstanceIndex) -> list:
+    """The collision geometries of a model instance's bodies."""
+    return [g for i in plant.GetBodyIndices(model) for g in plant.GetCollisionGeometriesForBody(plant.get_body(i))]
+
+
 def _exclude_collisions(plant: MultibodyPlant, scene_graph: SceneGraph, holder: ModelInstanceIndex, body: Body) -> None:
-    """The held object never collides with its holder's links."""
-    holder_geometries = [g for i in plant.GetBodyIndices(holder)
-                         for g in plant.GetCollisionGeometriesForBody(plant.get_body(i))]
+    """The held object does not collide with its holder's links while held (see :meth:`Station.release`)."""
     declaration = CollisionFilterDeclaration().ExcludeBetween(
-        GeometrySet(holder_geometries), GeometrySet(plant.GetCollisionGeometriesForBody(body)))
+        GeometrySet(_geometries(plant, holder)), GeometrySet(plant.GetCollisionGeometriesForBody(body)))
     scene_graph.collision_filter_manager().Apply(declaration)

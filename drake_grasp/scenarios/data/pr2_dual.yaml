@@ -91,3 +91,4 @@ holds:
 - holder_frame: hand::grip
   object_frame: left_object::body
   X_HO: {translation: [0.0, 0.0, 0.07], rotation: !Rpy {deg: [0.0, -90.0, 0.0]}}
+  yields_at: 20.0  # N: a person's pinch gives way to a harder push (the object falls)

@@ -79,3 +79,4 @@ holds:
 - holder_frame: hand::grip
   object_frame: screwdriver::body
   X_HO: {translation: [0.0, 0.0, 0.07], rotation: !Rpy {deg: [0.0, -90.0, 0.0]}}
+  yields_at: 20.0  # N: a person's pinch gives way to a harder push (the object falls)
