@@ -4,25 +4,29 @@ taught grasp by its own arm, both arms planned together and checked against each
 
 A trial is a :class:`~drake_grasp.experiments.trained_grasp.TrialSpec` whose ``object`` and ``grasp`` name
 the pair ("wrench+screwdriver", "top+top"), ``holder`` "tripod+hand" and ``side`` "both"; it succeeds when
-both objects are held after the lift, each within the single-arm tolerance of its taught grasp.
+both objects are held after the lift, each within the single-arm tolerance of its taught grasp. Where the
+arms' paths would cross, one waits (:func:`~drake_grasp.planning.systems.run_together`); the record lists the
+waits.
 """
 
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from pydrake.geometry import Meshcat
 
 from drake_grasp.catalogue import ARMS
 from drake_grasp.experiments.trained_grasp import (
+    ROBOT,
     TaughtTask,
     TrialResult,
     TrialRun,
     TrialSpec,
     _fill_common,
     held_objects_rig,
-    look_at,
     present,
     score_hold,
     search_looks,
@@ -37,6 +41,16 @@ PAIRS = [(("wrench", "top"), ("screwdriver", "top")), (("screwdriver", "top"), (
          (("wrench", "side"), ("screwdriver", "top")), (("screwdriver", "top"), ("wrench", "top"))]
 
 
+@dataclass
+class DualTrialResult(TrialResult):
+    """A dual-arm trial's result: the single-arm fields and the plan's ``waits`` (None: it did not plan)."""
+
+    waits: list[dict[str, Any]] | None = None
+
+    def record(self) -> dict[str, Any]:
+        return {**super().record(), "waits": self.waits}
+
+
 def dual_design(trials: int, first_index: int = 0) -> list[TrialSpec]:
     """``trials`` dual-arm trials cycling through :data:`PAIRS`, numbered from ``first_index``."""
     specs = []
@@ -49,29 +63,31 @@ def dual_design(trials: int, first_index: int = 0) -> list[TrialSpec]:
 
 def run_dual_trial(spec: TrialSpec, seed: int, grasps: dict[tuple[str, str, str], TaughtGrasp],
                    keep_frames: bool = False, meshcat: Meshcat | None = None, sensing: str = "realistic"
-                   ) -> TrialResult:
+                   ) -> DualTrialResult:
     """One dual-arm trial; ``grasps`` keyed by (object, grasp, arm)."""
     start = time.perf_counter()
     objects, kinds = spec.object.split("+"), spec.grasp.split("+")
     missing = [f"{o} {g} ({arm} arm)" for o, g, arm in zip(objects, kinds, ARMS) if (o, g, arm) not in grasps]
     if missing:
-        return TrialResult(spec, seed, "no_taught_grasp", sensing, reason=f"no taught grasp for {', '.join(missing)}")
+        return DualTrialResult(spec, seed, "no_taught_grasp", sensing,
+                               reason=f"no taught grasp for {', '.join(missing)}")
     taught = [grasps[(o, g, arm)] for o, g, arm in zip(objects, kinds, ARMS)]
     rig = held_objects_rig(HOLDERS, tuple(objects), spec.scenario, meshcat, sensing)
     rng = np.random.default_rng([seed, spec.trial])
     trial = TrialRun(rig.trial, (seed, spec.trial))
-    q_home = look_at(rig.station, trial.context, "both")
     X_WO_true0 = [present(rig, trial, i, rng, objects[i], ARMS[i], taught[i].X_OG, LATERAL) for i in range(2)]
     # Each object by its own arm; the trajectory block plans them in turn and runs them together.
     trial.set_task(TaughtTask([{ARMS[i]: taught[i]} for i in range(2)], [m.symmetry for m in rig.methods],
                               rig.instances))
-    outcome = trial.run(q_home, search_looks(rig.station, "both"), keep_frames)
-    result = TrialResult(spec, seed, "planning_failed", sensing)
-    _fill_common(result, outcome.status, X_WO_true0, [m.symmetry for m in rig.methods])
+    outcome = trial.run(rig.station.robots[ROBOT].home, search_looks(rig.station), keep_frames)
+    result = DualTrialResult(spec, seed, "planning_failed", sensing)
+    _fill_common(result, outcome, X_WO_true0, [m.symmetry for m in rig.methods])
+    if outcome.status.plan is not None:
+        result.waits = outcome.status.plan.info.get("waits", [])
     if outcome.status.mode.value == "done":
         result.arm = "both"
         scores = [score_hold(rig.station, trial.context, i, ARMS[i], X_WO_true0[i], taught[i].X_OG,
-                             rig.methods[i].symmetry, outcome.contact) for i in range(2)]
+                             rig.methods[i].symmetry, outcome) for i in range(2)]
         failed = [(arm, s) for arm, s in zip(ARMS, scores) if s[0] != "success"]
         result.outcome = failed[0][1][0] if failed else "success"
         result.reason = (str(outcome.contact) if outcome.contact is not None else

@@ -28,7 +28,7 @@ from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.systems.framework import Context
 
 from drake_grasp.catalogue import ARMS, OBJECTS, Symmetry
-from drake_grasp.experiments.trials import Contact, TrialRig, TrialRun, build_trial_rig
+from drake_grasp.experiments.trials import TrialOutcome, TrialRig, TrialRun, build_trial_rig
 from drake_grasp.grasping.demonstrations import HOLD_POINTS
 from drake_grasp.grasping.targets import GraspTarget, GraspTargets, PlanFailure, PlanRequest
 from drake_grasp.grasping.taught import TaughtGrasp
@@ -36,8 +36,10 @@ from drake_grasp.grasping.transforms import grasp_pose, pregrasp_pose
 from drake_grasp.perception.camera import CameraModel
 from drake_grasp.perception.camera_pose import ReferencePlane
 from drake_grasp.perception.methods import PoseMethod, make_method
+from drake_grasp.perception.obstacles import OccupancyOptions, obstacle_boxes
 from drake_grasp.planning.grasp_motion import GraspMotionOptions
-from drake_grasp.planning.planner import Mode, PlannerStatus
+from drake_grasp.planning.planner import Mode
+from drake_grasp.planning.world import PerceivedWorld, leave_out_of_renders, unknown_models
 from drake_grasp.poses import pose_error
 from drake_grasp.scenarios.scenario import load_scenario
 from drake_grasp.scenarios.station import Station, build_station
@@ -52,9 +54,15 @@ SUCCESS_TOLERANCE = (0.01, np.radians(10.0))  # achieved vs taught object-to-wri
 # which way up), the screwdriver's every 30 deg (vision leaves it open).
 ROLL_HYPOTHESES: dict[Symmetry, int] = {"none": 1, "x_half_turn": 4, "x_axis": 12}
 SCENE_WINDOW_M = 0.12  # m about the estimated object, in the depth comparison
+KNOWN_MODELS = (ROBOT, "floor")  # what the robot models of its world: itself and the floor it stands on
+# The planning scene's obstacles: 2 cm voxels of the head camera's points in front of the robot, above the floor.
+WORKSPACE = OccupancyOptions(lower=(0.1, -1.0, 0.05), upper=(1.3, 1.0, 1.9))
+ROBOT_MARGIN = 0.04  # m: points this near the robot's own links (at its measured posture) are its own
+TARGET_MARGIN = 0.025  # m: points this near a held object's estimate are the object's (with perception's error)
 SCENE_DEPTH_CLIP = 0.05  # m: a pixel's depth difference counts at most this much
 LOOK_TIMEOUT = 1.0  # s of simulated time a look may take to find every object
-LOOK_OFFSETS = ((0.25, 0.0), (-0.25, 0.0), (0.0, 0.2))  # rad (pan, tilt) of the search looks
+# rad (pan, tilt) from the home posture of the search looks: the right and left of the workspace, then lower.
+SEARCH_LOOKS = ((-0.45, 0.0), (0.45, 0.0), (-0.45, 0.25), (0.45, 0.25), (0.0, 0.25))
 HOLDER_SIDE = 0.01  # m: how far towards the gripper the holder's gripping link may sit
 LATERAL = (0.10, 0.35)  # m: how far to the side of the robot's centre a single object is presented
 SCENARIOS = {"tripod": "pr2_tripod", "hand": "pr2_hand", "tripod+hand": "pr2_dual"}  # by holder(s)
@@ -97,6 +105,9 @@ class TrialResult:
     rotation_error_deg: float | None = None
     estimate_error_mm: float | None = None  # the vision error itself (estimate vs truth; worst object)
     estimate_error_deg: float | None = None  # (modulo the object's symmetry)
+    looks: int | None = None  # search looks after the home posture before every object was seen
+    planning_scene_s: float | None = None  # wall time to build the planning scene's obstacles from depth
+    obstacles: int | None = None  # boxes in it
     wall_time_s: float = 0.0
     frames: dict[str, np.ndarray] = field(default_factory=dict)
 
@@ -110,7 +121,9 @@ class TrialResult:
                 "translation_error_mm": _round(self.translation_error_mm),
                 "rotation_error_deg": _round(self.rotation_error_deg),
                 "estimate_error_mm": _round(self.estimate_error_mm),
-                "estimate_error_deg": _round(self.estimate_error_deg), "wall_time_s": round(self.wall_time_s, 3)}
+                "estimate_error_deg": _round(self.estimate_error_deg), "looks": self.looks,
+                "planning_scene": "depth", "planning_scene_s": _round(self.planning_scene_s),
+                "obstacles": self.obstacles, "wall_time_s": round(self.wall_time_s, 3)}
 
 
 def _round(value: float | None, digits: int = 4) -> float | None:
@@ -266,8 +279,8 @@ def _random_object_pose(rng: np.random.Generator, object_name: str, side: str, p
 
 
 def look_at(station: Station, context: Context, side: str) -> np.ndarray:
-    """Point the head at the centre of the side's workspace ("right", "left", or "both": straight ahead);
-    returns the robot's posture command."""
+    """Point the head at the centre of the side's workspace ("right", "left", or "both": straight ahead), as
+    a teacher does (``teach``); returns the robot's posture command."""
     q = head_posture(station, side)
     pan = q[station.robots[ROBOT].posture_joints.index("head_pan_joint")]
     station.plant.GetJointByName("head_pan_joint").set_angle(station.plant_context(context), pan)
@@ -284,12 +297,17 @@ def head_posture(station: Station, side: str, pan_offset: float = 0.0, tilt_offs
     return q
 
 
-def search_looks(station: Station, side: str) -> list[np.ndarray]:
-    """Where the head looks next while an object is not found from :func:`look_at`: for one side, turned out
-    and in, then down; for both sides, at each side."""
-    if side == "both":
-        return [head_posture(station, s) for s in ARMS]
-    return [head_posture(station, side, pan, tilt) for pan, tilt in LOOK_OFFSETS]
+def search_looks(station: Station) -> list[np.ndarray]:
+    """Where the head looks, after its home posture, while an object is not found: SEARCH_LOOKS in turn, a
+    sweep of the workspace in front of the robot."""
+    layout = station.robots[ROBOT]
+    looks = []
+    for pan, tilt in SEARCH_LOOKS:
+        q = layout.home.copy()
+        q[layout.posture_joints.index("head_pan_joint")] += pan
+        q[layout.posture_joints.index("head_tilt_joint")] += tilt
+        looks.append(q)
+    return looks
 
 
 
@@ -300,17 +318,17 @@ def _approach_score(X_WG: RigidTransform) -> float:
     return float(approach[0] - max(0.0, approach[2]))
 
 
-def planning_scene(station: Station, context: Context, request: PlanRequest, symmetries: list[Symmetry]
-                   ) -> list[RigidTransform]:
-    """The planning scene in station context ``context``, and the held objects' poses X_WO in it: the robot as
-    it stands (its joint measurements), each held object where vision puts it, and each holder modelled where
-    it must be to hold its object there (its grip on the object is part of the experiment's set-up). Everything
-    comes from the plan request (the detections, the measured state, the held depth frame and camera pose).
+def planning_scene(station: Station, context: Context, request: PlanRequest, symmetries: list[Symmetry],
+                   instances: list[str]) -> tuple[list[RigidTransform], PerceivedWorld]:
+    """The planning scene in station context ``context`` (made by :func:`scene_context`), the held objects'
+    poses X_WO in it and the world the planners check: the robot as it stands (its joint measurements), each
+    held object (model instance ``instances[i]``) where vision puts it, and everything else as obstacles
+    from the depth of every frame the head camera took (:func:`perceived_world`). Nothing of the holders is
+    known: not their shape, their grip or where they stand.
 
     A tool's roll about its axis is what vision knows least (the wrench's face from its depth points; the
-    screwdriver's not at all), and with it goes the holder's side (a wrench turned half over is the same
-    wrench, its clamp is not). So the rolls of ROLL_HYPOTHESES are rendered in the scene and the one whose depth
-    best matches the camera's held depth image is taken."""
+    screwdriver's not at all). So the rolls of ROLL_HYPOTHESES are rendered, the object alone, and the one
+    whose depth best matches the camera's held depth image where the object would be is taken."""
     plant, scene = station.plant, station.plant_context(context)
     plant.SetPositions(scene, station.robots[ROBOT].model, request.q_robot)
     poses = []
@@ -320,19 +338,59 @@ def planning_scene(station: Station, context: Context, request: PlanRequest, sym
                       for k in range(steps)]
         X_WO = candidates[0]
         if steps > 1 and request.depth is not None:
-            window = _window(request.camera, estimate.X_WO.translation())
-            X_WO = min(candidates, key=lambda X: _depth_mismatch(station, context, index, X, request.depth, window))
+            X_WO = candidates[_best_roll(station, context, index, candidates, request)]
         _place(station, context, index, X_WO)
         poses.append(X_WO)
-    return poses
+    return poses, perceived_world(station, context, request, instances)
+
+
+def scene_context(station: Station) -> Context:
+    """A station context for planning scenes: the station's diagram with every model the robot does not know
+    (not KNOWN_MODELS, not a held object) left out of its renders."""
+    context = station.diagram.CreateDefaultContext()
+    held = {hold.object.model_instance() for hold in station.holds}
+    known = set(KNOWN_MODELS) | {station.plant.GetModelInstanceName(m) for m in held}
+    leave_out_of_renders(station, context, unknown_models(station, frozenset(known)))
+    return context
+
+
+def perceived_world(station: Station, context: Context, request: PlanRequest, instances: list[str]
+                    ) -> PerceivedWorld:
+    """The obstacles every frame of the search (``request.views``) sees in the workspace, less the robot's
+    own points (within ROBOT_MARGIN of its links, at its measured posture) and the held objects' (within
+    TARGET_MARGIN of their estimates, which also takes perception's error), as boxes."""
+    start = time.perf_counter()
+    plant = station.plant
+    query = station.scene_graph.get_query_output_port().Eval(
+        station.diagram.GetSubsystemContext(station.scene_graph, context))
+
+    def geometries(names: list[str]) -> set:
+        return {g for name in names for b in plant.GetBodyIndices(plant.GetModelInstanceByName(name))
+                for g in plant.GetCollisionGeometriesForBody(plant.get_body(b))}
+
+    robot, targets = geometries([ROBOT]), geometries(instances)
+    reach = max(ROBOT_MARGIN, TARGET_MARGIN)
+
+    def keep(p_W: np.ndarray) -> np.ndarray:
+        kept = np.ones(len(p_W), bool)
+        for k, p in enumerate(p_W):
+            for near in query.ComputeSignedDistanceToPoint(p, reach):
+                if (near.id_G in robot and near.distance < ROBOT_MARGIN) or (
+                        near.id_G in targets and near.distance < TARGET_MARGIN):
+                    kept[k] = False
+                    break
+        return kept
+
+    boxes = obstacle_boxes(request.views, WORKSPACE, keep)
+    return PerceivedWorld(boxes, frozenset((*KNOWN_MODELS, *instances)), time.perf_counter() - start,
+                          {"views": len(request.views)})
 
 
 def _place(station: Station, context: Context, index: int, X_WO: RigidTransform) -> None:
-    """Held object ``index`` at X_WO in a station context, its holder holding it there."""
-    hold, plant_context = station.holds[index], station.plant_context(context)
-    station.plant.SetFreeBodyPose(plant_context, hold.object.body(),
+    """Held object ``index`` at X_WO in a station context."""
+    hold = station.holds[index]
+    station.plant.SetFreeBodyPose(station.plant_context(context), hold.object.body(),
                                   X_WO @ hold.object.GetFixedPoseInBodyFrame().inverse())
-    pose_holder(station, plant_context, X_WO, index)
 
 
 def _window(camera: CameraModel, p_WO: np.ndarray) -> tuple[slice, slice]:
@@ -344,45 +402,54 @@ def _window(camera: CameraModel, p_WO: np.ndarray) -> tuple[slice, slice]:
     return slice(lo[1], hi[1] + 1), slice(lo[0], hi[0] + 1)
 
 
-def _depth_mismatch(station: Station, context: Context, index: int, X_WO: RigidTransform, depth: np.ndarray,
-                    window: tuple[slice, slice]) -> float:
-    """How far the camera's depth image is, in ``window``, from the depth the planning scene predicts with
-    held object ``index`` (and its holder) at X_WO: the mean difference, each pixel's clipped at
-    SCENE_DEPTH_CLIP."""
-    _place(station, context, index, X_WO)
-    predicted = station.render(CAMERA, context, ("depth",))["depth"][window]
-    seen = depth[window]
-    both = np.isfinite(predicted) & np.isfinite(seen) & (predicted > 0) & (seen > 0)
-    if not both.any():
-        return np.inf
-    return float(np.mean(np.minimum(np.abs(predicted[both] - seen[both]), SCENE_DEPTH_CLIP)))
+def _best_roll(station: Station, context: Context, index: int, candidates: list[RigidTransform],
+               request: PlanRequest) -> int:
+    """Which of the poses ``candidates`` of held object ``index`` the camera's held depth image matches best,
+    the object alone: over the pixels where some candidate puts the object, the mean depth difference, each
+    pixel's clipped at SCENE_DEPTH_CLIP; a pixel seen nearer than every candidate puts the object (a holder's
+    fingers in front of it) is left out."""
+    window = _window(request.camera, candidates[0].translation())
+    _place(station, context, index, RigidTransform([0.0, 0.0, -10.0]))  # out of view: the background
+    background = station.render(CAMERA, context, ("depth",))["depth"][window]
+    predicted = []
+    for X_WO in candidates:
+        _place(station, context, index, X_WO)
+        predicted.append(station.render(CAMERA, context, ("depth",))["depth"][window])
+    predicted = np.nan_to_num(np.array(predicted), nan=np.inf, posinf=np.inf)
+    background = np.nan_to_num(background, nan=np.inf, posinf=np.inf)
+    seen = np.nan_to_num(request.depth[window], nan=np.inf)
+    somewhere = np.any(predicted < background - 1e-3, axis=0) & np.isfinite(seen) & (seen > 0)
+    somewhere &= ~np.all(seen < predicted - SCENE_DEPTH_CLIP, axis=0)
+    if not somewhere.any():
+        return 0
+    difference = np.minimum(np.abs(np.where(np.isfinite(predicted), predicted, 10.0) - seen), SCENE_DEPTH_CLIP)
+    return int(np.argmin(difference[:, somewhere].mean(axis=1)))
 
 
 @dataclass
 class TaughtTask:
     """A trial's task for :class:`TaughtGraspTransform`: per held object, its taught grasps (arm -> grasp;
-    only those arms take it), its symmetry and model instance; ``side``: the arm tried first."""
+    only those arms take it), its symmetry and model instance."""
 
     grasps: list[dict[str, TaughtGrasp]]
     symmetries: list[Symmetry]
     instances: list[str]
-    side: str | None = None
 
 
 class TaughtGraspTransform:
     """Trained-grasp's grasp-transform block: the planning scene from the request, then for each held object
     X_WG = X_WO X_OG (eq. 4) for each grasp equivalent to the taught one under the object's symmetry (the ones
     approaching from the robot's side first), with its pre-grasp ``MOTION.pregrasp_distance`` back along the
-    approach."""
+    approach; the arm on the side the object was seen is tried first."""
 
     def __init__(self, station: Station):
         self._station = station
-        self._scene = station.diagram.CreateDefaultContext()  # the planning scene, rebuilt for each request
+        self._scene = scene_context(station)  # the planning scene, rebuilt for each request
 
     def targets(self, request: PlanRequest, task: TaughtTask) -> GraspTargets | PlanFailure:
         if task is None:
             return PlanFailure("planning_failed", "no task: set one with TrialRun.set_task")
-        poses = planning_scene(self._station, self._scene, request, task.symmetries)
+        poses, world = planning_scene(self._station, self._scene, request, task.symmetries, task.instances)
         objects = []
         for X_WO, grasps, symmetry, instance in zip(poses, task.grasps, task.symmetries, task.instances):
             variants = {arm: sorted(symmetric_variants(g.X_OG, symmetry), key=lambda X: -_approach_score(X_WO @ X))
@@ -397,7 +464,10 @@ class TaughtGraspTransform:
                                                        instance)
                 alternatives.append(alternative)
             objects.append(alternatives)
-        return GraspTargets(self._scene, objects, preferred=task.side, info={"X_WO": poses})
+        seen_on = "right" if poses[0].translation()[1] < 0 else "left"
+        return GraspTargets(self._scene, objects, preferred=seen_on,
+                            info={"X_WO": poses, "planning_scene_s": world.build_s, "obstacles": len(world.boxes)},
+                            world=world)
 
 
 # ------------------------------------------------------------------------------------------- one trial
@@ -413,18 +483,17 @@ def run_trial(spec: TrialSpec, seed: int, grasps: dict[tuple[str, str, str], Tau
     if not arm_grasps:
         return TrialResult(spec, seed, "no_taught_grasp", sensing, reason=f"no taught {spec.grasp} grasp for {spec.object}")
     trial = TrialRun(rig.trial, (seed, spec.trial))
-    q_home = look_at(station, trial.context, spec.side)
     side_grasp = arm_grasps.get(spec.side) or next(iter(arm_grasps.values()))
     X_WO_true0 = present(rig, trial, 0, rng, spec.object, spec.side, side_grasp.X_OG)
-    trial.set_task(TaughtTask([arm_grasps], [rig.method.symmetry], [rig.instances[0]], spec.side))
-    outcome = trial.run(q_home, search_looks(station, spec.side), keep_frames)
+    trial.set_task(TaughtTask([arm_grasps], [rig.method.symmetry], [rig.instances[0]]))
+    outcome = trial.run(station.robots[ROBOT].home, search_looks(station), keep_frames)
     result = TrialResult(spec, seed, "planning_failed", sensing)
-    _fill_common(result, outcome.status, [X_WO_true0], [rig.method.symmetry])
+    _fill_common(result, outcome, [X_WO_true0], [rig.method.symmetry])
     if outcome.status.mode == Mode.DONE:
         result.arm = outcome.status.plan.info["arm"]
         result.outcome, result.reason, result.translation_error_mm, result.rotation_error_deg = score_hold(
             station, trial.context, 0, result.arm, X_WO_true0, arm_grasps[result.arm].X_OG, rig.method.symmetry,
-            outcome.contact)
+            outcome)
     elif (failure := outcome.unfinished()) is not None:
         result.outcome, result.reason = failure
     if keep_frames:
@@ -433,9 +502,10 @@ def run_trial(spec: TrialSpec, seed: int, grasps: dict[tuple[str, str, str], Tau
     return result
 
 
-def _fill_common(result: TrialResult, status: PlannerStatus, X_WO_true0: list[RigidTransform],
+def _fill_common(result: TrialResult, outcome: TrialOutcome, X_WO_true0: list[RigidTransform],
                  symmetries: list[Symmetry]) -> None:
-    """Perception and planning figures, and the planner's own failure, into ``result``."""
+    """Perception, planning-scene and planning figures, and the planner's own failure, into ``result``."""
+    status = outcome.status
     if status.estimate is not None:
         result.perception_s = status.estimate.details.get("latency_s")
     errors = [pose_error(e.X_WO, X, symmetry) for e, X, symmetry in zip(status.estimates, X_WO_true0, symmetries)
@@ -444,6 +514,10 @@ def _fill_common(result: TrialResult, status: PlannerStatus, X_WO_true0: list[Ri
         result.estimate_error_mm = max(e[0] for e in errors) * 1000.0
         result.estimate_error_deg = float(np.degrees(max(e[1] for e in errors)))
     result.planning_s = status.planning_wall_s
+    result.looks = sum(1 for mode, _ in status.history if mode == "look")
+    info = status.plan.info if status.plan is not None else status.failure.info if status.failure else {}
+    result.planning_scene_s = info.get("scene", {}).get("planning_scene_s")
+    result.obstacles = info.get("scene", {}).get("obstacles")
     if status.mode == Mode.FAILED:
         result.outcome, result.reason = status.failure.outcome, status.failure.reason
         result.arm = status.failure.info.get("arm")
@@ -455,11 +529,12 @@ def _fill_common(result: TrialResult, status: PlannerStatus, X_WO_true0: list[Ri
 
 
 def score_hold(station: Station, context: Context, index: int, arm: str, X_WO_true0: RigidTransform,
-               X_OG_taught: RigidTransform, symmetry: Symmetry, contact: Contact | None
+               X_OG_taught: RigidTransform, symmetry: Symmetry, outcome: TrialOutcome
                ) -> tuple[str, str, float, float]:
     """Outcome, reason and achieved-vs-taught error (mm, deg) of ``arm``'s grasp of held object ``index``
     after the lift: a ``collision`` if the contact monitor saw a robot link touch anything but the object at
-    its fingers, else success when still held and within SUCCESS_TOLERANCE of the taught X_OG (or an
+    its fingers; ``dropped`` if the hand-over failed (pushed out of a hand, or never let go) or the object did
+    not rise with the gripper; else success when within SUCCESS_TOLERANCE of the taught X_OG (or an
     equivalent under the object's symmetry)."""
     plant_context = station.plant_context(context)
     X_WO = station.holds[index].object.CalcPoseInWorld(plant_context)
@@ -469,8 +544,10 @@ def score_hold(station: Station, context: Context, index: int, arm: str, X_WO_tr
     translation, rotation = min(errors, key=lambda e: e[0] / SUCCESS_TOLERANCE[0] + e[1] / SUCCESS_TOLERANCE[1])
     figures = (translation * 1000.0, float(np.degrees(rotation)))
     lifted = X_WO.translation()[2] - X_WO_true0.translation()[2]
-    if contact is not None:
-        return "collision", str(contact), *figures
+    if outcome.contact is not None:
+        return "collision", str(outcome.contact), *figures
+    if (hand_over := outcome.hand_overs[index].failure()) is not None:
+        return "dropped", hand_over, *figures
     if lifted < 0.5 * LIFT_HEIGHT or np.linalg.norm(X_OG.translation()) > 0.15:
         return "dropped", f"object rose {lifted * 100:.1f} cm", *figures
     if translation > SUCCESS_TOLERANCE[0] or rotation > SUCCESS_TOLERANCE[1]:
