@@ -127,13 +127,18 @@ def summarise(records: list[dict[str, Any]], out: Path) -> tuple[dict[str, Any],
     fields = {
         "pipeline": "trained-grasp",
         "sensing": ", ".join(sorted({r.get("sensing", "ideal") for r in records})),
+        # What the planner planned against: obstacles from depth ("known holder": a record from before it was).
+        "planning_scene": ", ".join(sorted({r.get("planning_scene", "known holder") for r in records})),
         "trials": len(records),
         "successes": len(successes),
         "rows": rows,
         "outcomes": dict(Counter(r["outcome"] for r in records)),
         "arms": dict(Counter(str(r["arm"]) for r in records)),
         "timing_s": {**timing_fields(records),
-                     "grasp_done_after_pose_median": median([r["grasp_done_after_pose_s"] for r in records])},
+                     "grasp_done_after_pose_median": median([r["grasp_done_after_pose_s"] for r in records]),
+                     "planning_scene_median": median([r.get("planning_scene_s") for r in records])},
+        "obstacles_median": median([r.get("obstacles") for r in records]),
+        "looks": dict(sorted(Counter(r.get("looks") for r in records if r.get("looks") is not None).items())),
         "estimate_error": estimate_error_fields(records),
         "grasp_pose_error": {"translation_mm_median": median([r["translation_error_mm"] for r in successes]),
                              "rotation_deg_median": median([r["rotation_error_deg"] for r in successes])},
@@ -153,7 +158,7 @@ def summarise(records: list[dict[str, Any]], out: Path) -> tuple[dict[str, Any],
                 for r in records if r["outcome"] != "success"]
     timing = fields["timing_s"]
     error = fields["estimate_error"]
-    body = (f"Sensing: **{fields['sensing']}**. "
+    body = (f"Sensing: **{fields['sensing']}**; planning scene: **{fields['planning_scene']}**. "
             f"**{len(successes)}/{len(records)}** successful grasps (paper: 72/75). Outcomes: {fields['outcomes']}; "
             f"arms used: {fields['arms']}.\n\n" + table
             + f"\nPerception error against the truth over the {error['trials']} trials that detected: "
@@ -162,7 +167,9 @@ def summarise(records: list[dict[str, Any]], out: Path) -> tuple[dict[str, Any],
             + f"Achieved vs taught object-to-wrist pose over successes: median "
               f"{fields['grasp_pose_error']['translation_mm_median']} mm, {fields['grasp_pose_error']['rotation_deg_median']} deg.\n"
               f"Perception median {timing['perception_median']} s, planning (IK + trajectories) median "
-              f"{timing['planning_median']} s, grasp done {timing['grasp_done_after_pose_median']} s (simulated) "
+              f"{timing['planning_median']} s (of which the planning scene from depth "
+              f"{timing['planning_scene_median']} s, {fields['obstacles_median']} boxes median), search looks "
+              f"before the object was seen (trials: looks) {fields['looks']}, grasp done {timing['grasp_done_after_pose_median']} s (simulated) "
               f"after the pose estimate (paper: about 5 s), trial wall time median {timing['trial_wall_median']} s.\n\n"
             + ("Failures:\n\n" + "\n".join(f"- {f}" for f in failures) + "\n" if failures else "No failures.\n")
             + (f"\nDual-arm (beyond the paper: two objects, both arms planned together): "
