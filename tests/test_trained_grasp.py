@@ -48,21 +48,25 @@ def test_place_object_puts_the_held_object_where_asked():
 
 
 def test_a_tripod_trial_grasps_the_wrench_from_vision(wrench_side_grasps):
+    """The planner knows no tripod: it plans against boxes from depth and touches nothing but the wrench (a
+    link touching the tripod would be a ``collision``)."""
     result = run_trial(TrialSpec(1, "wrench", "side", "tripod", "left"), 0, wrench_side_grasps)
     record = result.record()
     assert record["outcome"] == "success", record
+    assert record["planning_scene"] == "depth" and record["obstacles"] > 0 and record["planning_scene_s"] > 0
     assert record["translation_error_mm"] < 10 and record["rotation_error_deg"] < 10
     assert record["grasp_done_after_pose_s"] < 5.0
     assert set(record) >= {"trial", "seed", "object", "grasp", "scenario", "arm", "outcome", "wall_time_s"}
 
 
-@pytest.mark.parametrize("roll", [0.0, np.pi])
-def test_planning_scene_puts_the_holder_where_the_camera_sees_it(roll):
-    """A wrench turned half over looks the same to the markers; the depth image tells where its clamp is."""
+def _seen_tripod_scene(roll: float):
+    """A wrench on a tripod in front of the right arm, seen once by the head camera, and the planning scene
+    the planner builds from that frame: (station, true X_WO, the true context, the scene context, its poses
+    and perceived world)."""
     from pydrake.math import RigidTransform, RollPitchYaw
     from pydrake.systems.analysis import Simulator
 
-    from drake_grasp.experiments.trained_grasp import look_at, planning_scene
+    from drake_grasp.experiments.trained_grasp import look_at, planning_scene, scene_context
     from drake_grasp.grasping.targets import PlanRequest
 
     rig = trial_rig("tripod", "wrench")
@@ -73,18 +77,56 @@ def test_planning_scene_puts_the_holder_where_the_camera_sees_it(roll):
     place_object(station, context, X_WO)
     Simulator(station.diagram, context).AdvanceTo(0.15)  # the camera delivers its frames
     images = station.render("head", context)
-    estimate = rig.method.estimator.estimate(images["rgb"], images["depth"], station.camera_model("head", context))
+    camera = station.camera_model("head", context)
+    estimate = rig.method.estimator.estimate(images["rgb"], images["depth"], camera)
     assert estimate.valid, estimate.reason
-    scene = station.diagram.CreateDefaultContext()
-    robot = station.robots["pr2"].model
     depth = np.where(images["depth"] > 0, images["depth"], np.nan).astype(np.float32)
-    request = PlanRequest([estimate], station.plant.GetPositions(station.plant_context(context), robot),
-                          station.robots["pr2"].home, depth, station.camera_model("head", context), 0.15)
-    planning_scene(station, scene, request, [rig.method.symmetry])
-    head = station.plant.GetBodyByName("head", station.holds[0].holder.model_instance())
-    p_true = head.EvalPoseInWorld(station.plant_context(context)).translation()
-    p_model = head.EvalPoseInWorld(station.plant_context(scene)).translation()
-    assert np.linalg.norm(p_model - p_true) < 0.005
+    request = PlanRequest([estimate], station.plant.GetPositions(station.plant_context(context),
+                                                                 station.robots["pr2"].model),
+                          station.robots["pr2"].home, depth, camera, 0.15, [(depth, camera)])
+    scene = scene_context(station)
+    poses, world = planning_scene(station, scene, request, [rig.method.symmetry], [rig.instances[0]])
+    return station, X_WO, context, scene, poses, world
+
+
+def _box_distance(box, p_W: np.ndarray) -> float:
+    return float(np.linalg.norm(np.maximum(np.abs(p_W - box.p_WB) - box.size / 2, 0.0)))
+
+
+@pytest.mark.parametrize("roll", [0.0, np.pi])
+def test_the_planning_scene_sees_an_unknown_tripod_from_depth_alone(roll):
+    """The planner is told nothing of the tripod: the roll comes from the wrench's own depth (right up to the
+    wrench's half-turn symmetry, which leaves its shape and grasps the same); the tripod's column is there as boxes from the depth frame, the wrench is
+    not, and the tripod's model is not among what the planners check."""
+    station, X_WO, context, scene, poses, world = _seen_tripod_scene(roll)
+    assert np.degrees(pose_error(poses[0], X_WO, "x_half_turn")[1]) < 10
+    holder = station.holds[0].holder.model_instance()
+    assert station.plant.GetModelInstanceName(holder) not in world.known
+    p_WC = station.plant.GetBodyByName("column", holder).EvalPoseInWorld(station.plant_context(context)).translation()
+    assert min(_box_distance(box, p_WC - [0.0, 0.0, 0.1]) for box in world.boxes) < 0.02
+    assert min(_box_distance(box, X_WO.translation()) for box in world.boxes) > 0.01
+
+
+def test_ik_keeps_clear_of_the_tripod_it_saw():
+    """The same gripper pose across the tripod's column: IK finds it in a perceived world without boxes (the
+    tripod's model is not checked) and refuses it in the world the depth frame built."""
+    from pydrake.math import RigidTransform, RotationMatrix
+
+    from drake_grasp.planning.ik import IkOptions, solve_arm_ik
+    from drake_grasp.planning.world import PerceivedWorld, use_world
+
+    station, _, context, scene, _, world = _seen_tripod_scene(0.0)
+    holder = station.holds[0].holder.model_instance()
+    p_WC = station.plant.GetBodyByName("column", holder).EvalPoseInWorld(station.plant_context(context)).translation()
+    # Approach forward with the fingers closing vertically: the column runs between them through both.
+    X_WG = RigidTransform(RotationMatrix(np.column_stack([[1, 0, 0], [0, 0, 1], [0, -1, 0]])), p_WC - [0, 0, 0.1])
+    try:
+        use_world(station, PerceivedWorld([], world.known))
+        assert solve_arm_ik(station, scene, ("pr2", "right"), X_WG, IkOptions()).success
+        use_world(station, world)
+        assert not solve_arm_ik(station, scene, ("pr2", "right"), X_WG, IkOptions()).success
+    finally:
+        use_world(station, None)
 
 
 @pytest.mark.parametrize("holder", ["tripod", "hand"])

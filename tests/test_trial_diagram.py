@@ -130,7 +130,7 @@ def test_the_chained_strategy_plans_what_the_blocks_plan():
     request = PlanRequest([estimate], station.plant.GetPositions(station.plant_context(trial.context), model),
                           q_posture, np.where(images["depth"] > 0, images["depth"], np.nan), camera, 0.0)
     strategy = ChainedStrategy(rig.trial.grasp_transform.transform, rig.trial.ik, rig.trial.trajectory_optimization)
-    plan = strategy.plan(request, TaughtTask([grasps], [rig.method.symmetry], [rig.instances[0]], "right"))
+    plan = strategy.plan(request, TaughtTask([grasps], [rig.method.symmetry], [rig.instances[0]]))
     assert isinstance(plan, GraspPlan) and plan.info["arm"] in ("right", "left") and plan.release_hold
     assert plan.to_pregrasp.end_time() > 0 and plan.approach.end_time() > 0 and plan.lift.end_time() > 0
     assert strategy.plan(request, None).outcome == "planning_failed"  # no task, no plan: said, not raised

@@ -16,7 +16,7 @@ What is this pipeline's own: the presentation (:func:`sample_object_pose`), the 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cache
 from typing import Any
 
@@ -157,15 +157,17 @@ class HeldObjectsRig:
         return self.methods[0]
 
 
-def trial_rig(holder: str, object_name: str, meshcat: Meshcat | None = None, sensing: str = "realistic"
-              ) -> HeldObjectsRig:
-    """The rig of one object held by ``holder`` ("tripod" or "hand") in front of the PR2."""
-    return held_objects_rig((holder,), (object_name,), SCENARIOS[holder], meshcat, sensing)
+def trial_rig(holder: str, object_name: str, meshcat: Meshcat | None = None, sensing: str = "realistic", *,
+              lift_height: float = LIFT_HEIGHT) -> HeldObjectsRig:
+    """The rig of one object held by ``holder`` ("tripod" or "hand") in front of the PR2, lifting it by
+    ``lift_height`` (m) after the grasp."""
+    return held_objects_rig((holder,), (object_name,), SCENARIOS[holder], meshcat, sensing, lift_height=lift_height)
 
 
 @cache
 def held_objects_rig(holders: tuple[str, ...], objects: tuple[str, ...], scenario_name: str,
-                     meshcat: Meshcat | None = None, sensing: str = "realistic") -> HeldObjectsRig:
+                     meshcat: Meshcat | None = None, sensing: str = "realistic", *,
+                     lift_height: float = LIFT_HEIGHT) -> HeldObjectsRig:
     """A rig from a shipped scenario whose holds (in order) are by ``holders``: hold i takes ``objects[i]``
     (at its hold point) in place of the scenario's object, and the planner plans with every estimate."""
     scenario = load_scenario(scenario_name)
@@ -186,7 +188,8 @@ def held_objects_rig(holders: tuple[str, ...], objects: tuple[str, ...], scenari
     station = build_station(scenario, meshcat=meshcat, source=f"{scenario_name} holding {', '.join(objects)}")
     methods = [make_method(OBJECTS[o].method, o) for o in objects]
     rig = build_trial_rig(station, robot=ROBOT, camera=CAMERA, estimators=[m.estimator for m in methods],
-                          transform=TaughtGraspTransform(station), targets=instances, motion=MOTION,
+                          transform=TaughtGraspTransform(station), targets=instances,
+                          motion=replace(MOTION, lift_height=lift_height),
                           annotators=[m.annotate for m in methods], look_timeout=LOOK_TIMEOUT,
                           reference_plane=FLOOR)
     return HeldObjectsRig(rig, methods, instances, list(holders))
