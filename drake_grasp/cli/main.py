@@ -184,7 +184,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     out = _out(args, f"reproduce-{args.pipeline}")
     fields, body = run_reproduce(args.pipeline, out, args.trials, args.seed, args.resume, args.workers, args.backend,
-                                 args.report_only, args.dual_arm, args.sensing)
+                                 args.report_only, args.dual_arm, args.sensing, presentations=args.presentations)
     write_report(out, "reproduce", args.seed, started, fields, body)
     print(body)
     return 0
@@ -352,7 +352,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--trials", type=int, default=None, help="run the first N trials of the design (default: all)")
     p.add_argument("--dual-arm", type=int, default=None, metavar="N",
                    help="trained-grasp: dual-arm trials after the design, reported apart (default: 5 with the "
-                        "whole design, 0 with --trials)")
+                        "whole design, 0 with --trials or --presentations wide)")
+    p.add_argument("--presentations", choices=["paper", "wide"], default="paper",
+                   help="trained-grasp: the paper's presentations (default), or 'wide': the whole workspace in front "
+                        "of the robot at any tilt, with a heat map of success (trials numbered from 1000)")
     p.add_argument("--seed", type=int, default=0)
     campaign_options(p)
     p.add_argument("--report-only", action="store_true",

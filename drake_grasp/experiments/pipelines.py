@@ -28,6 +28,7 @@ class DesignOptions:
 
     trials: int | None = None  # the first N trials of the design (None: all)
     dual_arm: int = 0  # trained-grasp: dual-arm trials after the design
+    presentations: str = "paper"  # trained-grasp: "paper" (the experimenters') or "wide" (the whole workspace)
 
 
 @dataclass(frozen=True)
@@ -75,6 +76,7 @@ class Pipeline:
     learning: str | None = None  # the module of its model's train(), evaluate() and SHIPPED checkpoint
     demo_trials: int = 3
     default_dual_arm: int = 0  # dual-arm trials a whole reproduce run adds
+    presentations: tuple[str, ...] = ("paper",)  # the designs ``reproduce --presentations`` offers
 
     def load(self) -> Experiment | None:
         return None if self.experiment is None else _resolve(self.experiment)
@@ -108,7 +110,8 @@ def _resolve(reference: str) -> Any:
 PIPELINES: dict[str, Pipeline] = {p.name: p for p in (
     Pipeline("trained-grasp", "Chowdhury et al.: taught relative grasps X_OG, colour-marker and homography pose",
              "pr2", ("pr2_tripod", "pr2_hand", "pr2_dual"),
-             experiment="drake_grasp.experiments.trained_grasp_experiment:EXPERIMENT", default_dual_arm=5),
+             experiment="drake_grasp.experiments.trained_grasp_experiment:EXPERIMENT", default_dual_arm=5,
+             presentations=("paper", "wide")),
     Pipeline("pose-class", "Yu et al.: K-means segmentation and an MPCNN over 44 pose classes", "lwa4d",
              ("lwa4d_table",), experiment="drake_grasp.experiments.pose_class_experiment:EXPERIMENT",
              dataset="drake_grasp.experiments.pose_database:run_dataset",

@@ -22,20 +22,22 @@ TIMING_FIELDS = ("wall_time_s", "perception_s", "planning_s")
 
 def run_reproduce(name: str, out: Path, trials: int | None, seed: int, resume: bool, workers: int = 1,
                   backend: str = "local", report_only: bool = False, dual_arm: int | None = None,
-                  sensing: str = "realistic") -> tuple[dict[str, Any], str]:
+                  sensing: str = "realistic", *, presentations: str = "paper") -> tuple[dict[str, Any], str]:
     """Run the design's missing trials (all of them without ``resume``; none with ``report_only``), then
     build the report from the records. ``dual_arm``: extra dual-arm trials (default: the pipeline's, with the
-    whole design; none with ``trials``)."""
+    whole paper design; none with ``trials`` or wide ``presentations``)."""
     experiment = pipeline(name).load_or_fail("reproduce")
     if trials is not None and trials < 1:
         raise UserError(f"--trials must be at least 1 (got {trials})")
+    if presentations not in pipeline(name).presentations:
+        raise UserError(f"--presentations {presentations}: {name} offers {', '.join(pipeline(name).presentations)}")
     if dual_arm is None:
-        dual_arm = pipeline(name).default_dual_arm if trials is None else 0
+        dual_arm = pipeline(name).default_dual_arm if trials is None and presentations == "paper" else 0
     if dual_arm < 0:
         raise UserError(f"--dual-arm must be at least 0 (got {dual_arm})")
     if sensing not in SENSING:
         raise UserError(f"--sensing must be one of {', '.join(SENSING)} (got '{sensing}')")
-    options = DesignOptions(trials=trials, dual_arm=dual_arm)
+    options = DesignOptions(trials=trials, dual_arm=dual_arm, presentations=presentations)
     design = experiment.design(options)
     expect = {"seed": seed, "sensing": sensing}
     if report_only:

@@ -21,7 +21,7 @@ from functools import cache
 from typing import Any
 
 import numpy as np
-from pydrake.common.eigen_geometry import AngleAxis
+from pydrake.common.eigen_geometry import AngleAxis, Quaternion
 from pydrake.common.schema import Rotation, Transform
 from pydrake.geometry import Meshcat
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
@@ -65,6 +65,9 @@ LOOK_TIMEOUT = 1.0  # s of simulated time a look may take to find every object
 SEARCH_LOOKS = ((-0.45, 0.0), (0.45, 0.0), (-0.45, 0.25), (0.45, 0.25), (0.0, 0.25))
 HOLDER_SIDE = 0.01  # m: how far towards the gripper the holder's gripping link may sit
 LATERAL = (0.10, 0.35)  # m: how far to the side of the robot's centre a single object is presented
+PRESENTATIONS = ("paper", "wide")  # the experimenters' presentations, or the whole workspace at any tilt
+WIDE_REGION = ((0.35, 0.85), (-0.60, 0.60), (0.70, 1.30))  # m: x, y, z of a wide presentation's object origin
+TRIPOD_CLEARANCE = 0.50  # m: a tripod's ball head stands at least this far in front (its legs clear the base)
 SCENARIOS = {"tripod": "pr2_tripod", "hand": "pr2_hand", "tripod+hand": "pr2_dual"}  # by holder(s)
 FLOOR = ReferencePlane(height=0.0)  # the PR2 stands on it (z = 0): its head camera's tilt and height follow
 
@@ -77,7 +80,8 @@ class TrialSpec:
     object: str
     grasp: str  # "top" | "side"
     holder: str  # "tripod" | "hand" ("tripod+hand": a dual-arm trial, see experiments.dual_arm)
-    side: str  # "right" | "left" ("both")
+    side: str  # "right" | "left" ("both"; "any": a wide presentation, the side drawn with the pose)
+    presentation: str = "paper"  # see PRESENTATIONS
 
     @property
     def setting(self) -> str:
@@ -108,14 +112,22 @@ class TrialResult:
     looks: int | None = None  # search looks after the home posture before every object was seen
     planning_scene_s: float | None = None  # wall time to build the planning scene's obstacles from depth
     obstacles: int | None = None  # boxes in it
+    X_WO: RigidTransform | None = None  # the presented pose (ground truth), recorded for wide presentations
+    approach_W: np.ndarray | None = None  # the taught grasp's approach axis there (see presented_approach)
     wall_time_s: float = 0.0
     frames: dict[str, np.ndarray] = field(default_factory=dict)
 
     def record(self) -> dict[str, Any]:
+        side = self.spec.side
+        if side == "any" and self.X_WO is not None:
+            side = "right" if self.X_WO.translation()[1] < 0 else "left"
+        presented = {} if self.X_WO is None else {
+            "p_WO": _rounded(self.X_WO.translation()), "x_axis_W": _rounded(self.X_WO.rotation().matrix()[:, 0]),
+            "approach_W": _rounded(self.approach_W)}
         return {"trial": self.spec.trial, "seed": self.seed, "object": self.spec.object, "grasp": self.spec.grasp,
                 "scenario": self.spec.scenario, "setting": self.spec.setting, "holder": self.spec.holder,
-                "sensing": self.sensing,
-                "side": self.spec.side, "arm": self.arm, "outcome": self.outcome, "reason": self.reason,
+                "sensing": self.sensing, "presentation": self.spec.presentation, **presented,
+                "side": side, "arm": self.arm, "outcome": self.outcome, "reason": self.reason,
                 "perception_s": _round(self.perception_s), "planning_s": _round(self.planning_s),
                 "grasp_done_after_pose_s": _round(self.grasp_done_after_pose_s),
                 "translation_error_mm": _round(self.translation_error_mm),
@@ -128,6 +140,10 @@ class TrialResult:
 
 def _round(value: float | None, digits: int = 4) -> float | None:
     return None if value is None else round(float(value), digits)
+
+
+def _rounded(vector: np.ndarray | None, digits: int = 4) -> list[float] | None:
+    return None if vector is None else [round(float(v), digits) for v in vector]
 
 
 def symmetric_variants(X_OG: RigidTransform, symmetry: Symmetry, steps: int = 8) -> list[RigidTransform]:
@@ -196,16 +212,21 @@ def held_objects_rig(holders: tuple[str, ...], objects: tuple[str, ...], scenari
 
 
 def present(rig: HeldObjectsRig, trial: TrialRun, index: int, rng: np.random.Generator, object_name: str,
-            side: str, X_OG: RigidTransform, lateral: tuple[float, float] = LATERAL) -> RigidTransform:
-    """Draw a pose for held object ``index`` (see :func:`sample_object_pose`), put its holder there and return
-    the object's pose X_WO (ground truth, for scoring only)."""
+            side: str, X_OG: RigidTransform, lateral: tuple[float, float] = LATERAL, *,
+            presentation: str = "paper") -> RigidTransform:
+    """Draw a pose for held object ``index`` (see :func:`sample_object_pose`, or :func:`sample_wide_pose` for a
+    "wide" ``presentation``), put its holder there and return the object's pose X_WO (ground truth, for
+    scoring only)."""
     station = rig.station
     p_WC = station.camera_model(CAMERA, trial.context).X_WC.translation()
     hold = station.holds[index]
     X_OH = hold.X_HO.inverse()
     p_OB = (X_OH @ hold.holder.GetFixedPoseInBodyFrame().inverse()).translation()
-    X_WO = sample_object_pose(rng, object_name, side, X_OG, rig.methods[index].symmetry, p_WC, X_OH, p_OB,
-                              rig.holders[index], lateral)
+    if presentation == "wide":
+        X_WO = sample_wide_pose(rng, object_name, p_WC, X_OH, p_OB, rig.holders[index])
+    else:
+        X_WO = sample_object_pose(rng, object_name, side, X_OG, rig.methods[index].symmetry, p_WC, X_OH, p_OB,
+                                  rig.holders[index], lateral)
     pose_holder(station, station.plant_context(trial.context), X_WO, index)
     return X_WO
 
@@ -259,6 +280,42 @@ def sample_object_pose(rng: np.random.Generator, object_name: str, side: str, X_
             if approach[0] >= 0.3 and approach[2] <= 0.3 and (p_WB - X_WG.translation()) @ approach >= -HOLDER_SIDE:
                 return X_WO
     raise RuntimeError(f"no pose of {object_name} lets its taught grasp approach from the robot")
+
+
+def sample_wide_pose(rng: np.random.Generator, object_name: str, p_WC: np.ndarray, X_OH: RigidTransform,
+                     p_OB: np.ndarray, holder: str) -> RigidTransform:
+    """A random pose anywhere in the workspace in front of the PR2, at any tilt (beyond the paper).
+
+    Position uniform in WIDE_REGION (both sides, near and far, low and high, some of it out of either arm's
+    reach); rotation uniform over SO(3). Nothing about the grasp is asked: the taught grasp may point at the
+    robot, come from below or be blocked by the holder, which the trial then counts. What is asked is what a
+    holder can do and a camera needs: a book shows its cover to the head camera at ``p_WC`` (its normal
+    within 90 deg of the direction to it); a "tripod"'s ball head tilts at most 90 deg and stands
+    TRIPOD_CLEARANCE in front of the robot (its legs clear the base; the holder grips at ``X_OH``, its
+    gripping link at ``p_OB`` in O); a "hand"'s forearm does not point at the robot.
+    """
+    lower, upper = np.array(WIDE_REGION).T
+    for _ in range(10000):
+        p_WO = rng.uniform(lower, upper)
+        quaternion = rng.normal(size=4)
+        R_WO = RotationMatrix(Quaternion(quaternion / np.linalg.norm(quaternion)))
+        if object_name.endswith("book") and R_WO.matrix()[:, 2] @ (p_WC - p_WO) <= 0.0:
+            continue
+        X_WO = RigidTransform(R_WO, p_WO)
+        R_WH = (R_WO @ X_OH.rotation()).matrix()
+        if holder == "hand" and -R_WH[0, 0] < 0.0:
+            continue
+        if holder == "tripod" and (R_WH[2, 2] < 0.0 or (X_WO @ p_OB)[0] < TRIPOD_CLEARANCE):
+            continue
+        return X_WO
+    raise RuntimeError(f"no wide presentation of {object_name} that a {holder} can hold")
+
+
+def presented_approach(X_WO: RigidTransform, X_OG: RigidTransform, symmetry: Symmetry) -> np.ndarray:
+    """The approach axis (+x of G) in W of the taught grasp ``X_OG``'s equivalent (under ``symmetry``) that
+    best approaches from the robot at the object pose ``X_WO`` (as :func:`_approach_score`)."""
+    X_WG = max((X_WO @ X for X in symmetric_variants(X_OG, symmetry)), key=_approach_score)
+    return X_WG.rotation().matrix()[:, 0].copy()
 
 
 def _random_object_pose(rng: np.random.Generator, object_name: str, side: str, p_WC: np.ndarray,
@@ -487,10 +544,15 @@ def run_trial(spec: TrialSpec, seed: int, grasps: dict[tuple[str, str, str], Tau
         return TrialResult(spec, seed, "no_taught_grasp", sensing, reason=f"no taught {spec.grasp} grasp for {spec.object}")
     trial = TrialRun(rig.trial, (seed, spec.trial))
     side_grasp = arm_grasps.get(spec.side) or next(iter(arm_grasps.values()))
-    X_WO_true0 = present(rig, trial, 0, rng, spec.object, spec.side, side_grasp.X_OG)
+    X_WO_true0 = present(rig, trial, 0, rng, spec.object, spec.side, side_grasp.X_OG, presentation=spec.presentation)
     trial.set_task(TaughtTask([arm_grasps], [rig.method.symmetry], [rig.instances[0]]))
     outcome = trial.run(station.robots[ROBOT].home, search_looks(station), keep_frames)
     result = TrialResult(spec, seed, "planning_failed", sensing)
+    if spec.presentation == "wide":
+        seen_from = "right" if X_WO_true0.translation()[1] < 0 else "left"
+        result.X_WO = X_WO_true0
+        result.approach_W = presented_approach(X_WO_true0, arm_grasps.get(seen_from, side_grasp).X_OG,
+                                               rig.method.symmetry)
     _fill_common(result, outcome, [X_WO_true0], [rig.method.symmetry])
     if outcome.status.mode == Mode.DONE:
         result.arm = outcome.status.plan.info["arm"]

@@ -9,7 +9,8 @@ alternate between the sticker book and the cartoon book. The report comes from t
 
 Beyond the paper (its future work), ``--dual-arm N`` adds N dual-arm trials after the design
 (:mod:`drake_grasp.experiments.dual_arm`: two objects, both arms planned together, one waiting where their
-paths would cross), reported apart with the waits.
+paths would cross), reported apart with the waits; ``--presentations wide`` runs the wide design instead
+(:mod:`drake_grasp.experiments.wide`: the whole workspace, any tilt), reported with its heat map.
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ from drake_grasp.experiments.pipelines import DesignOptions, TrialOptions
 from drake_grasp.experiments.report import estimate_error_fields, markdown_table, median, timing_fields
 from drake_grasp.experiments.trained_grasp import TrialResult, TrialSpec, held_objects_rig, run_trial, trial_rig
 from drake_grasp.experiments.trials import recorded_output
+from drake_grasp.experiments.wide import wide_design, wide_fields, wide_section
 from drake_grasp.grasping.taught import TaughtGrasp, load_taught_grasps
 from drake_grasp.paths import models_root
 from drake_grasp.visualization.plots import bar_chart
@@ -67,6 +69,8 @@ class TrainedGraspExperiment:
     """The registry's :class:`~drake_grasp.experiments.pipelines.Experiment` of trained-grasp."""
 
     def design(self, options: DesignOptions) -> list[TrialSpec]:
+        if options.presentations == "wide":
+            return wide_design(options.trials)
         design = paper_design()
         if options.trials is not None:
             design = design[:options.trials]
@@ -110,10 +114,13 @@ def _setting(record: dict[str, Any]) -> str:
 
 
 def summarise(records: list[dict[str, Any]], out: Path) -> tuple[dict[str, Any], str]:
-    """The report from the records alone: the paper's design, and the dual-arm trials apart."""
+    """The report from the records alone: the paper's design (or, in a wide run, the wide design's rows),
+    the dual-arm trials apart, and the wide design's counts, claim check and heat map."""
     dual = [r for r in records if _setting(r) == "dual-arm"]
     waits = [r.get("waits") or [] for r in dual]  # none in a record that did not plan (or predates them)
-    records = [r for r in records if _setting(r) != "dual-arm"]
+    wide = [r for r in records if r.get("presentation") == "wide"]
+    paper = [r for r in records if _setting(r) != "dual-arm" and r.get("presentation") != "wide"]
+    records = paper or wide
 
     def key(r: dict[str, Any]) -> tuple:
         return r["object"], r["grasp"], _setting(r), r["arm"]
@@ -127,6 +134,7 @@ def summarise(records: list[dict[str, Any]], out: Path) -> tuple[dict[str, Any],
     fields = {
         "pipeline": "trained-grasp",
         "sensing": ", ".join(sorted({r.get("sensing", "ideal") for r in records})),
+        "presentations": "paper" if paper or not wide else "wide",
         # What the planner planned against: obstacles from depth ("known holder": a record from before it was).
         "planning_scene": ", ".join(sorted({r.get("planning_scene", "known holder") for r in records})),
         "trials": len(records),
@@ -149,6 +157,8 @@ def summarise(records: list[dict[str, Any]], out: Path) -> tuple[dict[str, Any],
                      "planning_median_s": median([r["planning_s"] for r in dual]),
                      "trials_waited": sum(1 for w in waits if w), "waits": sum(len(w) for w in waits)},
     }
+    if wide:
+        fields["wide"] = wide_fields(wide, out)
     labels = [f"{r['setting']}: {r['object']} {r['grasp']} ({r['arm']})" for r in rows]
     bar_chart(out / "successes.png", labels, [r["trials"] for r in rows], [r["successes"] for r in rows])
     table = markdown_table(["setting", "scenario", "object", "grasp", "arm", "trials", "successes"],
@@ -159,7 +169,8 @@ def summarise(records: list[dict[str, Any]], out: Path) -> tuple[dict[str, Any],
     timing = fields["timing_s"]
     error = fields["estimate_error"]
     body = (f"Sensing: **{fields['sensing']}**; planning scene: **{fields['planning_scene']}**. "
-            f"**{len(successes)}/{len(records)}** successful grasps (paper: 72/75). Outcomes: {fields['outcomes']}; "
+            f"Presentations: **{fields['presentations']}**. "
+            f"**{len(successes)}/{len(records)}** successful grasps (paper: 72/75 with its own presentations). Outcomes: {fields['outcomes']}; "
             f"arms used: {fields['arms']}.\n\n" + table
             + f"\nPerception error against the truth over the {error['trials']} trials that detected: "
               f"{error['translation_mm_median']} mm median ({error['translation_mm_p95']} mm p95), "
@@ -178,5 +189,7 @@ def summarise(records: list[dict[str, Any]], out: Path) -> tuple[dict[str, Any],
                f"({fields['dual_arm']['waits']} waits).\n"
                + "".join(f"- trial {r['trial']} ({r['object']} {r['grasp']}): {r['outcome']} {r['reason']}\n"
                          for r in dual if r["outcome"] != "success") if dual else "")
-            + "\nRecords: `trials.jsonl`; chart: `successes.png`.\n")
+            + (wide_section(wide, fields["wide"]) if wide else "")
+            + "\nRecords: `trials.jsonl`; chart: `successes.png`" + (f", heat map `{fields['wide']['map']}`" if wide else "")
+            + ".\n")
     return fields, body
