@@ -152,3 +152,48 @@ def test_presentations_follow_the_experimenters_rules(holder, wrench_side_grasps
         assert any(X.rotation().matrix()[0, 0] >= 0.3 and X.rotation().matrix()[2, 0] <= 0.3
                    and (p_WB - X.translation()) @ X.rotation().matrix()[:, 0] >= -0.01
                    for X in (X_WO @ V for V in symmetric_variants(X_OG, "x_half_turn")))
+
+
+def _run_taught(rig, grasps: dict, side: str, seed: int, lateral=None):
+    """Present the wrench to ``side`` (as a trial does), run the trial from home with the search looks, and
+    return (outcome, the presented pose X_WO)."""
+    from drake_grasp.experiments.trained_grasp import LATERAL, TaughtTask, TrialRun, search_looks
+
+    trial = TrialRun(rig.trial, (seed, 0))
+    X_WO = present(rig, trial, 0, np.random.default_rng([seed, 0]), "wrench", side, grasps[side].X_OG,
+                   lateral or LATERAL)
+    trial.set_task(TaughtTask([grasps], [rig.method.symmetry], [rig.instances[0]]))
+    return trial, trial.run(rig.station.robots["pr2"].home, search_looks(rig.station)), X_WO
+
+
+def test_a_lift_through_the_clamp_is_a_failure(wrench_side_grasps):
+    """Lifting down, into the tripod's clamp: the planner knows no clamp and finishes, but after release the
+    wrench collides with its holder, so the clamp holds it back and twists it in the fingers (without holder
+    collisions it would follow the gripper exactly)."""
+    from drake_grasp.experiments.trained_grasp import score_hold
+    from drake_grasp.planning.planner import Mode
+
+    rig = trial_rig("tripod", "wrench", lift_height=-0.06)
+    grasps = {arm: wrench_side_grasps[("wrench", "side", arm)] for arm in ("right", "left")}
+    trial, outcome, X_WO = _run_taught(rig, grasps, "right", seed=0)
+    assert outcome.status.mode == Mode.DONE, outcome.unfinished()
+    arm = outcome.status.plan.info["arm"]
+    result, reason, _, rotation_deg = score_hold(rig.station, trial.context, 0, arm, X_WO, grasps[arm].X_OG,
+                                                 rig.method.symmetry, outcome)
+    assert result != "success" and reason
+    assert rotation_deg > 10.0
+
+
+def test_the_search_finds_an_object_outside_the_first_view(wrench_side_grasps):
+    """The head starts at home, looking ahead; a wrench held far to the right is found by the search looks,
+    and the arm on the side it was seen on grasps it."""
+    from drake_grasp.poses import pose_error
+
+    rig = trial_rig("tripod", "wrench")
+    grasps = {arm: wrench_side_grasps[("wrench", "side", arm)] for arm in ("right", "left")}
+    _, outcome, X_WO = _run_taught(rig, grasps, "right", seed=2, lateral=(0.40, 0.45))
+    looks = sum(1 for mode, _ in outcome.status.history if mode == "look")
+    assert looks >= 1
+    estimate = outcome.status.estimates[0]
+    assert estimate.valid and pose_error(estimate.X_WO, X_WO, "x_half_turn")[0] < 0.01
+    assert outcome.status.plan is not None and outcome.status.plan.info["arm"] == "right"
