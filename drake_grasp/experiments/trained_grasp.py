@@ -36,7 +36,7 @@ from drake_grasp.grasping.transforms import grasp_pose, pregrasp_pose
 from drake_grasp.perception.camera import CameraModel
 from drake_grasp.perception.camera_pose import ReferencePlane
 from drake_grasp.perception.methods import PoseMethod, make_method
-from drake_grasp.perception.obstacles import OccupancyOptions, obstacle_boxes
+from drake_grasp.perception.obstacles import ObstacleBox, OccupancyOptions, obstacle_boxes
 from drake_grasp.planning.grasp_motion import GraspMotionOptions
 from drake_grasp.planning.planner import Mode
 from drake_grasp.planning.world import PerceivedWorld, leave_out_of_renders, unknown_models
@@ -63,6 +63,8 @@ SCENE_DEPTH_CLIP = 0.05  # m: a pixel's depth difference counts at most this muc
 LOOK_TIMEOUT = 1.0  # s of simulated time a look may take to find every object
 # rad (pan, tilt) from the home posture of the search looks: the right and left of the workspace, then lower.
 SEARCH_LOOKS = ((-0.45, 0.0), (0.45, 0.0), (-0.45, 0.25), (0.45, 0.25), (0.0, 0.25))
+HOLDER_NEAR = 0.15  # m: obstacle boxes with their centre this near a held object's estimate are its holder's
+WITHDRAW = 0.06  # m the gripper takes the object away from its holder before the lift (see withdrawal)
 HOLDER_SIDE = 0.01  # m: how far towards the gripper the holder's gripping link may sit
 LATERAL = (0.10, 0.35)  # m: how far to the side of the robot's centre a single object is presented
 PRESENTATIONS = ("paper", "wide")  # the experimenters' presentations, or the whole workspace at any tilt
@@ -512,6 +514,7 @@ class TaughtGraspTransform:
         poses, world = planning_scene(self._station, self._scene, request, task.symmetries, task.instances)
         objects = []
         for X_WO, grasps, symmetry, instance in zip(poses, task.grasps, task.symmetries, task.instances):
+            withdraw_W = withdrawal(X_WO.translation(), world.boxes)
             variants = {arm: sorted(symmetric_variants(g.X_OG, symmetry), key=lambda X: -_approach_score(X_WO @ X))
                         for arm, g in grasps.items()}
             alternatives = []
@@ -521,13 +524,29 @@ class TaughtGraspTransform:
                     if k < len(v):
                         X_WG = grasp_pose(X_WO, v[k])
                         alternative[arm] = GraspTarget(arm, X_WG, pregrasp_pose(X_WG, MOTION.pregrasp_distance),
-                                                       instance)
+                                                       instance, withdraw_W=withdraw_W)
                 alternatives.append(alternative)
             objects.append(alternatives)
         seen_on = "right" if poses[0].translation()[1] < 0 else "left"
         return GraspTargets(self._scene, objects, preferred=seen_on,
                             info={"X_WO": poses, "planning_scene_s": world.build_s, "obstacles": len(world.boxes)},
                             world=world)
+
+
+def withdrawal(p_WO: np.ndarray, boxes: list[ObstacleBox], distance: float = WITHDRAW) -> np.ndarray | None:
+    """How the gripper takes a held object (its estimate at ``p_WO``) out of its holder before lifting it: by
+    ``distance`` away from what holds it, as the camera saw it (the obstacle ``boxes`` within HOLDER_NEAR,
+    their volume-weighted centre), never downwards (a holder above: sideways out). None (a straight lift) when
+    nothing holds it or the way away is up within 30 deg: the lift itself takes it out."""
+    near = [b for b in boxes if np.linalg.norm(b.p_WB - p_WO) < HOLDER_NEAR]
+    if not near:
+        return None
+    volumes = np.array([np.prod(b.size) for b in near])
+    away = p_WO - volumes @ np.array([b.p_WB for b in near]) / volumes.sum()
+    away[2] = max(away[2], 0.0)
+    if np.linalg.norm(away) < 1e-6 or away[2] >= np.cos(np.radians(30.0)) * np.linalg.norm(away):
+        return None
+    return distance * away / np.linalg.norm(away)
 
 
 # ------------------------------------------------------------------------------------------- one trial

@@ -41,8 +41,9 @@ class PlanRequest:
 class GraspTarget:
     """One way to grasp one object with one arm: the tool frame G's grasp pose and its pre-grasp, the opening
     the gripper closes to (0: squeezes with all its force; a little less than the object's width: gently),
-    and where to put the object down: the tool poses to open at, in the order to try them (none: hold it after
-    the lift)."""
+    where to put the object down: the tool poses to open at, in the order to try them (none: hold it after
+    the lift), and ``withdraw_W``: how the tool moves (m, world frame) after closing, before the lift, to take
+    the object out of its holder (None: it lifts straight up)."""
 
     arm: str
     X_WG: RigidTransform
@@ -52,6 +53,7 @@ class GraspTarget:
     X_WG_places: tuple[RigidTransform, ...] = ()
     close_width: float = 0.0
     open_width: float | None = None  # m the gripper opens to before the approach (None: as wide as it goes)
+    withdraw_W: np.ndarray | None = None
 
 
 @dataclass

@@ -23,6 +23,7 @@ from drake_grasp.planning.planner import GraspPlan
 from drake_grasp.planning.trajectory import (
     ToolMotionOptions,
     TrajectoryOptions,
+    TrajectoryResult,
     plan_collision_free,
     straight_line_tool_motion,
 )
@@ -95,10 +96,9 @@ def plan_grasp_motion(station: Station, scene: Context, robot: str, target: Gras
     if not approach.success:
         return PlanFailure("unreachable", f"approach: {approach.reason}", {"arm": arm})
     q_grasp = approach.trajectory.value(approach.trajectory.end_time()).ravel()
-    X_WG_lift = RigidTransform(X_WG.rotation(), X_WG.translation() + [0.0, 0.0, options.lift_height])
-    lift = straight_line_tool_motion(station, scene, robot, arm, q_grasp, X_WG_lift, options.steps, motion)
-    if not lift.success:
-        return PlanFailure("unreachable", f"lift: {lift.reason}", {"arm": arm})
+    lift = _lift(station, scene, robot, target, q_grasp, options, motion)
+    if isinstance(lift, PlanFailure):
+        return lift
     place = None
     places = target.X_WG_places or (() if options.X_WG_place is None else (options.X_WG_place,))
     if places:
@@ -127,6 +127,34 @@ def plan_grasp_motion(station: Station, scene: Context, robot: str, target: Gras
     return GraspPlan((gripper,), to_pregrasp.trajectory, approach.trajectory, lift.trajectory,
                      open_width, target.close_width, place=place, release_hold=options.release_hold,
                      info={"arm": arm, "X_WG": X_WG}, hold_check=hold_check, to_home=to_home)
+
+
+def _lift(station: Station, scene: Context, robot: str, target: GraspTarget, q_grasp: np.ndarray,
+          options: GraspMotionOptions, motion: ToolMotionOptions) -> TrajectoryResult | PlanFailure:
+    """The straight lift by ``options.lift_height`` after closing, first out of the holder along
+    ``target.withdraw_W`` where there is one (half of it where all of it does not plan; straight up from the
+    grasp where neither does)."""
+    arm, X_WG = target.arm, target.X_WG
+    up = np.array([0.0, 0.0, options.lift_height])
+    for fraction in (1.0, 0.5) if target.withdraw_W is not None else ():
+        X_WG_out = RigidTransform(X_WG.rotation(), X_WG.translation() + fraction * target.withdraw_W)
+        out = straight_line_tool_motion(station, scene, robot, arm, q_grasp, X_WG_out, options.steps, motion)
+        if out.success:
+            q_out = out.trajectory.value(out.trajectory.end_time()).ravel()
+            lift = straight_line_tool_motion(station, scene, robot, arm, q_out,
+                                             RigidTransform(X_WG.rotation(), X_WG_out.translation() + up),
+                                             options.steps, motion)
+            if lift.success:
+                lift.trajectory.shiftRight(out.trajectory.end_time())
+                out.trajectory.ConcatenateInTime(lift.trajectory)
+                return TrajectoryResult(True, out.trajectory, out.duration + lift.duration,
+                                        out.solve_time_s + lift.solve_time_s, min(out.min_distance, lift.min_distance),
+                                        method=out.method)
+    lift = straight_line_tool_motion(station, scene, robot, arm, q_grasp,
+                                     RigidTransform(X_WG.rotation(), X_WG.translation() + up), options.steps, motion)
+    if not lift.success:
+        return PlanFailure("unreachable", f"lift: {lift.reason}", {"arm": arm})
+    return lift
 
 
 def _carry(station: Station, scene: Context, robot: str, arm: str, q_lifted: np.ndarray, X_WG_place: RigidTransform,
