@@ -197,3 +197,21 @@ def test_the_search_finds_an_object_outside_the_first_view(wrench_side_grasps):
     estimate = outcome.status.estimates[0]
     assert estimate.valid and pose_error(estimate.X_WO, X_WO, "x_half_turn")[0] < 0.01
     assert outcome.status.plan is not None and outcome.status.plan.info["arm"] == "right"
+
+
+def test_the_gripper_withdraws_the_object_away_from_what_holds_it():
+    from drake_grasp.experiments.trained_grasp import WITHDRAW, withdrawal
+    from drake_grasp.perception.obstacles import ObstacleBox
+
+    p_WO = np.array([0.6, -0.2, 1.0])
+
+    def box(offset, size=(0.04, 0.04, 0.04)):
+        return ObstacleBox(p_WO + np.array(offset), np.array(size))
+
+    assert withdrawal(p_WO, []) is None  # nothing holds it: a straight lift
+    assert withdrawal(p_WO, [box([0.0, 0.0, -0.08])]) is None  # a clamp below: the lift takes it out
+    assert withdrawal(p_WO, [box([0.5, 0.0, 0.0])]) is None  # too far to be its holder
+    side = withdrawal(p_WO, [box([0.08, 0.0, 0.0]), box([0.12, 0.0, 0.0], (0.1, 0.05, 0.05))])
+    assert side == pytest.approx([-WITHDRAW, 0.0, 0.0])  # a hand in front: back towards the robot
+    above = withdrawal(p_WO, [box([0.0, 0.06, 0.06])])
+    assert above[2] == pytest.approx(0.0) and above[1] == pytest.approx(-WITHDRAW)  # never down: sideways out
