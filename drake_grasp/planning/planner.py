@@ -2,7 +2,7 @@
 
 HOME -> GET_POSE -> PRE_GRASP -> GRASP -> CLOSE [-> RELEASE_HOLD] -> LIFT [-> PLACE -> OPEN [-> RETURN]] -> DONE,
 or FAILED with an outcome. At the end of LIFT a plan with a ``hold_check`` checks the grasp (the fingers measured
-apart by at least that much: something is between them; else ``dropped``); RETURN takes the arm home again. In GET_POSE it waits for a valid detection of every object (an object's first valid
+apart by at least that much: something is between them; else ``dropped``); RETURN takes the arm home again. In GET_POSE it waits, once the robot is still, for a valid detection of every object (an object's first valid
 detection is kept: the objects wait to be grasped); when one is still missing after ``timeout`` it looks again
 from the next of ``looks`` (postures, e.g. the head turned), and fails with ``no_detection`` when none is left.
 The depth frame of every look is kept, for a planning scene built from all the camera saw.
@@ -58,6 +58,8 @@ class Mode(enum.Enum):
     DONE = "done"
     FAILED = "failed"
 
+
+STILL_SPEED = 0.02  # rad/s (m/s): below it a joint is at rest, and the camera's frames are taken from where it is
 
 #: The modes in which the plan's grippers are closed.
 CLOSED_MODES = (Mode.CLOSE, Mode.RELEASE_HOLD, Mode.LIFT, Mode.PLACE)
@@ -136,17 +138,21 @@ def commanded_velocity(status: PlannerStatus, t: float, order: int = 1) -> np.nd
 class GraspPlanner(LeafSystem):
     def __init__(self, q_home: np.ndarray, grippers: dict[str, float], *, num_robot_positions: int,
                  camera: CameraModel | None = None, period: float = 0.01, home_time: float = 0.2,
-                 timeout: float = 10.0, objects: int = 1, fingers: dict[str, tuple[int, int]] | None = None):
+                 timeout: float = 10.0, objects: int = 1, fingers: dict[str, tuple[int, int]] | None = None,
+                 still_speed: float = STILL_SPEED):
         """``grippers``: name -> opening commanded outside a grasp (open); ``camera``: the intrinsics of the
         camera whose frames the detections come from (the ``depth_image`` and ``X_WC`` inputs); ``fingers``:
         gripper -> where its left and right finger joints sit in ``robot_state`` (for a plan's hold check). Looks
-        are given per run to :meth:`reset`."""
+        are given per run to :meth:`reset`. Detections count only while the robot is still (every joint slower
+        than ``still_speed``): a frame taken while the head turns is not the frame the plan's scene is seen
+        from."""
         super().__init__()
         self._fingers = dict(fingers or {})
         self._q_home = np.asarray(q_home, float)
         self._grippers = dict(grippers)
         self._home_time = home_time
         self._timeout = timeout
+        self._still_speed = still_speed
         self._camera = camera
         n = len(self._q_home)
         names = ["estimate"] if objects == 1 else [f"estimate_{i}" for i in range(objects)]
@@ -206,6 +212,11 @@ class GraspPlanner(LeafSystem):
         output.set_value(PlanRequest(detections, q_robot, self._measured.Eval(context).copy(), depth, camera,
                                      context.get_time(), views))
 
+    def _still(self, context: Context) -> bool:
+        """Whether every joint of the robot moves slower than ``still_speed`` (rad/s or m/s)."""
+        velocities = self._robot_state.Eval(context)[self._num_robot_positions:]
+        return bool(np.all(np.abs(velocities) < self._still_speed))
+
     def _view(self, context: Context) -> tuple[np.ndarray, CameraModel] | None:
         """The held depth frame (NaN: no return) and the camera as the robot believes it took it, if connected."""
         if not self._depth.HasValue(context) or self._camera is None:
@@ -221,6 +232,8 @@ class GraspPlanner(LeafSystem):
         new = None
         if status.mode == Mode.HOME and elapsed >= self._home_time:
             new = Mode.GET_POSE
+        elif status.mode == Mode.GET_POSE and elapsed <= self._timeout and not self._still(context):
+            return  # the head (or anything) still turns towards this look
         elif status.mode == Mode.GET_POSE:
             estimates = self._kept(context)
             status = replace(status, estimates=estimates)
