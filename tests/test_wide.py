@@ -86,7 +86,7 @@ def test_the_wide_report_counts_unreachable_other_arm_and_failures(tmp_path):
     fields, body = summarise(records, tmp_path)
     wide = fields["wide"]
     assert fields["presentations"] == "wide" and fields["trials"] == 6
-    assert wide["unreachable_both_arms"] == 1 and wide["failures"] == 3
+    assert wide["unreachable_both_arms"] == 1 and wide["failures"] == 2  # a collision, a missed detection
     assert wide["other_arm"] == {"trials": 1, "successes": 1}
     assert wide["top_grasp_by_heading"]["back"] == {"trials": 2, "reach_known": 1, "reachable": 0, "successes": 0}
     assert wide["top_grasp_by_heading"]["inward"]["reachable"] == 1

@@ -64,12 +64,17 @@ def heading(record: dict[str, Any]) -> str:
     return "outward" if angle > 0 else "inward"
 
 
+def reached(record: dict[str, Any]) -> bool:
+    """Whether IK reached the grasp with an arm (an ``unreachable`` record with an arm reached it: its straight
+    approach or lift did not plan)."""
+    return record["outcome"] != "unreachable" or record["arm"] is not None
+
+
 def _counts(records: list[dict[str, Any]]) -> dict[str, int]:
-    """Trials; those that say something of reach (the object seen); of them, those an arm reached (not
-    ``unreachable``); successes."""
+    """Trials; those that say something of reach (the object seen); of them, those an arm's IK reached;
+    successes."""
     known = [r for r in records if r["outcome"] not in NO_REACH_OUTCOMES]
-    return {"trials": len(records), "reach_known": len(known),
-            "reachable": sum(r["outcome"] != "unreachable" for r in known),
+    return {"trials": len(records), "reach_known": len(known), "reachable": sum(reached(r) for r in known),
             "successes": sum(r["outcome"] == "success" for r in records)}
 
 
@@ -108,9 +113,9 @@ def wide_fields(records: list[dict[str, Any]], out: Path) -> dict[str, Any]:
         "trials": len(records),
         "successes": sum(r["outcome"] == "success" for r in records),
         "outcomes": dict(Counter(r["outcome"] for r in records)),
-        "unreachable_both_arms": sum(r["outcome"] == "unreachable" for r in records),
+        "unreachable_both_arms": sum(not reached(r) for r in records),
         "other_arm": {"trials": len(other_arm), "successes": sum(r["outcome"] == "success" for r in other_arm)},
-        "failures": sum(r["outcome"] != "success" for r in records),
+        "failures": sum(r["outcome"] != "success" and reached(r) for r in records),  # besides the unreachable
         "top_grasp_by_heading": by_heading,
         "claim": {"statement": CLAIM, "inward_or_back": inward_or_back, "forward_or_outward": forward_or_outward,
                   "verdict": claim_verdict(inward_or_back, forward_or_outward)},
@@ -125,9 +130,8 @@ def wide_section(records: list[dict[str, Any]], fields: dict[str, Any]) -> str:
     for key in keys:
         rs = [r for r in records if (r["object"], r["grasp"], r["holder"]) == key]
         rows.append([*key, len(rs), sum(r["outcome"] == "success" for r in rs),
-                     sum(r["outcome"] == "unreachable" for r in rs),
-                     sum(r["arm"] is not None and r["arm"] != r["side"] for r in rs),
-                     sum(r["outcome"] not in ("success", "unreachable") for r in rs)])
+                     sum(not reached(r) for r in rs), sum(r["arm"] is not None and r["arm"] != r["side"] for r in rs),
+                     sum(r["outcome"] != "success" and reached(r) for r in rs)])
     headings = markdown_table(
         ["x-axis points", "top-grasp trials", "object seen", "an arm reached", "successes"],
         [[h, c["trials"], c["reach_known"], c["reachable"], c["successes"]]
@@ -135,11 +139,11 @@ def wide_section(records: list[dict[str, Any]], fields: dict[str, Any]) -> str:
     claim = fields["claim"]
     bad, good = claim["inward_or_back"], claim["forward_or_outward"]
     return (f"\nWide presentations (beyond the paper: anywhere in front of the robot, any tilt): "
-            f"**{fields['successes']}/{fields['trials']}**; outcomes {fields['outcomes']}; unreachable for both "
-            f"arms {fields['unreachable_both_arms']}; the other arm took over in {fields['other_arm']['trials']} "
+            f"**{fields['successes']}/{fields['trials']}**; outcomes {fields['outcomes']}; neither arm's IK "
+            f"reached the grasp in {fields['unreachable_both_arms']}; the other arm took over in {fields['other_arm']['trials']} "
             f"({fields['other_arm']['successes']} successes).\n\n"
-            + markdown_table(["object", "grasp", "holder", "trials", "successes", "unreachable", "other arm",
-                              "other failures"], rows)
+            + markdown_table(["object", "grasp", "holder", "trials", "successes", "neither arm reached",
+                              "other arm", "other failures"], rows)
             + f"\nTop grasps by where the object's x-axis points (seen from the arm on its side):\n\n{headings}"
             + f"\nThe paper's claim, {claim['statement']}: **{claim['verdict']}**. Inward or back: an arm reached "
               f"{bad['reachable']}/{bad['reach_known']} ({_fraction(bad, 'reachable', 'reach_known')}), "
