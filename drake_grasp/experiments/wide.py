@@ -108,7 +108,7 @@ def wide_fields(records: list[dict[str, Any]], out: Path) -> dict[str, Any]:
     forward_or_outward = _counts([r for r in top if heading(r) in ("forward", "outward")])
     placed = [r for r in records if r.get("p_WO") is not None]
     success_map(out / MAP, np.array([r["p_WO"] for r in placed]), np.array([r["outcome"] == "success" for r in placed]),
-                WIDE_REGION)
+                WIDE_REGION, cell=0.2)
     return {
         "trials": len(records),
         "successes": sum(r["outcome"] == "success" for r in records),

@@ -28,6 +28,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
 from drake_grasp.grasping.targets import GraspTarget, GraspTargets, GraspTransform, PlanFailure, PlanRequest
@@ -52,6 +53,9 @@ TOGETHER_CLEARANCE = {"to_pregrasp": 0.005, "approach": 0.002, "lift": 0.002}
 # Where arms running a phase together would pass too close, one waits this many times the other's phase, the
 # shortest wait that clears taken (1: until the other has finished).
 WAIT_FRACTIONS = (0.25, 0.5, 0.75, 1.0, 1.5)
+# Where no arm reaches a pre-grasp (a grasp near the body leaves the wrist no room behind it): one this fraction
+# of the way from the grasp.
+NEARER_PREGRASP = 0.5
 
 
 @dataclass
@@ -62,6 +66,12 @@ class IkCandidate:
     alternative: int
     target: GraspTarget | None
     ik: IkResult
+
+
+def _nearer_pregrasp(target: GraspTarget) -> RigidTransform:
+    """``target``'s pre-grasp moved towards its grasp, to NEARER_PREGRASP of the way."""
+    p_WG, p_WP = target.X_WG.translation(), target.X_WG_pregrasp.translation()
+    return RigidTransform(target.X_WG_pregrasp.rotation(), p_WG + NEARER_PREGRASP * (p_WP - p_WG))
 
 
 @dataclass
@@ -76,7 +86,8 @@ class IkSolutions:
     def candidates(self, index: int, q_seed: np.ndarray, arms: tuple[str, ...] | None = None
                    ) -> Iterator[IkCandidate]:
         """Object ``index``'s candidates in the planning scene as it stands when each is asked for: for each
-        alternative, the arm that reaches its pre-grasp (``arms`` only); if the consumer asks again (the motion
+        alternative, the arm that reaches its pre-grasp (``arms`` only; where none does, its pre-grasp
+        NEARER_PREGRASP of the way from the grasp); if the consumer asks again (the motion
         from there failed), the same arm's pre-grasp worked back from a posture at the grasp itself (another IK
         branch, from which the straight approach can run), then the next arm; an alternative no arm reaches
         yields one failed candidate and the next alternative follows."""
@@ -89,9 +100,15 @@ class IkSolutions:
                 ik = solve_ik_any_arm(self.station, scene, self.robot,
                                       {arm: t.X_WG_pregrasp for arm, t in remaining.items()}, options,
                                       preferred=self.targets.preferred, q_seed=q_seed)
-                if not ik.success:
-                    yield IkCandidate(k, None, ik)
-                    break
+                if not ik.success:  # a pre-grasp too near the body: from nearer the grasp
+                    nearer = {arm: replace(t, X_WG_pregrasp=_nearer_pregrasp(t)) for arm, t in remaining.items()}
+                    again = solve_ik_any_arm(self.station, scene, self.robot,
+                                             {arm: t.X_WG_pregrasp for arm, t in nearer.items()}, options,
+                                             preferred=self.targets.preferred, q_seed=q_seed)
+                    if not again.success:
+                        yield IkCandidate(k, None, ik)
+                        break
+                    remaining, ik = nearer, again
                 target = remaining.pop(ik.arm)
                 yield IkCandidate(k, target, ik)
                 at_grasp = solve_arm_ik(self.station, scene, (self.robot, ik.arm), target.X_WG, options, q_seed)
@@ -177,20 +194,22 @@ class TrajectoryOptimizationSystem(LeafSystem):
         return PlanFailure(first.outcome, first.reason + more, first.info)
 
     def _plan_together(self, solutions: IkSolutions, q_now: np.ndarray) -> GraspPlan | PlanFailure:
-        """Each object by its own arm (the arms of its targets), planned one arm after the other with the first
-        standing at its grasp (where they would meet), in each order, then run together and checked."""
+        """Each object by its own arm (the arms of its targets), planned one arm after the other with those
+        planned before standing where the next would meet them: at their grasp, else (their paths crossing
+        the next's way in) at their pre-grasp; in each order; then run together and checked."""
         arms = [tuple(next(iter(alternatives)).keys()) for alternatives in solutions.targets.objects]
         failures = []
-        for order in (list(range(len(arms))), list(range(len(arms)))[::-1]):
-            plan = self._plan_in_order(solutions, q_now, order, arms)
-            if isinstance(plan, GraspPlan):
-                plan.info["arm"] = "both" if len(arms) == 2 else "all"
-                return plan
-            failures.append(plan)
+        for standing in ("approach", "to_pregrasp"):
+            for order in (list(range(len(arms))), list(range(len(arms)))[::-1]):
+                plan = self._plan_in_order(solutions, q_now, order, arms, standing)
+                if isinstance(plan, GraspPlan):
+                    plan.info["arm"] = "both" if len(arms) == 2 else "all"
+                    return plan
+                failures.append(plan)
         return failures[0]
 
     def _plan_in_order(self, solutions: IkSolutions, q_now: np.ndarray, order: list[int],
-                       arms: list[tuple[str, ...]]) -> GraspPlan | PlanFailure:
+                       arms: list[tuple[str, ...]], standing: str = "approach") -> GraspPlan | PlanFailure:
         station, scene, robot = self._station, solutions.targets.scene, self._robot
         plans: dict[int, GraspPlan] = {}
         q_start = q_now.copy()
@@ -203,7 +222,8 @@ class TrajectoryOptimizationSystem(LeafSystem):
                 return PlanFailure(plan.outcome, reason, {"arm": arm})
             plans[index] = plan
             rows = arm_scene(station, robot, plan.info["arm"]).arm_in_posture
-            q_start[rows] = plan.approach.value(plan.approach.end_time()).ravel()[rows]
+            phase = getattr(plan, standing)  # the planned arm stands at this phase's end for the next
+            q_start[rows] = phase.value(phase.end_time()).ravel()[rows]
             _set_posture(station, scene, robot, q_start)
         # Each plan starts from its own q_start; only its arm's entries are taken, so all start from q_now.
         allowed = tuple(t.object for alternatives in solutions.targets.objects
