@@ -83,15 +83,15 @@ def _fraction(counts: dict[str, int], part: str, whole: str) -> float | None:
 
 
 def claim_verdict(inward_or_back: dict[str, int], forward_or_outward: dict[str, int], minimum: int = 4) -> str:
-    """The paper's claim against the data: "supported" if at most a quarter of the inward-or-back top grasps
-    were reachable and the forward-or-outward ones at least twice as often, "not supported" if they were
-    reachable at least three quarters as often as the forward-or-outward ones, else "partly supported"
-    (less reachable, not impossible); "too few trials" below ``minimum`` trials that say something of reach
-    in either group."""
+    """The paper's claim (no top grasp is possible) against the data, over the trials whose object was seen:
+    "supported" if at most a quarter of the inward-or-back top grasps were made (successes) and the
+    forward-or-outward ones at least twice as often, "not supported" if they were made at least three
+    quarters as often as the forward-or-outward ones, else "partly supported" (harder, not impossible); "too
+    few trials" below ``minimum`` such trials in either group. Whether IK reached them is reported beside."""
     if inward_or_back["reach_known"] < minimum or forward_or_outward["reach_known"] < minimum:
         return "too few trials"
-    bad = inward_or_back["reachable"] / inward_or_back["reach_known"]
-    good = forward_or_outward["reachable"] / forward_or_outward["reach_known"]
+    bad = inward_or_back["successes"] / inward_or_back["reach_known"]
+    good = forward_or_outward["successes"] / forward_or_outward["reach_known"]
     if bad <= 0.25 and good >= 2.0 * bad:
         return "supported"
     if bad >= 0.75 * good:
@@ -146,7 +146,8 @@ def wide_section(records: list[dict[str, Any]], fields: dict[str, Any]) -> str:
                               "other arm", "other failures"], rows)
             + f"\nTop grasps by where the object's x-axis points (seen from the arm on its side):\n\n{headings}"
             + f"\nThe paper's claim, {claim['statement']}: **{claim['verdict']}**. Inward or back: an arm reached "
-              f"{bad['reachable']}/{bad['reach_known']} ({_fraction(bad, 'reachable', 'reach_known')}), "
-              f"{bad['successes']} successes; forward or outward: {good['reachable']}/{good['reach_known']} "
-              f"({_fraction(good, 'reachable', 'reach_known')}), {good['successes']} successes. Heat map: "
+              f"{bad['reachable']}/{bad['reach_known']}, grasped {bad['successes']}/{bad['reach_known']} "
+              f"({_fraction(bad, 'successes', 'reach_known')}); forward or outward: reached "
+              f"{good['reachable']}/{good['reach_known']}, grasped {good['successes']}/{good['reach_known']} "
+              f"({_fraction(good, 'successes', 'reach_known')}) (trials whose object was seen). Heat map: "
               f"`{fields['map']}`.\n")
