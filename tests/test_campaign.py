@@ -30,11 +30,14 @@ class FakeSpec:
 
 
 def fake_trial(spec: FakeSpec, seed: int, fail: tuple[int, ...] = (), interrupt: int | None = None,
-               sleep: float = 0.05) -> Output:
-    """A trial that is a pure function of (seed, trial index), as the real ones are."""
+               sleep: float = 0.05, die: dict[int, int] | None = None) -> Output:
+    """A trial that is a pure function of (seed, trial index), as the real ones are; ``die``: trial -> the
+    signal that kills its worker process."""
     start = time.perf_counter()
     if spec.trial == interrupt:
         raise KeyboardInterrupt
+    if die and spec.trial in die:
+        os.kill(os.getpid(), die[spec.trial])
     if spec.trial in fail:
         raise ValueError(f"trial {spec.trial} broke\nsecond line")
     time.sleep(sleep)
@@ -50,7 +53,8 @@ def fake_failed(spec: FakeSpec, reason: str, seed: int) -> dict:
 
 
 def _campaign(out, n=6, seed=7, **options):
-    task = partial(fake_trial, seed=seed, **{k: options.pop(k) for k in ("fail", "interrupt", "sleep") if k in options})
+    task = partial(fake_trial, seed=seed,
+                   **{k: options.pop(k) for k in ("fail", "interrupt", "sleep", "die") if k in options})
     return run_campaign(task, [FakeSpec(i) for i in range(n)], out, partial(fake_failed, seed=seed), **options)
 
 
@@ -106,6 +110,19 @@ def test_a_trial_that_raises_is_recorded_as_an_error_and_the_campaign_goes_on(tm
     log = (tmp_path / ERRORS).read_text()
     assert log.startswith("trial 2: ValueError: trial 2 broke") and "Traceback" in log and "second line" in log
     assert len(_lines(tmp_path)) == 6
+
+
+def test_a_worker_that_dies_costs_only_its_trial_and_the_campaign_completes(tmp_path):
+    """SIGKILL (the out-of-memory killer, a user's kill -9) and SIGSEGV (a crash in native code) of a worker
+    process: the trial it ran is an error naming the signal, no finished trial is lost, the rest run."""
+    records = _campaign(tmp_path, n=8, workers=2, sleep=0.2, die={2: signal.SIGKILL, 5: signal.SIGSEGV})
+    assert [r["trial"] for r in records] == list(range(8))
+    assert [r["trial"] for r in records if r["outcome"] == "error"] == [2, 5]
+    assert "SIGKILL" in records[2]["reason"] and "SIGSEGV" in records[5]["reason"]
+    assert sorted(r["trial"] for r in _lines(tmp_path)) == list(range(8))
+    assert _content([r for r in records if r["outcome"] != "error"]) == _content(
+        [r for r in _campaign(tmp_path / "clean", n=8) if r["trial"] not in (2, 5)])
+    assert len({r["pid"] for r in records if "pid" in r}) >= 3  # fresh workers took the dead ones' places
 
 
 def test_ctrl_c_keeps_the_records_and_resume_finishes(tmp_path, capsys):

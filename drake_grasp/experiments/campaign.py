@@ -10,7 +10,9 @@ caches (``trial_rig``) build a diagram once and reuse it across that worker's tr
 Records are appended to ``DIR/trials.jsonl`` in completion order, one flushed line per trial, after the
 trial's files; ``resume`` keeps them and runs only the missing trials. A task that raises gives an ``error``
 record (the caller's ``failed`` builds it) with its traceback in ``DIR/errors.log``, and the campaign goes
-on. Ctrl-C stops the workers and keeps the file.
+on; so does a local worker process that dies outright (a segfault, SIGKILL): its trial is an ``error`` naming
+the signal, and a fresh worker takes its place. Ctrl-C stops the workers and keeps the file; workers whose
+parent dies stop too (their pipe closes).
 """
 
 from __future__ import annotations
@@ -23,9 +25,8 @@ import signal
 import sys
 import traceback
 from collections.abc import Callable, Iterator, Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
-from concurrent.futures.process import BrokenProcessPool
 from contextlib import closing, contextmanager
+from multiprocessing.connection import Connection, wait
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
@@ -112,9 +113,6 @@ def run_campaign(task: Task, specs: Sequence[Spec], out: Path, failed: Failed, *
         print(f"interrupted: {len(done)} of {len(specs)} trials recorded in {log}; "
               "the same command with --resume runs the rest", file=sys.stderr)
         raise
-    except BrokenProcessPool as e:
-        raise RuntimeError(f"a worker process died ({e}); {len(done)} of {len(specs)} trials recorded in {log}, "
-                           "the same command with --resume runs the rest") from e
     return [done[spec.trial] for spec in specs]
 
 
@@ -194,24 +192,83 @@ def _local(task: Task, specs: Sequence[Spec], workers: int) -> Iterator[_Finishe
         for spec in specs:
             yield _attempt(task, spec)
         return
-    before = set(multiprocessing.active_children())
-    executor = ProcessPoolExecutor(min(workers, len(specs)), mp_context=multiprocessing.get_context("spawn"),
-                                   initializer=_leave_interrupts_to_the_parent)
+    yield from _pool(task, specs, min(workers, len(specs)))
+
+
+def _serve(task: Task, connection: Connection) -> None:
+    """A pool worker: run the specs the parent sends, one at a time, until it sends None or goes away."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
+    while True:
+        try:
+            spec = connection.recv()
+        except (EOFError, OSError):  # the parent died: nothing to report to
+            return
+        if spec is None:
+            return
+        connection.send(_attempt(task, spec))
+
+
+def _pool(task: Task, specs: Sequence[Spec], workers: int) -> Iterator[_Finished]:
+    """``workers`` long-lived spawned processes, each given the next spec when it reports one done. A worker
+    that dies (a segfault, SIGKILL, the out-of-memory killer) costs only the trial it was running, recorded as
+    an error naming how it died; a fresh worker takes its place."""
+    context = multiprocessing.get_context("spawn")
+    queue = list(specs)
+    busy: dict[Connection, tuple[multiprocessing.process.BaseProcess, Spec]] = {}
+
+    def start() -> Connection | None:
+        """A new worker given the next spec, or None when there is none left."""
+        if not queue:
+            return None
+        parent, child = context.Pipe()
+        process = context.Process(target=_serve, args=(task, child), daemon=True)
+        with _environment(_thread_limits()):
+            process.start()
+        child.close()
+        spec = queue.pop(0)
+        parent.send(spec)
+        busy[parent] = (process, spec)
+        return parent
+
     try:
-        with _environment(_thread_limits()):  # spawned processes start in the first submits
-            futures = [executor.submit(_attempt, task, spec) for spec in specs]
-        for future in as_completed(futures):
-            yield future.result()
-    except BaseException:  # Ctrl-C, the consumer closing early, or a worker process dying
-        executor.shutdown(wait=False, cancel_futures=True)
-        for process in set(multiprocessing.active_children()) - before:
+        for _ in range(workers):
+            start()
+        while busy:
+            for connection in wait(list(busy)):
+                process, spec = busy.pop(connection)
+                try:
+                    finished = connection.recv()
+                except (EOFError, OSError):  # the worker died mid-trial
+                    process.join(timeout=5.0)
+                    connection.close()
+                    yield _Finished(spec.trial, None, (_death(process.exitcode), ""))
+                    start()
+                    continue
+                yield finished
+                if queue:
+                    spec = queue.pop(0)
+                    connection.send(spec)
+                    busy[connection] = (process, spec)
+                else:
+                    connection.send(None)
+                    process.join(timeout=5.0)
+                    connection.close()
+    finally:  # Ctrl-C or the consumer closing early: stop the workers still running
+        for connection, (process, _) in busy.items():
             process.terminate()
-        raise
-    executor.shutdown()
+            process.join(timeout=5.0)
+            connection.close()
 
 
-def _leave_interrupts_to_the_parent() -> None:
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+def _death(exitcode: int | None) -> str:
+    """How a worker process died, from its exit code (negative: the signal that killed it)."""
+    if exitcode is not None and exitcode < 0:
+        try:
+            name = signal.Signals(-exitcode).name
+        except ValueError:
+            name = f"signal {-exitcode}"
+        return f"WorkerDied: the worker process running this trial was killed by {name}"
+    return f"WorkerDied: the worker process running this trial exited (exit code {exitcode})"
 
 
 def _thread_limits() -> dict[str, str]:
