@@ -22,6 +22,8 @@ from pydrake.systems.sensors import CameraInfo
 
 from drake_grasp.errors import UserError
 
+MAX_IMAGE_SIDE = 100_000  # px: a camera file asking for more is a mistake, not a camera
+
 
 @dataclass(frozen=True)
 class CameraModel:
@@ -45,23 +47,35 @@ class CameraModel:
         """From ``{width, height, fx, fy, cx, cy[, skew][, X_WC: 4x4]}``; errors name the field."""
         if not isinstance(data, dict):
             raise UserError(f"{source}: a camera must be a mapping with width, height, fx, fy, cx, cy")
-        values: dict[str, Any] = {}
-        for key, kind in (("width", int), ("height", int), ("fx", float), ("fy", float), ("cx", float), ("cy", float)):
-            if key not in data:
-                raise UserError(f"{source}: missing field '{key}'")
-            try:
-                values[key] = kind(data[key])
-            except (TypeError, ValueError):
-                raise UserError(f"{source}: field '{key}' must be a number (got {data[key]!r})") from None
-        if values["width"] <= 0 or values["height"] <= 0 or values["fx"] <= 0 or values["fy"] <= 0:
-            raise UserError(f"{source}: width, height, fx and fy must be positive")
         unknown = set(data) - {"width", "height", "fx", "fy", "cx", "cy", "skew", "X_WC"}
         if unknown:
             raise UserError(f"{source}: unknown field '{sorted(unknown)[0]}'")
+        values: dict[str, Any] = {}
+        for key in ("width", "height"):
+            if key not in data:
+                raise UserError(f"{source}: missing field '{key}'")
+            value = data[key]
+            whole = isinstance(value, int) or (isinstance(value, float) and value.is_integer())
+            if isinstance(value, bool) or not whole or not 0 < value <= MAX_IMAGE_SIDE:
+                raise UserError(f"{source}: field '{key}' must be a whole number of pixels from 1 to "
+                                f"{MAX_IMAGE_SIDE} (got {value!r})")
+            values[key] = int(value)
+        for key in ("fx", "fy", "cx", "cy", "skew"):
+            if key not in data and key == "skew":
+                values[key] = 0.0
+                continue
+            if key not in data:
+                raise UserError(f"{source}: missing field '{key}'")
+            value = data[key]
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(float(value)):
+                raise UserError(f"{source}: field '{key}' must be a finite number (got {value!r})")
+            values[key] = float(value)
+        if values["fx"] <= 0 or values["fy"] <= 0:
+            raise UserError(f"{source}: fx and fy must be positive (got {values['fx']}, {values['fy']})")
         X_WC = RigidTransform()
         if data.get("X_WC") is not None:
             X_WC = _rigid_transform(data["X_WC"], f"{source}: field 'X_WC'")
-        return cls(**values, skew=float(data.get("skew", 0.0)), X_WC=X_WC)
+        return cls(**values, X_WC=X_WC)
 
     @classmethod
     def from_yaml(cls, path: str | Path) -> CameraModel:
@@ -137,8 +151,10 @@ def plane_region_mask(camera: CameraModel, X_WP: RigidTransform, area: tuple[tup
 def _rigid_transform(value: Any, where: str) -> RigidTransform:
     try:
         matrix = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise UserError(f"{where} must be a 4x4 matrix of numbers") from None
+    if matrix.shape == (4, 4) and not np.all(np.isfinite(matrix)):
+        raise UserError(f"{where} must hold finite numbers")
     if matrix.shape != (4, 4) or not np.allclose(matrix[3], [0, 0, 0, 1]):
         raise UserError(f"{where} must be a 4x4 homogeneous transform")
     R = matrix[:3, :3]
