@@ -45,7 +45,7 @@ def cmd_scene(args: argparse.Namespace) -> int:
 
     started = time.perf_counter()
     out = _out(args, "scene")
-    meshcat = _live_meshcat() if args.meshcat else None
+    meshcat = _live_meshcat(args.meshcat_host) if args.meshcat else None
     result = run_scene(args.scenario, frames_dir=out / "frames", recording=out / "recording.html",
                        duration=args.duration, meshcat=meshcat)
     fields = {"scenario": str(args.scenario), "duration_s": args.duration, "cameras": result.cameras,
@@ -68,7 +68,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
     started = time.perf_counter()
     out = _out(args, "demo")
-    meshcat = _live_meshcat() if args.meshcat else None
+    meshcat = _live_meshcat(args.meshcat_host) if args.meshcat else None
     fields, body = run_demo(args.pipeline, out, args.trials, args.seed, meshcat=meshcat, workers=args.workers,
                             backend=args.backend, resume=args.resume, sensing=args.sensing)
     write_report(out, "demo", args.seed, started, fields, body)
@@ -159,7 +159,7 @@ def cmd_teach(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     out = _out(args, "teach")
     if args.interactive:
-        teacher = InteractiveTeacher(args.object, args.grasp, args.arm, _live_meshcat())
+        teacher = InteractiveTeacher(args.object, args.grasp, args.arm, _live_meshcat(args.meshcat_host))
         print("Jog the wrist with the sliders, then press 'Record grasp' ('Snap to demonstration' goes to the "
               "demonstrated grasp, 'Quit' leaves without recording).", flush=True)
         grasp = teacher.run(timeout_s=args.timeout)
@@ -270,10 +270,10 @@ def cmd_stream(args: argparse.Namespace) -> int:
     return 0
 
 
-def _live_meshcat():
-    from pydrake.geometry import Meshcat
+def _live_meshcat(host: str):
+    from drake_grasp.visualization.meshcat import new_meshcat
 
-    meshcat = Meshcat()
+    meshcat = new_meshcat(host)
     print(f"Meshcat: {meshcat.web_url()}", flush=True)
     return meshcat
 
@@ -282,6 +282,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="drake-grasp", description="Three published grasping pipelines on one Drake station.")
     parser.add_argument("--version", action="version", version=f"drake-grasp {__version__}")
     parser.add_argument("--debug", action="store_true", help="show tracebacks of errors")
+    parser.add_argument("--meshcat-host", default="localhost", metavar="HOST",
+                        help="where live Meshcat listens (default localhost: this machine only; '*': every interface)")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     def command(name: str, run: Callable[[argparse.Namespace], int], help: str) -> argparse.ArgumentParser:

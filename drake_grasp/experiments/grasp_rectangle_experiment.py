@@ -18,7 +18,6 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from pydrake.geometry import Meshcat
 
 from drake_grasp.experiments.campaign import Output
 from drake_grasp.experiments.grasp_rectangle import (
@@ -35,6 +34,7 @@ from drake_grasp.experiments.report import estimate_error_fields, markdown_table
 from drake_grasp.experiments.trials import recorded_output
 from drake_grasp.io import write_json
 from drake_grasp.visualization.plots import bar_chart
+from drake_grasp.visualization.meshcat import new_meshcat
 
 PICKS = 10  # per object (Table III)
 PAPER_PICKS = {"screwdriver": 9, "marker": 10, "tape_roll": 7, "bottle_cap": 8, "glue_stick": 9}  # of 10 (Table III): 43/50
@@ -78,7 +78,7 @@ class GraspRectangleExperiment:
     def trial(self, spec: RectangleTrialSpec, options: TrialOptions) -> Output:
         if not options.keep_files:
             return Output(run_trial(spec, options.seed, sensing=options.sensing).record())
-        meshcat = options.live or Meshcat()
+        meshcat = options.live or new_meshcat()
         result = run_trial(spec, options.seed, keep_frames=True, meshcat=meshcat, sensing=options.sensing,
                            serial=SIMULATED)
         return recorded_output(spec.trial, spec.object, result.record(), result.frames, meshcat)

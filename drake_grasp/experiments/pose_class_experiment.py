@@ -21,7 +21,6 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from pydrake.geometry import Meshcat
 
 from drake_grasp.experiments.campaign import Output
 from drake_grasp.experiments.pipelines import DesignOptions, TrialOptions
@@ -31,6 +30,7 @@ from drake_grasp.experiments.report import estimate_error_fields, markdown_table
 from drake_grasp.io import write_json
 from drake_grasp.scenarios.illumination import TEST
 from drake_grasp.visualization.plots import bar_chart
+from drake_grasp.visualization.meshcat import new_meshcat
 
 PAPER = {"box": 3, "screwdriver": 2, "pen": 0}  # grasp failures in 60 (Table II)
 PAPER_TABLE_I = {"test1": 0.055, "test2": 0.011}
@@ -86,7 +86,7 @@ class PoseClassExperiment:
     def trial(self, spec: PoseTrialSpec, options: TrialOptions) -> Output:
         if not options.keep_files:
             return Output(run_trial(spec, options.seed, sensing=options.sensing).record())
-        meshcat = options.live or Meshcat()
+        meshcat = options.live or new_meshcat()
         result = run_trial(spec, options.seed, keep_frames=True, meshcat=meshcat, sensing=options.sensing)
         return recorded_output(spec.trial, spec.object, result.record(), result.frames, meshcat)
 

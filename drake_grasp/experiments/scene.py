@@ -15,6 +15,7 @@ from drake_grasp.errors import UserError
 from drake_grasp.io import atomic_write_text, depth_to_millimetres, write_png
 from drake_grasp.scenarios.scenario import load_scenario, resolve_scenario_path
 from drake_grasp.scenarios.station import Station, build_station
+from drake_grasp.visualization.meshcat import new_meshcat
 
 
 @dataclass
@@ -71,7 +72,7 @@ def run_scene(scenario: str | Path, *, frames_dir: Path, recording: Path, durati
     if not duration > 0:
         raise UserError(f"--duration must be positive (got {duration})")
     path = resolve_scenario_path(scenario)
-    station = build_station(load_scenario(path), meshcat=meshcat or Meshcat(), source=str(path))
+    station = build_station(load_scenario(path), meshcat=meshcat or new_meshcat(), source=str(path))
     simulator, context = station.simulator()
     station.visualizer.StartRecording()
     start = time.perf_counter()

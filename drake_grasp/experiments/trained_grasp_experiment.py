@@ -21,7 +21,6 @@ from functools import cache
 from pathlib import Path
 from typing import Any
 
-from pydrake.geometry import Meshcat
 
 from drake_grasp.experiments.campaign import Output
 from drake_grasp.experiments.dual_arm import HOLDERS, DualTrialResult, dual_design, run_dual_trial
@@ -33,6 +32,7 @@ from drake_grasp.experiments.wide import wide_design, wide_fields, wide_section
 from drake_grasp.grasping.taught import TaughtGrasp, load_taught_grasps
 from drake_grasp.paths import models_root
 from drake_grasp.visualization.plots import bar_chart
+from drake_grasp.visualization.meshcat import new_meshcat
 
 PAPER = {"successes": 72, "trials": 75}
 # (holder, object, grasp, trials), then how many of the holder's trials go to the right arm.
@@ -84,7 +84,7 @@ class TrainedGraspExperiment:
         run = run_dual_trial if spec.setting == "dual-arm" else run_trial
         if not options.keep_files:
             return Output(run(spec, options.seed, shipped_grasps(), sensing=options.sensing).record())
-        meshcat = options.live or Meshcat()
+        meshcat = options.live or new_meshcat()
         result = run(spec, options.seed, shipped_grasps(), keep_frames=True, meshcat=meshcat, sensing=options.sensing)
         return recorded_output(spec.trial, spec.object, result.record(), result.frames, meshcat)
 

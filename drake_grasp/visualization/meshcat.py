@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-from pydrake.geometry import Cylinder, Meshcat, Rgba
+from pydrake.geometry import Cylinder, Meshcat, MeshcatParams, Rgba
 from pydrake.math import RigidTransform, RotationMatrix
 
 
@@ -14,3 +14,12 @@ def draw_triad(meshcat: Meshcat, path: str, length: float = 0.08, radius: float 
     for name, axis, R in zip("xyz", np.eye(3), z_to_axis):
         meshcat.SetObject(f"{path}/{name}", Cylinder(radius, length), Rgba(*axis, opacity))
         meshcat.SetTransform(f"{path}/{name}", RigidTransform(R, axis * length / 2))
+
+
+LOCALHOST = "localhost"
+
+
+def new_meshcat(host: str = LOCALHOST) -> Meshcat:
+    """A Meshcat server listening on ``host``: this machine only by default ("*": every interface, for a
+    browser elsewhere on the network)."""
+    return Meshcat(MeshcatParams(host=host))
