@@ -199,3 +199,33 @@ def test_ray_gives_the_same_records(tmp_path):
     on_ray = _campaign(tmp_path / "ray", n=4, workers=2, backend="ray")
     assert _content(on_ray) == _content(local)
     assert (tmp_path / "ray" / "frames" / "trial3.png").is_file()  # files come back to the driver
+
+
+def test_reproduce_all_runs_every_pipeline_and_tables_their_figures(tmp_path, monkeypatch):
+    """``reproduce all`` on stand-in experiments (the real ones are each a long run of their own)."""
+    from drake_grasp.experiments import reproduce
+
+    calls = []
+
+    def fake_reproduce(name, out, trials, seed, resume, workers, backend, report_only, dual_arm, sensing):
+        calls.append((name, out.name, trials, seed, sensing))
+        out.mkdir(parents=True, exist_ok=True)
+        fields = {"trials": 4, "successes": 3, "outcomes": {"success": 3, "dropped": 1}, "sensing": sensing}
+        if name == "pose-class":
+            fields.update(test1={"images": 10, "error_rate": 0.02}, test2={"images": 5, "error_rate": 0.0})
+        return fields, f"{name} body"
+
+    monkeypatch.setattr(reproduce, "run_reproduce", fake_reproduce)
+    assert main(["reproduce", "all", "--trials", "4", "--seed", "9", "--out", str(tmp_path)]) == 0
+    assert [c[0] for c in calls] == ["trained-grasp", "pose-class", "grasp-rectangle"]
+    assert all(c[1] == c[0] and c[2] == 4 and c[3] == 9 for c in calls)
+    report = json.loads((tmp_path / "report.json").read_text())
+    assert [r["pipeline"] for r in report["pipelines"]] == ["trained-grasp", "pose-class", "grasp-rectangle"]
+    assert json.loads((tmp_path / "pose-class" / "report.json").read_text())["command"] == "reproduce"
+    table = (tmp_path / "report.md").read_text()
+    assert "3/4" in table and "72/75" in table and "test I 2.00%" in table
+
+
+def test_reproduce_all_refuses_trained_grasps_own_options(tmp_path, capsys):
+    assert main(["reproduce", "all", "--presentations", "wide", "--out", str(tmp_path)]) == 2
+    assert "trained-grasp's" in capsys.readouterr().err

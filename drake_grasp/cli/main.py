@@ -180,12 +180,19 @@ def cmd_teach(args: argparse.Namespace) -> int:
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
     from drake_grasp.experiments.report import write_report
-    from drake_grasp.experiments.reproduce import run_reproduce
+    from drake_grasp.experiments.reproduce import run_reproduce, run_reproduce_all
 
     started = time.perf_counter()
     out = _out(args, f"reproduce-{args.pipeline}")
-    fields, body = run_reproduce(args.pipeline, out, args.trials, args.seed, args.resume, args.workers, args.backend,
-                                 args.report_only, args.dual_arm, args.sensing, presentations=args.presentations)
+    if args.pipeline == "all":
+        if args.dual_arm is not None or args.presentations != "paper":
+            raise UserError("reproduce all: --dual-arm and --presentations are trained-grasp's; run it alone")
+        fields, body = run_reproduce_all(out, args.trials, args.seed, args.resume, args.workers, args.backend,
+                                         args.report_only, args.sensing)
+    else:
+        fields, body = run_reproduce(args.pipeline, out, args.trials, args.seed, args.resume, args.workers,
+                                     args.backend, args.report_only, args.dual_arm, args.sensing,
+                                     presentations=args.presentations)
     write_report(out, "reproduce", args.seed, started, fields, body)
     print(body)
     return 0
@@ -350,8 +357,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--timeout", type=float, metavar="S", help="--interactive: give up after S seconds unrecorded")
     p.add_argument("--grasps", help="folder for the taught-grasp file (default: --out)")
 
-    p = command("reproduce", cmd_reproduce, "a paper's experiment, its tables rebuilt from measurement")
-    p.add_argument("pipeline", choices=pipeline_names(with_experiment=True))
+    p = command("reproduce", cmd_reproduce, "a paper's experiment, its tables rebuilt from measurement ('all': each "
+                "pipeline's in turn, into OUT/<pipeline>, and a table of their headline figures)")
+    p.add_argument("pipeline", choices=[*pipeline_names(with_experiment=True), "all"])
     p.add_argument("--trials", type=int, default=None, help="run the first N trials of the design (default: all)")
     p.add_argument("--dual-arm", type=int, default=None, metavar="N",
                    help="trained-grasp: dual-arm trials after the design, reported apart (default: 5 with the "

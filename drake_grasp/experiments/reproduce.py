@@ -8,13 +8,15 @@ from a finished or interrupted run.
 
 from __future__ import annotations
 
+import time
 from functools import partial
 from pathlib import Path
 from typing import Any
 
 from drake_grasp.errors import UserError
 from drake_grasp.experiments.campaign import RECORDS, load_records, run_campaign
-from drake_grasp.experiments.pipelines import SENSING, DesignOptions, TrialOptions, pipeline
+from drake_grasp.experiments.pipelines import SENSING, DesignOptions, TrialOptions, names, pipeline
+from drake_grasp.experiments.report import markdown_table, write_report
 
 # The record fields that measure the computer, not the trial: they differ between runs of the same trial.
 TIMING_FIELDS = ("wall_time_s", "perception_s", "planning_s")
@@ -54,3 +56,39 @@ def run_reproduce(name: str, out: Path, trials: int | None, seed: int, resume: b
                                resume=resume, expect=expect)
     fields, body = experiment.report(records, out)
     return {"pipeline": name, "sensing": sensing, **fields}, body
+
+
+# The papers' headline grasping figures, beside ours in ``reproduce all``'s table.
+PAPER_SUCCESSES = {"trained-grasp": "72/75", "pose-class": "175/180", "grasp-rectangle": "43/50"}
+
+
+def run_reproduce_all(out: Path, trials: int | None, seed: int, resume: bool, workers: int = 1,
+                      backend: str = "local", report_only: bool = False, sensing: str = "realistic"
+                      ) -> tuple[dict[str, Any], str]:
+    """Every pipeline's experiment in turn, each into ``out/<pipeline>`` with its own report (as ``reproduce
+    <pipeline>`` writes it), then one table of their headline figures beside the papers'."""
+    results: dict[str, dict[str, Any]] = {}
+    for name in names(with_experiment=True):
+        started = time.perf_counter()
+        fields, body = run_reproduce(name, out / name, trials, seed, resume, workers, backend, report_only,
+                                     None, sensing)
+        results[name] = write_report(out / name, "reproduce", seed, started, fields, body)
+    rows = []
+    for name, report in results.items():
+        extra = []
+        if "test1" in report:
+            extra.append(f"Table I error: test I {report['test1']['error_rate']:.2%}, test II "
+                         f"{report['test2']['error_rate']:.2%}")
+        if report.get("dual_arm", {}).get("trials"):
+            extra.append(f"dual-arm {report['dual_arm']['successes']}/{report['dual_arm']['trials']}")
+        for model in report.get("table_ii", []):
+            if "accuracy" in model:
+                extra.append(f"{model.get('arch', 'model')} rectangle metric {model['accuracy']:.1%}")
+        rows.append({"pipeline": name, "successes": report["successes"], "trials": report["trials"],
+                     "paper": PAPER_SUCCESSES.get(name), "outcomes": report["outcomes"], "more": "; ".join(extra),
+                     "report": f"{name}/report.md"})
+    table = markdown_table(["pipeline", "grasps (ours)", "paper", "outcomes", "more", "report"],
+                           [[r["pipeline"], f"{r['successes']}/{r['trials']}", r["paper"], r["outcomes"], r["more"],
+                             f"`{r['report']}`"] for r in rows])
+    return {"pipeline": "all", "sensing": sensing, "pipelines": rows}, (
+        f"Every pipeline's experiment, sensing **{sensing}**, seed {seed}:\n\n{table}")
