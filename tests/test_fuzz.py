@@ -141,3 +141,27 @@ def test_deprojection_keeps_finite_pixels_finite_and_marks_the_rest(pixels):
     finite = np.isfinite(z) & (np.abs(z) < 1e100)
     assert np.all(np.isfinite(p_W[finite]))
     assert not np.any(np.all(np.isfinite(p_W[~np.isfinite(z)]), axis=1))
+
+
+@FUZZ
+@given(st.integers(0, 2**32 - 1), st.sampled_from(["noise", "black", "white", "stripes"]))
+def test_a_frame_without_a_board_finds_no_corners(seed, kind):
+    from drake_grasp.perception.calibration import Checkerboard, find_corners
+
+    rng = np.random.default_rng(seed)
+    frame = {"noise": rng.integers(0, 256, (120, 160, 3)), "black": np.zeros((120, 160, 3)),
+             "white": np.full((120, 160, 3), 255),
+             "stripes": np.tile((np.arange(160) // 8 % 2 * 255)[None, :, None], (120, 1, 3))}[kind].astype(np.uint8)
+    assert find_corners(frame, Checkerboard()) is None
+
+
+@FUZZ
+@given(st.integers(0, 5), st.floats(allow_nan=True, allow_infinity=True), st.sampled_from([54, 10, 0]))
+def test_calibration_from_too_few_or_broken_views_is_refused(views, value, count):
+    """Fewer than 3 views, corners that are NaN, inf, all in one place or the wrong number: a ValueError, never
+    OpenCV's assertion or a calibration made of nothing."""
+    from drake_grasp.perception.calibration import Checkerboard, calibrate_intrinsics
+
+    board = Checkerboard()
+    with pytest.raises(ValueError):
+        calibrate_intrinsics([np.full((count, 2), value)] * views, board, (640, 480))

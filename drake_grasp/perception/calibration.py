@@ -136,10 +136,22 @@ def calibrate_intrinsics(views: list[np.ndarray], board: Checkerboard, image_siz
     if len(views) < 3:
         raise ValueError(f"calibration needs at least 3 views of the board, got {len(views)}")
     corners_B = board.corners_B().astype(np.float32)
+    for k, view in enumerate(views):
+        view = np.asarray(view)
+        if view.shape != (len(corners_B), 2) or not np.all(np.isfinite(view)):
+            raise ValueError(f"view {k}: the board's {len(corners_B)} corners as finite (u, v) pixels are needed "
+                             f"(got an array of shape {view.shape})")
+        if np.any(view < -0.5) or np.any(view > np.asarray(image_size) - 0.5):
+            raise ValueError(f"view {k}: corners outside the {image_size[0]}x{image_size[1]} image")
+        if np.ptp(view, axis=0).min() < 1.0:
+            raise ValueError(f"view {k}: the corners lie on one line or point, not a board")
 
     def fit(subset: list[np.ndarray]):
         image_points = [v.astype(np.float32).reshape(-1, 1, 2) for v in subset]
-        return cv2.calibrateCamera([corners_B] * len(subset), image_points, image_size, None, None, flags=flags)
+        try:
+            return cv2.calibrateCamera([corners_B] * len(subset), image_points, image_size, None, None, flags=flags)
+        except cv2.error as e:
+            raise ValueError(f"the views do not determine a calibration ({str(e).strip().splitlines()[-1]})") from None
 
     rms, K, distortion, rvecs, tvecs = fit(views)
     per_view = np.array([np.sqrt(np.mean(np.sum((cv2.projectPoints(corners_B, r, t, K, distortion)[0].reshape(-1, 2)
