@@ -65,3 +65,13 @@ def test_nothing_unpickles():
     sources = "\n".join(p.read_text() for p in Path(drake_grasp.__file__).parent.rglob("*.py"))
     for unsafe in ("pickle.load", "allow_pickle=True", "weights_only=False", "yaml.unsafe_load", "yaml.Loader"):
         assert unsafe not in sources, unsafe
+
+
+def test_commands_write_only_under_out(user_scenario, tmp_path, monkeypatch):
+    """A run writes under its --out and nowhere else: not in the working directory, not beside the inputs."""
+    monkeypatch.chdir(tmp_path)
+    before = set(tmp_path.rglob("*"))
+    out = tmp_path / "runs"
+    assert main(["scene", str(user_scenario), "--duration", "0.05", "--out", str(out / "scene")]) == 0
+    assert main(["demo", "--trials", "1", "--out", str(out / "demo")]) == 0
+    assert {p for p in tmp_path.rglob("*") if not p.is_relative_to(out)} == before
