@@ -192,6 +192,15 @@ def test_campaign_options_are_checked(tmp_path, capsys, argv, expected):
     assert expected in capsys.readouterr().err
 
 
+def test_a_ray_actor_that_dies_costs_only_its_trial(tmp_path):
+    ray = pytest.importorskip("ray")
+    ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])
+    records = _campaign(tmp_path, n=5, workers=2, backend="ray", die={1: signal.SIGKILL})
+    assert [r["trial"] for r in records] == list(range(5))
+    assert [r["trial"] for r in records if r["outcome"] == "error"] == [1]
+    assert "Ray actor" in records[1]["reason"]
+
+
 def test_ray_gives_the_same_records(tmp_path):
     ray = pytest.importorskip("ray")
     ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])  # Ray's workers cannot import tests/

@@ -305,8 +305,10 @@ def _ray(task: Task, specs: Sequence[Spec], workers: int) -> Iterator[_Finished]
 
 
 def _ray_runs(task: Task, specs: Sequence[Spec], workers: int) -> Iterator[_Finished]:
+    """Each actor given the next spec when it reports one done; an actor that dies (its process killed, its
+    node lost) costs only the trial it ran, recorded as an error, and a fresh actor takes its place."""
     import ray
-    from ray.util import ActorPool
+    from ray.exceptions import RayActorError
 
     if not specs:
         return
@@ -319,8 +321,29 @@ def _ray_runs(task: Task, specs: Sequence[Spec], workers: int) -> Iterator[_Fini
         if cpus < workers:
             raise UserError(f"--workers {workers}: the Ray cluster has {cpus:g} CPUs")
         actor = ray.remote(num_cpus=1, runtime_env={"env_vars": _thread_limits()})(_RayWorker)
-        actors = [actor.remote(task) for _ in range(min(workers, len(specs)))]
-        yield from ActorPool(actors).map_unordered(lambda worker, spec: worker.run.remote(spec), specs)
+        queue, pending = list(specs), {}
+
+        def give(worker) -> None:
+            if queue:
+                spec = queue.pop(0)
+                pending[worker.run.remote(spec)] = (worker, spec)
+
+        for _ in range(min(workers, len(specs))):
+            actors.append(actor.remote(task))
+            give(actors[-1])
+        while pending:
+            (ref,), _ = ray.wait(list(pending), num_returns=1)
+            worker, spec = pending.pop(ref)
+            try:
+                finished = ray.get(ref)
+            except RayActorError as e:
+                reason = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+                finished = _Finished(spec.trial, None, (f"WorkerDied: the Ray actor running this trial died "
+                                                        f"({reason})", ""))
+                worker = actor.remote(task)
+                actors.append(worker)
+            yield finished
+            give(worker)
     finally:
         for worker in actors:
             ray.kill(worker)
