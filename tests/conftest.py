@@ -1,9 +1,14 @@
 import functools
 
 import pytest
+from hypothesis import settings
 
 from drake_grasp.scenarios.scenario import load_scenario
 from drake_grasp.scenarios.station import Station, build_station
+
+# The same examples on every run (CI included): a property test that fails, fails every time.
+settings.register_profile("deterministic", derandomize=True, deadline=None)
+settings.load_profile("deterministic")
 
 
 @functools.cache

@@ -104,12 +104,12 @@ def test_a_grasp_rectangle_is_finite_or_refused(values):
     try:
         rectangle = GraspRectangle(*values)
     except ValueError:
-        assert not np.all(np.isfinite(values)) or values[3] < 0 or values[4] < 0
+        assert not np.all(np.isfinite(values)) or values[3] < 0 or values[4] < 0 or np.max(np.abs(values)) > 1e9
         return
     assert np.all(np.isfinite(rectangle.corners()))
 
 
-huge = st.floats(-1e12, 1e12)
+huge = st.floats(-1e9, 1e9)
 sizes = st.floats(0.0, 1e9)
 
 

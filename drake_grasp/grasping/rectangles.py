@@ -25,6 +25,9 @@ MATCH_MIN_IOU = 0.25  # a match overlaps the truth by a Jaccard index above this
 ANGLE_BINS = 20  # the classifier's angle classes over 180 deg, 9 deg each (paper sec. V-B)
 
 
+MAX_PIXELS = 1e9  # px: a rectangle's centre or size beyond this is no image's (and its corners would overflow)
+
+
 def fold_angle(theta: float) -> float:
     """``theta`` folded into (-pi/2, pi/2]: a grasp rectangle is the same turned by pi."""
     folded = (theta + np.pi / 2) % np.pi - np.pi / 2
@@ -45,6 +48,8 @@ class GraspRectangle:
             raise ValueError(f"grasp rectangle with a non-finite value: {values.tolist()}")
         if self.opening < 0 or self.jaw < 0:
             raise ValueError(f"grasp rectangle with a negative size: opening {self.opening}, jaw {self.jaw}")
+        if np.max(np.abs(values)) > MAX_PIXELS:
+            raise ValueError(f"grasp rectangle beyond any image (a value over {MAX_PIXELS:g} px): {values.tolist()}")
         object.__setattr__(self, "theta", fold_angle(self.theta))
 
     @property
