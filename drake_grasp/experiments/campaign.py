@@ -216,19 +216,27 @@ def _pool(task: Task, specs: Sequence[Spec], workers: int) -> Iterator[_Finished
     queue = list(specs)
     busy: dict[Connection, tuple[multiprocessing.process.BaseProcess, Spec]] = {}
 
-    def start() -> Connection | None:
-        """A new worker given the next spec, or None when there is none left."""
+    def give(connection: Connection, process: multiprocessing.process.BaseProcess) -> None:
+        """Hand the worker the next spec, or retire it when there is none left."""
+        if queue:
+            spec = queue.pop(0)
+            connection.send(spec)
+            busy[connection] = (process, spec)
+        else:
+            connection.send(None)
+            process.join(timeout=5.0)
+            connection.close()
+
+    def start() -> None:
+        """A new worker, given the next spec (none when there is none left)."""
         if not queue:
-            return None
+            return
         parent, child = context.Pipe()
         process = context.Process(target=_serve, args=(task, child), daemon=True)
         with _environment(_thread_limits()):
             process.start()
         child.close()
-        spec = queue.pop(0)
-        parent.send(spec)
-        busy[parent] = (process, spec)
-        return parent
+        give(parent, process)
 
     try:
         for _ in range(workers):
@@ -245,14 +253,7 @@ def _pool(task: Task, specs: Sequence[Spec], workers: int) -> Iterator[_Finished
                     start()
                     continue
                 yield finished
-                if queue:
-                    spec = queue.pop(0)
-                    connection.send(spec)
-                    busy[connection] = (process, spec)
-                else:
-                    connection.send(None)
-                    process.join(timeout=5.0)
-                    connection.close()
+                give(connection, process)
     finally:  # Ctrl-C or the consumer closing early: stop the workers still running
         for connection, (process, _) in busy.items():
             process.terminate()

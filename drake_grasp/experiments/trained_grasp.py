@@ -122,7 +122,7 @@ class TrialResult:
     def record(self) -> dict[str, Any]:
         side = self.spec.side
         if side == "any" and self.X_WO is not None:
-            side = "right" if self.X_WO.translation()[1] < 0 else "left"
+            side = side_of(self.X_WO.translation())
         presented = {} if self.X_WO is None else {
             "p_WO": _rounded(self.X_WO.translation()), "x_axis_W": _rounded(self.X_WO.rotation().matrix()[:, 0]),
             "approach_W": _rounded(self.approach_W)}
@@ -138,6 +138,11 @@ class TrialResult:
                 "estimate_error_deg": _round(self.estimate_error_deg), "looks": self.looks,
                 "planning_scene": "depth", "planning_scene_s": _round(self.planning_scene_s),
                 "obstacles": self.obstacles, "wall_time_s": round(self.wall_time_s, 3)}
+
+
+def side_of(p_W: np.ndarray) -> str:
+    """The side of the robot a point is on: "right" (y < 0) or "left"."""
+    return "right" if p_W[1] < 0 else "left"
 
 
 def _round(value: float | None, digits: int = 4) -> float | None:
@@ -527,7 +532,7 @@ class TaughtGraspTransform:
                                                        instance, withdraw_W=withdraw_W)
                 alternatives.append(alternative)
             objects.append(alternatives)
-        seen_on = "right" if poses[0].translation()[1] < 0 else "left"
+        seen_on = side_of(poses[0].translation())
         return GraspTargets(self._scene, objects, preferred=seen_on,
                             info={"X_WO": poses, "planning_scene_s": world.build_s, "obstacles": len(world.boxes)},
                             world=world)
@@ -568,9 +573,9 @@ def run_trial(spec: TrialSpec, seed: int, grasps: dict[tuple[str, str, str], Tau
     outcome = trial.run(station.robots[ROBOT].home, search_looks(station), keep_frames)
     result = TrialResult(spec, seed, "planning_failed", sensing)
     if spec.presentation == "wide":
-        seen_from = "right" if X_WO_true0.translation()[1] < 0 else "left"
         result.X_WO = X_WO_true0
-        result.approach_W = presented_approach(X_WO_true0, arm_grasps.get(seen_from, side_grasp).X_OG,
+        result.approach_W = presented_approach(X_WO_true0, arm_grasps.get(side_of(X_WO_true0.translation()),
+                                                                          side_grasp).X_OG,
                                                rig.method.symmetry)
     _fill_common(result, outcome, [X_WO_true0], [rig.method.symmetry])
     if outcome.status.mode == Mode.DONE:

@@ -61,12 +61,9 @@ class CameraModel:
                                 f"{MAX_IMAGE_SIDE} (got {value!r})")
             values[key] = int(value)
         for key in ("fx", "fy", "cx", "cy", "skew"):
-            if key not in data and key == "skew":
-                values[key] = 0.0
-                continue
-            if key not in data:
+            if key not in data and key != "skew":
                 raise UserError(f"{source}: missing field '{key}'")
-            value = data[key]
+            value = data.get(key, 0.0)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(float(value)):
                 raise UserError(f"{source}: field '{key}' must be a finite number (got {value!r})")
             values[key] = float(value)
