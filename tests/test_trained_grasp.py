@@ -214,4 +214,4 @@ def test_the_gripper_withdraws_the_object_away_from_what_holds_it():
     side = withdrawal(p_WO, [box([0.08, 0.0, 0.0]), box([0.12, 0.0, 0.0], (0.1, 0.05, 0.05))])
     assert side == pytest.approx([-WITHDRAW, 0.0, 0.0])  # a hand in front: back towards the robot
     above = withdrawal(p_WO, [box([0.0, 0.06, 0.06])])
-    assert above[2] == pytest.approx(0.0) and above[1] == pytest.approx(-WITHDRAW)  # never down: sideways out
+    assert above == pytest.approx([0.0, -WITHDRAW / np.sqrt(2), -WITHDRAW / np.sqrt(2)])  # from above: down and out

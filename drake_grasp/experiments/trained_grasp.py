@@ -541,14 +541,14 @@ class TaughtGraspTransform:
 def withdrawal(p_WO: np.ndarray, boxes: list[ObstacleBox], distance: float = WITHDRAW) -> np.ndarray | None:
     """How the gripper takes a held object (its estimate at ``p_WO``) out of its holder before lifting it: by
     ``distance`` away from what holds it, as the camera saw it (the obstacle ``boxes`` within HOLDER_NEAR,
-    their volume-weighted centre), never downwards (a holder above: sideways out). None (a straight lift) when
-    nothing holds it or the way away is up within 30 deg: the lift itself takes it out."""
+    their volume-weighted centre; a holder above: down and out). None (a straight lift) when nothing holds it or
+    the way away is up within 30 deg: the lift itself takes it out. The grasp motion tries the ways out nearest
+    this one too (:func:`~drake_grasp.planning.grasp_motion.withdrawals`)."""
     near = [b for b in boxes if np.linalg.norm(b.p_WB - p_WO) < HOLDER_NEAR]
     if not near:
         return None
     volumes = np.array([np.prod(b.size) for b in near])
     away = p_WO - volumes @ np.array([b.p_WB for b in near]) / volumes.sum()
-    away[2] = max(away[2], 0.0)
     if np.linalg.norm(away) < 1e-6 or away[2] >= np.cos(np.radians(30.0)) * np.linalg.norm(away):
         return None
     return distance * away / np.linalg.norm(away)

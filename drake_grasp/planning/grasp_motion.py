@@ -27,8 +27,14 @@ from drake_grasp.planning.trajectory import (
     plan_collision_free,
     straight_line_tool_motion,
 )
+from drake_grasp.planning.world import swept_clearance
 from drake_grasp.scenarios.station import Station
 
+# Ways out of a holder (unit vectors, world frame): the eight horizontal headings, down, and down at 45 deg along
+# each heading; up is the lift's own way.
+WITHDRAW_DIRECTIONS = tuple(
+    np.array(d) / np.linalg.norm(d) for d in
+    [(np.cos(a), np.sin(a), z) for z in (0.0, -1.0) for a in np.radians(np.arange(0, 360, 45))] + [(0.0, 0.0, -1.0)])
 OPENING_MARGIN = 0.005  # m short of the fingers' joint limits: the open gripper does not ride its end stops
 
 
@@ -51,6 +57,11 @@ class GraspMotionOptions:
     # m past the gripper's closed limit its fingers must stay apart after the lift for the grasp to count as held
     # (None: no check)
     hold_margin: float | None = None
+    # A held object's ways out of its holder before the lift (see withdrawals): the distances (m) each way
+    # goes, how many of the best are planned before lifting straight up, and the clearance (m) they rank by.
+    withdraw_distances: tuple[float, ...] = (0.06, 0.10)
+    withdraw_tries: int = 6
+    withdraw_margin: float = 0.02
     return_home: bool = False  # after the place, a collision-free path back to the posture the plan started from
 
 
@@ -131,18 +142,19 @@ def plan_grasp_motion(station: Station, scene: Context, robot: str, target: Gras
 
 def _lift(station: Station, scene: Context, robot: str, target: GraspTarget, q_grasp: np.ndarray,
           options: GraspMotionOptions, motion: ToolMotionOptions) -> TrajectoryResult | PlanFailure:
-    """The straight lift by ``options.lift_height`` after closing, first out of the holder along
-    ``target.withdraw_W`` where there is one (half of it where all of it does not plan; straight up from the
-    grasp where neither does)."""
+    """The lift after closing: to ``options.lift_height`` above the grasp, first out of the holder where
+    ``target.withdraw_W`` says something holds the object (:func:`withdrawals`: the ways out tried in turn;
+    straight up from the grasp where none plans)."""
     arm, X_WG = target.arm, target.X_WG
-    up = np.array([0.0, 0.0, options.lift_height])
-    for fraction in (1.0, 0.5) if target.withdraw_W is not None else ():
-        X_WG_out = RigidTransform(X_WG.rotation(), X_WG.translation() + fraction * target.withdraw_W)
+    p_WG_up = X_WG.translation() + [0.0, 0.0, options.lift_height]
+    for withdraw_W in withdrawals(station, scene, target, options)[:options.withdraw_tries]:
+        X_WG_out = RigidTransform(X_WG.rotation(), X_WG.translation() + withdraw_W)
         out = straight_line_tool_motion(station, scene, robot, arm, q_grasp, X_WG_out, options.steps, motion)
         if out.success:
             q_out = out.trajectory.value(out.trajectory.end_time()).ravel()
+            # Up to the lift's height above the grasp, whichever way the withdrawal went.
             lift = straight_line_tool_motion(station, scene, robot, arm, q_out,
-                                             RigidTransform(X_WG.rotation(), X_WG_out.translation() + up),
+                                             RigidTransform(X_WG.rotation(), p_WG_up + [*withdraw_W[:2], 0.0]),
                                              options.steps, motion)
             if lift.success:
                 lift.trajectory.shiftRight(out.trajectory.end_time())
@@ -150,11 +162,36 @@ def _lift(station: Station, scene: Context, robot: str, target: GraspTarget, q_g
                 return TrajectoryResult(True, out.trajectory, out.duration + lift.duration,
                                         out.solve_time_s + lift.solve_time_s, min(out.min_distance, lift.min_distance),
                                         method=out.method)
-    lift = straight_line_tool_motion(station, scene, robot, arm, q_grasp,
-                                     RigidTransform(X_WG.rotation(), X_WG.translation() + up), options.steps, motion)
+    lift = straight_line_tool_motion(station, scene, robot, arm, q_grasp, RigidTransform(X_WG.rotation(), p_WG_up),
+                                     options.steps, motion)
     if not lift.success:
         return PlanFailure("unreachable", f"lift: {lift.reason}", {"arm": arm})
     return lift
+
+
+def withdrawals(station: Station, scene: Context, target: GraspTarget, options: GraspMotionOptions
+                ) -> list[np.ndarray]:
+    """The ways (tool displacements, m, world frame) out of the holder before the lift, best first: along
+    ``target.withdraw_W`` and the directions of WITHDRAW_DIRECTIONS within 90 deg of it, each by every one of
+    ``options.withdraw_distances``, ranked by how far the carried object keeps from the world the planners see
+    (:func:`~drake_grasp.planning.world.swept_clearance`) along the withdrawal and the lift after it: the mean
+    shortfall from ``options.withdraw_margin``; ties in the order above. None without ``target.withdraw_W``."""
+    if target.withdraw_W is None:
+        return []
+    away = target.withdraw_W / np.linalg.norm(target.withdraw_W)
+    directions = sorted((d for d in WITHDRAW_DIRECTIONS if d @ away >= 0.0), key=lambda d: -(d @ away))
+    candidates = [distance * d for d in (away, *directions) for distance in options.withdraw_distances]
+    step = 0.02  # m between the sweep's samples
+    sweeps = []
+    for w in candidates:
+        up = np.array([w[0], w[1], options.lift_height])
+        out = np.linspace(0.0, 1.0, max(2, int(np.ceil(np.linalg.norm(w) / step)) + 1))[:, None] * w
+        lift = w + np.linspace(0.0, 1.0, max(2, int(np.ceil(np.linalg.norm(up - w) / step)) + 1))[1:, None] * (up - w)
+        sweeps.append(np.vstack([out, lift]))
+    clearance = swept_clearance(station, scene, target.object, sweeps, reach=options.withdraw_margin)
+    shortfall = [float(np.mean(options.withdraw_margin - c)) for c in clearance]
+    order = sorted(range(len(candidates)), key=lambda k: (round(shortfall[k], 4), k))
+    return [candidates[k] for k in order]
 
 
 def _carry(station: Station, scene: Context, robot: str, arm: str, q_lifted: np.ndarray, X_WG_place: RigidTransform,

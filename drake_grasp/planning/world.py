@@ -13,13 +13,22 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from pydrake.geometry import (
     Box,
+    Capsule,
     CollisionFilterDeclaration,
+    Convex,
+    Cylinder,
+    Ellipsoid,
     GeometryInstance,
     GeometrySet,
+    Mesh,
     ProximityProperties,
     Role,
+    Shape,
+    Sphere,
 )
 from pydrake.math import RigidTransform
 from pydrake.multibody.tree import ModelInstanceIndex
@@ -72,6 +81,91 @@ def use_world(station: Station, world: PerceivedWorld | None) -> None:
         everything = GeometrySet(inspector.GetAllGeometryIds(Role.kProximity))
         state["world_filter"] = manager.ApplyTransient(
             CollisionFilterDeclaration().ExcludeBetween(GeometrySet(unknown), everything))
+
+
+SURFACE_SPACING = 0.01  # m between the points swept_clearance puts on a carried object's collision geometry
+
+
+def swept_clearance(station: Station, scene: Context, instance: str, sweeps: Sequence[np.ndarray],
+                    reach: float = 0.05) -> list[np.ndarray]:
+    """How near the world in use (:func:`use_world`) comes to model ``instance`` (one body: an object the hand
+    carries) along each of ``sweeps``: arrays (N x 3, m, world frame) of displacements from where the object is
+    in ``scene``; per sweep, per displacement, the signed distance (m) from its collision geometry (points
+    SURFACE_SPACING apart on it) to the nearest obstacle box, ``reach`` where none is nearer. Without a
+    perceived world, nothing is near."""
+    world = planning_state(station).get("world")
+    plant = station.plant
+    body = plant.get_body(plant.GetBodyIndices(plant.GetModelInstanceByName(instance))[0])
+    p_WP = plant.EvalBodyPoseInWorld(station.plant_context(scene), body) @ _surface_points(station, body).T
+    boxes = list(world.boxes) if world is not None else []
+    p_WC = np.array([b.p_WB for b in boxes]).reshape(-1, 3)
+    half = np.array([b.size for b in boxes]).reshape(-1, 3) / 2
+    relative = p_WP.T[:, None, :] - p_WC[None]  # from each box's centre to each point
+    clearances = []
+    for displacements in sweeps:
+        # Only the (point, box) pairs that come within reach somewhere: the point's sweep's bounding box
+        # against the box grown by reach.
+        lower, upper = displacements.min(axis=0), displacements.max(axis=0)
+        points, near = np.nonzero(np.all((relative + upper > -half - reach) & (relative + lower < half + reach), axis=2))
+        if not len(points):
+            clearances.append(np.full(len(displacements), reach))
+            continue
+        # Per displacement and pair: the point's signed distance to the axis-aligned box.
+        q = np.abs(relative[points, near][None] + displacements[:, None, :]) - half[near][None]
+        distance = np.linalg.norm(np.maximum(q, 0.0), axis=-1) + np.minimum(q.max(axis=-1), 0.0)
+        clearances.append(np.minimum(distance.min(axis=1), reach))
+    return clearances
+
+
+def _surface_points(station: Station, body) -> np.ndarray:
+    """Points (N x 3, body frame) about SURFACE_SPACING apart on the collision geometry of ``body`` (a convex
+    mesh by its hull's vertices); cached on the station."""
+    cache = planning_state(station).setdefault("surface_points", {})
+    if body.index() not in cache:
+        inspector = station.scene_graph.model_inspector()
+        points = [inspector.GetPoseInFrame(g) @ _shape_points(inspector.GetShape(g), SURFACE_SPACING).T
+                  for g in station.plant.GetCollisionGeometriesForBody(body)]
+        cache[body.index()] = np.hstack(points).T if points else np.zeros((0, 3))
+    return cache[body.index()]
+
+
+def _shape_points(shape: Shape, spacing: float) -> np.ndarray:
+    """Points (N x 3, the shape's frame) about ``spacing`` apart on ``shape``'s surface."""
+    if isinstance(shape, Sphere):
+        return shape.radius() * _sphere_points(4 * np.pi * shape.radius() ** 2 / spacing ** 2)
+    if isinstance(shape, Ellipsoid):
+        return np.array([shape.a(), shape.b(), shape.c()]) * _sphere_points(
+            4 * np.pi * max(shape.a(), shape.b(), shape.c()) ** 2 / spacing ** 2)
+    if isinstance(shape, Box):
+        half = np.array(shape.size()) / 2
+        axes = [np.linspace(-h, h, max(2, int(np.ceil(2 * h / spacing)) + 1)) for h in half]
+        grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+        return grid[np.any(np.isclose(np.abs(grid), half), axis=1)]
+    if isinstance(shape, (Cylinder, Capsule)):
+        r, half = shape.radius(), shape.length() / 2
+        ring = np.linspace(0.0, 2 * np.pi, max(6, int(np.ceil(2 * np.pi * r / spacing))), endpoint=False)
+        circle = np.column_stack([r * np.cos(ring), r * np.sin(ring)])
+        zs = np.linspace(-half, half, max(2, int(np.ceil(2 * half / spacing)) + 1))
+        side = np.array([(x, y, z) for z in zs for x, y in circle])
+        if isinstance(shape, Capsule):
+            cap = r * _sphere_points(4 * np.pi * r ** 2 / spacing ** 2)
+            return np.vstack([side, cap[cap[:, 2] > 0] + [0, 0, half], cap[cap[:, 2] < 0] - [0, 0, half]])
+        disc = np.array([(x, y) for k in np.linspace(0.0, 1.0, max(2, int(np.ceil(r / spacing)) + 1))
+                         for x, y in k * circle])
+        return np.vstack([side, np.column_stack([disc, np.full(len(disc), half)]),
+                          np.column_stack([disc, np.full(len(disc), -half)])])
+    if isinstance(shape, (Mesh, Convex)):
+        hull = shape.GetConvexHull()
+        return np.array([hull.vertex(i) for i in range(hull.num_vertices())])
+    raise NotImplementedError(f"no surface points for a {type(shape).__name__}")
+
+
+def _sphere_points(count: float) -> np.ndarray:
+    """About ``count`` (at least 8) nearly evenly spread unit vectors (a Fibonacci sphere)."""
+    n = max(8, int(np.ceil(count)))
+    z = 1.0 - (2 * np.arange(n) + 1) / n
+    angle = np.pi * (3.0 - np.sqrt(5.0)) * np.arange(n)
+    return np.column_stack([np.sqrt(1 - z ** 2) * np.cos(angle), np.sqrt(1 - z ** 2) * np.sin(angle), z])
 
 
 def unknown_models(station: Station, known: frozenset[str]) -> list[str]:
