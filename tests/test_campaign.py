@@ -233,6 +233,13 @@ def test_reproduce_all_runs_every_pipeline_and_tables_their_figures(tmp_path, mo
     assert json.loads((tmp_path / "pose-class" / "report.json").read_text())["command"] == "reproduce"
     table = (tmp_path / "report.md").read_text()
     assert "3/4" in table and "72/75" in table and "test I 2.00%" in table
+    # A still of each robot, rendered: three panels, none of them one flat colour.
+    import cv2
+
+    assert report["robots"] == "robots.png"
+    stills = cv2.imread(str(tmp_path / "robots.png"))
+    assert stills.shape == (480, 3 * 640, 3)
+    assert all(panel.std() > 20 for panel in np.split(stills, 3, axis=1))
 
 
 def test_reproduce_all_refuses_trained_grasps_own_options(tmp_path, capsys):

@@ -17,6 +17,7 @@ from drake_grasp.errors import UserError
 from drake_grasp.experiments.campaign import RECORDS, load_records, run_campaign
 from drake_grasp.experiments.pipelines import SENSING, DesignOptions, TrialOptions, names, pipeline
 from drake_grasp.experiments.report import markdown_table, write_report
+from drake_grasp.visualization.stills import robot_stills
 
 # The record fields that measure the computer, not the trial: they differ between runs of the same trial.
 TIMING_FIELDS = ("wall_time_s", "perception_s", "planning_s")
@@ -66,7 +67,8 @@ def run_reproduce_all(out: Path, trials: int | None, seed: int, resume: bool, wo
                       backend: str = "local", report_only: bool = False, sensing: str = "realistic"
                       ) -> tuple[dict[str, Any], str]:
     """Every pipeline's experiment in turn, each into ``out/<pipeline>`` with its own report (as ``reproduce
-    <pipeline>`` writes it), then one table of their headline figures beside the papers'."""
+    <pipeline>`` writes it), then one table of their headline figures beside the papers' and a still of each
+    robot (``out/robots.png``)."""
     results: dict[str, dict[str, Any]] = {}
     for name in names(with_experiment=True):
         started = time.perf_counter()
@@ -90,5 +92,7 @@ def run_reproduce_all(out: Path, trials: int | None, seed: int, resume: bool, wo
     table = markdown_table(["pipeline", "grasps (ours)", "paper", "outcomes", "more", "report"],
                            [[r["pipeline"], f"{r['successes']}/{r['trials']}", r["paper"], r["outcomes"], r["more"],
                              f"`{r['report']}`"] for r in rows])
-    return {"pipeline": "all", "sensing": sensing, "pipelines": rows}, (
-        f"Every pipeline's experiment, sensing **{sensing}**, seed {seed}:\n\n{table}")
+    stills = robot_stills(out / "robots.png")
+    return {"pipeline": "all", "sensing": sensing, "pipelines": rows, "robots": stills.name}, (
+        f"Every pipeline's experiment, sensing **{sensing}**, seed {seed}:\n\n{table}\n\n"
+        f"Each pipeline's charts are in its folder; a still of each robot: `{stills.name}`.")
