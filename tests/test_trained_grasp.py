@@ -215,3 +215,37 @@ def test_the_gripper_withdraws_the_object_away_from_what_holds_it():
     assert side == pytest.approx([-WITHDRAW, 0.0, 0.0])  # a hand in front: back towards the robot
     above = withdrawal(p_WO, [box([0.0, 0.06, 0.06])])
     assert above == pytest.approx([0.0, -WITHDRAW / np.sqrt(2), -WITHDRAW / np.sqrt(2)])  # from above: down and out
+
+
+def test_a_users_object_is_registered_by_name_and_bad_registrations_are_refused(tmp_path):
+    """register_object makes an object known to the rig by its name (the bring-your-own notebook runs trials on
+    one); a shipped object's name, an unknown name and a holder with no hold point are one-line errors."""
+    from functools import partial
+
+    from pydrake.math import RigidTransform
+
+    from drake_grasp.assets.objects import write_planar_object
+    from drake_grasp.errors import UserError
+    from drake_grasp.experiments.trained_grasp import HeldObject, held_object, object_kind, register_object
+    from drake_grasp.paths import sdf_root
+    from drake_grasp.perception.methods import make_method
+
+    photo = sdf_root() / "textures" / "sticker_book_cover.png"
+    sdf = write_planar_object(tmp_path, "test_user_book", photo, 0.2, 0.27)
+
+    def book(name: str) -> HeldObject:
+        return HeldObject(name, f"file://{sdf}", "homography", partial(make_method, "homography", name, photo,
+                                                                       (0.2, 0.27)),
+                          {"tripod": RigidTransform([-0.07, 0.0, -0.0025])}, "book", {"side": RigidTransform()})
+
+    with pytest.raises(UserError, match="shipped object's name"):
+        register_object(book("wrench"))
+    with pytest.raises(UserError, match="unknown object 'anvil'"):
+        held_object("anvil")
+    register_object(book("test_user_book"))
+    assert object_kind("test_user_book") == "book" and held_object("test_user_book").file.endswith(".sdf")
+    assert held_object("wrench").X_OH.keys() == {"tripod", "hand"} and object_kind("wrench") == "tool"
+    with pytest.raises(UserError, match="no hold point for a hand"):
+        trial_rig("hand", "test_user_book")
+    rig = trial_rig("tripod", "test_user_book")
+    assert rig.instances == ["test_user_book"] and rig.method.name == "homography"

@@ -21,17 +21,18 @@ from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.multibody.tree import Frame
 from pydrake.systems.framework import Context
 
-from drake_grasp.catalogue import ARMS, OBJECTS
+from drake_grasp.catalogue import ARMS
 from drake_grasp.errors import UserError
 from drake_grasp.experiments.trained_grasp import (
     CAMERA,
     PREGRASP_DISTANCE,
     ROBOT,
+    held_object,
     look_at,
+    object_kind,
     place_object,
     trial_rig,
 )
-from drake_grasp.grasping.demonstrations import demonstration
 from drake_grasp.grasping.taught import TaughtGrasp
 from drake_grasp.grasping.transforms import grasp_pose, pregrasp_pose, taught_relative_grasp
 from drake_grasp.planning.ik import IkOptions, IkResult, posture_indices, solve_arm_ik
@@ -43,7 +44,7 @@ def teaching_pose(object_name: str, arm: str) -> RigidTransform:
     """Where the object is held while teaching: in front of the arm, tools across the robot, books facing it."""
     sign = -1.0 if arm == "right" else 1.0
     p_WO = [0.55, sign * 0.22, 0.95]
-    if object_name.endswith("book"):
+    if object_kind(object_name) == "book":
         # The cover faces the robot, tilted back 40 deg towards the head camera.
         x_O, z_O = np.array([0.0, sign, 0.0]), np.array([-np.cos(0.7), 0.0, np.sin(0.7)])
         return RigidTransform(RotationMatrix(np.column_stack([x_O, np.cross(z_O, x_O), z_O])), p_WO)
@@ -92,18 +93,19 @@ class TeachingScene:
         """Eq. 3 at the current posture: X_OG = X_BO^-1 X_BG."""
         error_mm = np.linalg.norm(self.X_BO.translation() - self.X_WO.translation()) * 1000
         return TaughtGrasp(self.object_name, self.grasp, self.arm, taught_relative_grasp(self.X_BO, self.X_BG()),
-                           OBJECTS[self.object_name].method, datetime.now(UTC).isoformat(timespec="seconds"),
+                           held_object(self.object_name).method_name, datetime.now(UTC).isoformat(timespec="seconds"),
                            ROBOT, "pr2_tripod", f"{how}; vision error at teaching {error_mm:.2f} mm")
 
 
 def set_up_teaching(object_name: str, grasp: str, arm: str, meshcat: Meshcat | None = None) -> TeachingScene:
     """Put the object on the tripod in front of ``arm``, the head looking at it, and estimate X_BO from the
     head camera; with ``meshcat``, the station draws there."""
-    if object_name not in OBJECTS or OBJECTS[object_name].method is None:
-        raise UserError(f"unknown object '{object_name}' (known: {', '.join(o for o in OBJECTS if OBJECTS[o].method)})")
+    demonstrations = held_object(object_name).demonstrations
     if arm not in ARMS:
         raise UserError(f"--arm must be {' or '.join(ARMS)} (got '{arm}')")
-    X_OG_demo = demonstration(object_name, grasp)
+    if grasp not in demonstrations:
+        raise UserError(f"no {grasp} grasp is demonstrated for '{object_name}' (it has: {', '.join(demonstrations)})")
+    X_OG_demo = demonstrations[grasp]
     rig = trial_rig("tripod", object_name, meshcat, sensing="ideal")  # teaching renders the sensor directly
     station = rig.station
     context = station.diagram.CreateDefaultContext()

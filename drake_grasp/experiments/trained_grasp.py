@@ -16,9 +16,10 @@ What is this pipeline's own: the presentation (:func:`sample_object_pose`), the 
 from __future__ import annotations
 
 import time
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
-from functools import cache
-from typing import Any
+from functools import cache, partial
+from typing import Any, Literal
 
 import numpy as np
 from pydrake.common.eigen_geometry import AngleAxis, Quaternion
@@ -28,8 +29,9 @@ from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.systems.framework import Context
 
 from drake_grasp.catalogue import ARMS, OBJECTS, Symmetry
+from drake_grasp.errors import UserError
 from drake_grasp.experiments.trials import TrialOutcome, TrialRig, TrialRun, build_trial_rig
-from drake_grasp.grasping.demonstrations import HOLD_POINTS
+from drake_grasp.grasping.demonstrations import DEMONSTRATIONS, HOLD_POINTS
 from drake_grasp.grasping.targets import GraspTarget, GraspTargets, PlanFailure, PlanRequest
 from drake_grasp.grasping.taught import TaughtGrasp
 from drake_grasp.grasping.transforms import grasp_pose, pregrasp_pose
@@ -161,6 +163,58 @@ def symmetric_variants(X_OG: RigidTransform, symmetry: Symmetry, steps: int = 8)
 
 
 
+# ------------------------------------------------------------------------------------------- the objects
+@dataclass(frozen=True, eq=False)
+class HeldObject:
+    """What this pipeline needs of an object a holder presents: its ``name`` (its model instance), its model
+    ``file`` (a package:// or file:// URL), the pose method that sees it (``method`` makes it; ``method_name``
+    names it in taught grasps), where each holder grips it (``X_OH`` by holder), how it is presented (a "book"
+    shows the head camera its cover; a "tool" is held at any heading) and the grasps a teacher demonstrates on
+    it (X_OG by grasp name)."""
+
+    name: str
+    file: str
+    method_name: str
+    method: Callable[[], PoseMethod]
+    X_OH: Mapping[str, RigidTransform]
+    kind: Literal["tool", "book"]
+    demonstrations: Mapping[str, RigidTransform]
+
+
+_USER_OBJECTS: dict[str, HeldObject] = {}
+
+
+def register_object(obj: HeldObject) -> None:
+    """Make a user's object known to this pipeline by its name: its rig, teaching (``teach``) and trials
+    (:func:`run_trial`) then take it as they take a shipped one."""
+    if obj.name in OBJECTS:
+        raise UserError(f"'{obj.name}' is a shipped object's name: give your object another")
+    _USER_OBJECTS[obj.name] = obj
+    held_objects_rig.cache_clear()  # a rig built for an object of the same name before is stale
+
+
+def held_object(name: str) -> HeldObject:
+    """The object ``name``: a user's registered one, else the catalogue's (UserError for neither)."""
+    if name in _USER_OBJECTS:
+        return _USER_OBJECTS[name]
+    spec = OBJECTS.get(name)
+    if spec is None or spec.method is None:
+        known = [o for o in OBJECTS if OBJECTS[o].method] + list(_USER_OBJECTS)
+        raise UserError(f"unknown object '{name}' (known: {', '.join(known)})")
+    return HeldObject(name, f"package://drake_grasp/objects/{name}.sdf", spec.method,
+                      partial(make_method, spec.method, name),
+                      {holder: points[name] for holder, points in HOLD_POINTS.items() if name in points},
+                      "book" if "book" in spec.tags else "tool",
+                      {grasp: X for (o, grasp), X in DEMONSTRATIONS.items() if o == name})
+
+
+def object_kind(name: str) -> Literal["tool", "book"]:
+    """How object ``name`` is presented (see :class:`HeldObject`), without making its pose method."""
+    if name in _USER_OBJECTS:
+        return _USER_OBJECTS[name].kind
+    return "book" if "book" in OBJECTS[name].tags else "tool"
+
+
 # ------------------------------------------------------------------------------------------- the rig
 @dataclass
 class HeldObjectsRig:
@@ -197,19 +251,22 @@ def held_objects_rig(holders: tuple[str, ...], objects: tuple[str, ...], scenari
     scenario.sensing = sensing
     scenario.cameras[CAMERA].label = False  # perception and scoring never read labels; rendering them costs
     instances = []
-    for hold, holder, object_name in zip(scenario.holds, holders, objects, strict=True):
+    held = [held_object(name) for name in objects]
+    for hold, holder, obj in zip(scenario.holds, holders, held, strict=True):
         placeholder = hold.object_frame.split("::")[0]
-        instance = object_name if len(objects) == 1 else f"{placeholder}_{object_name}"
+        instance = obj.name if len(objects) == 1 else f"{placeholder}_{obj.name}"
         for directive in scenario.directives:
             if directive.add_model is not None and directive.add_model.name == placeholder:
                 directive.add_model.name = instance
-                directive.add_model.file = f"package://drake_grasp/objects/{object_name}.sdf"
-        X_HO = HOLD_POINTS[holder][object_name].inverse()
+                directive.add_model.file = obj.file
+        if holder not in obj.X_OH:
+            raise UserError(f"{obj.name}: no hold point for a {holder} (it has: {', '.join(obj.X_OH) or 'none'})")
+        X_HO = obj.X_OH[holder].inverse()
         hold.object_frame = f"{instance}::body"
         hold.X_HO = Transform(translation=X_HO.translation(), rotation=Rotation(X_HO.rotation()))
         instances.append(instance)
     station = build_station(scenario, meshcat=meshcat, source=f"{scenario_name} holding {', '.join(objects)}")
-    methods = [make_method(OBJECTS[o].method, o) for o in objects]
+    methods = [obj.method() for obj in held]
     rig = build_trial_rig(station, robot=ROBOT, camera=CAMERA, estimators=[m.estimator for m in methods],
                           transform=TaughtGraspTransform(station), targets=instances,
                           motion=replace(MOTION, lift_height=lift_height),
@@ -306,7 +363,7 @@ def sample_wide_pose(rng: np.random.Generator, object_name: str, p_WC: np.ndarra
         p_WO = rng.uniform(lower, upper)
         quaternion = rng.normal(size=4)
         R_WO = RotationMatrix(Quaternion(quaternion / np.linalg.norm(quaternion)))
-        if object_name.endswith("book") and R_WO.matrix()[:, 2] @ (p_WC - p_WO) <= 0.0:
+        if object_kind(object_name) == "book" and R_WO.matrix()[:, 2] @ (p_WC - p_WO) <= 0.0:
             continue
         X_WO = RigidTransform(R_WO, p_WO)
         R_WH = (R_WO @ X_OH.rotation()).matrix()
@@ -329,7 +386,7 @@ def _random_object_pose(rng: np.random.Generator, object_name: str, side: str, p
                         lateral: tuple[float, float]) -> RigidTransform:
     sign = -1.0 if side == "right" else 1.0
     p_WO = np.array([rng.uniform(0.50, 0.65), sign * rng.uniform(*lateral), rng.uniform(0.85, 1.05)])
-    if object_name.endswith("book"):
+    if object_kind(object_name) == "book":
         # Cover (+z_O) towards the camera, +x_O (the grasped edge) towards the robot's outer side.
         z = (p_WC - p_WO) / np.linalg.norm(p_WC - p_WO)
         x = np.array([0.0, sign, 0.0]) - sign * z[1] * z
