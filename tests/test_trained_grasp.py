@@ -249,3 +249,26 @@ def test_a_users_object_is_registered_by_name_and_bad_registrations_are_refused(
         trial_rig("hand", "test_user_book")
     rig = trial_rig("tripod", "test_user_book")
     assert rig.instances == ["test_user_book"] and rig.method.name == "homography"
+
+
+def test_an_open_finger_that_pushes_the_object_out_of_the_hand_is_dropped(wrench_side_grasps):
+    """The taught grasp shifted 4.5 cm along the closing axis puts one open finger onto the wrench's bar: the
+    approach pushes it, the person's hand gives way (over 20 N) and the wrench falls, which scores ``dropped``
+    and says so."""
+    from dataclasses import replace
+
+    from pydrake.math import RigidTransform
+
+    from drake_grasp.experiments.trained_grasp import score_hold
+    from drake_grasp.planning.planner import Mode
+
+    rig = trial_rig("hand", "wrench")
+    shifted = {arm: replace(g, X_OG=g.X_OG @ RigidTransform([0.0, 0.045, 0.0]))
+               for (_, _, arm), g in wrench_side_grasps.items()}
+    trial, outcome, X_WO = _run_taught(rig, shifted, "right", seed=3)
+    assert outcome.status.mode == Mode.DONE, outcome.unfinished()
+    assert outcome.hand_overs[0].pushed is not None and outcome.hand_overs[0].pushed > 20.0
+    arm = outcome.status.plan.info["arm"]
+    result, reason, *_ = score_hold(rig.station, trial.context, 0, arm, X_WO, shifted[arm].X_OG, rig.method.symmetry,
+                                    outcome)
+    assert result == "dropped" and "pushed the object out" in reason
