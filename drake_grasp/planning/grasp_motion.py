@@ -175,23 +175,25 @@ def withdrawals(station: Station, scene: Context, target: GraspTarget, options: 
     ``target.withdraw_W`` and the directions of WITHDRAW_DIRECTIONS within 90 deg of it, each by every one of
     ``options.withdraw_distances``, ranked by how far the carried object keeps from the world the planners see
     (:func:`~drake_grasp.planning.world.swept_clearance`) along the withdrawal and the lift after it: the mean
-    shortfall from ``options.withdraw_margin``; ties in the order above. None without ``target.withdraw_W``."""
+    shortfall from ``options.withdraw_margin``; ties in the order above. None (an empty list) without
+    ``target.withdraw_W``."""
     if target.withdraw_W is None:
         return []
     away = target.withdraw_W / np.linalg.norm(target.withdraw_W)
     directions = sorted((d for d in WITHDRAW_DIRECTIONS if d @ away >= 0.0), key=lambda d: -(d @ away))
     candidates = [distance * d for d in (away, *directions) for distance in options.withdraw_distances]
-    step = 0.02  # m between the sweep's samples
-    sweeps = []
-    for w in candidates:
-        up = np.array([w[0], w[1], options.lift_height])
-        out = np.linspace(0.0, 1.0, max(2, int(np.ceil(np.linalg.norm(w) / step)) + 1))[:, None] * w
-        lift = w + np.linspace(0.0, 1.0, max(2, int(np.ceil(np.linalg.norm(up - w) / step)) + 1))[1:, None] * (up - w)
-        sweeps.append(np.vstack([out, lift]))
+    sweeps = [np.vstack([_samples(np.zeros(3), w), _samples(w, np.array([w[0], w[1], options.lift_height]))[1:]])
+              for w in candidates]
     clearance = swept_clearance(station, scene, target.object, sweeps, reach=options.withdraw_margin)
     shortfall = [float(np.mean(options.withdraw_margin - c)) for c in clearance]
     order = sorted(range(len(candidates)), key=lambda k: (round(shortfall[k], 4), k))
     return [candidates[k] for k in order]
+
+
+def _samples(p_from: np.ndarray, p_to: np.ndarray, step: float = 0.02) -> np.ndarray:
+    """Points (N x 3) from ``p_from`` to ``p_to``, both included, at most ``step`` (m) apart."""
+    count = max(2, int(np.ceil(np.linalg.norm(p_to - p_from) / step)) + 1)
+    return p_from + np.linspace(0.0, 1.0, count)[:, None] * (p_to - p_from)
 
 
 def _carry(station: Station, scene: Context, robot: str, arm: str, q_lifted: np.ndarray, X_WG_place: RigidTransform,
