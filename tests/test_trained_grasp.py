@@ -12,7 +12,7 @@ from drake_grasp.experiments.trained_grasp import (
     symmetric_variants,
     trial_rig,
 )
-from drake_grasp.grasping.demonstrations import demonstration
+from drake_grasp.grasping.demonstrations import DEMONSTRATIONS
 from drake_grasp.poses import pose_error
 
 
@@ -23,13 +23,13 @@ def wrench_side_grasps():
 
 def test_teaching_records_the_demonstrated_grasp(wrench_side_grasps):
     taught = wrench_side_grasps[("wrench", "side", "right")]
-    translation, rotation = pose_error(taught.X_OG, demonstration("wrench", "side"))
+    translation, rotation = pose_error(taught.X_OG, DEMONSTRATIONS[("wrench", "side")])
     assert translation < 0.002 and np.degrees(rotation) < 2.0  # IK tolerance plus vision error
     assert taught.vision_method == "color-markers" and taught.arm == "right"
 
 
 def test_symmetric_variants_are_the_same_grasp_of_a_symmetric_object():
-    X_OG = demonstration("wrench", "top")
+    X_OG = DEMONSTRATIONS[("wrench", "top")]
     variants = symmetric_variants(X_OG, "x_half_turn")
     assert len(variants) == 2 and pose_error(variants[0], X_OG) == pytest.approx((0.0, 0.0), abs=1e-12)
     assert np.degrees(pose_error(variants[1], X_OG)[1]) > 90

@@ -17,7 +17,6 @@ import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 
 from drake_grasp.catalogue import BOOK_THICKNESS, COVER_SIZES
-from drake_grasp.errors import UserError
 
 _X, _Y, _Z = np.eye(3)
 
@@ -62,12 +61,3 @@ HOLD_POINTS: dict[str, dict[str, RigidTransform]] = {
              # Pinched across the shaft near the tip end, the fingers across the tool.
              "screwdriver": RigidTransform(RotationMatrix.MakeYRotation(np.pi / 2), [0.06, 0.0, 0.0])},
 }
-
-
-def demonstration(object_name: str, grasp: str) -> RigidTransform:
-    """The demonstrated gripper pose X_OG for ``object_name`` and ``grasp``."""
-    try:
-        return DEMONSTRATIONS[(object_name, grasp)]
-    except KeyError:
-        known = ", ".join(f"{o} {g}" for o, g in DEMONSTRATIONS)
-        raise UserError(f"no {grasp} grasp is demonstrated for '{object_name}' (known: {known})") from None
