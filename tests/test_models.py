@@ -133,9 +133,20 @@ def test_every_model_parses_with_positive_masses():
 
 
 def test_committed_assets_match_their_generator(tmp_path: Path):
+    """Every generated file is committed as its generator writes it: text byte for byte; images pixel for
+    pixel, but for OpenCV's antialiasing and cubic resampling, which round differently on different CPUs (one
+    grey level, on a few pixels)."""
+    import cv2
+
     written = write_all(tmp_path)
     assert written
     for path in written:
         committed = sdf_root() / path.relative_to(tmp_path)
         assert committed.is_file(), f"{committed} is not committed: run `make assets`"
-        assert committed.read_bytes() == path.read_bytes(), f"{committed} is stale: run `make assets`"
+        if path.suffix == ".png":
+            ours, theirs = cv2.imread(str(committed), cv2.IMREAD_UNCHANGED), cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+            assert ours.shape == theirs.shape, f"{committed} is stale: run `make assets`"
+            off = np.abs(ours.astype(int) - theirs.astype(int))
+            assert off.max() <= 1 and np.mean(off > 0) < 1e-4, f"{committed} is stale: run `make assets`"
+        else:
+            assert committed.read_bytes() == path.read_bytes(), f"{committed} is stale: run `make assets`"
