@@ -204,8 +204,7 @@ def held_object(name: str) -> HeldObject:
     return HeldObject(name, f"package://drake_grasp/objects/{name}.sdf", spec.method,
                       partial(make_method, spec.method, name),
                       {holder: points[name] for holder, points in HOLD_POINTS.items() if name in points},
-                      "book" if "book" in spec.tags else "tool",
-                      {grasp: X for (o, grasp), X in DEMONSTRATIONS.items() if o == name})
+                      object_kind(name), {grasp: X for (o, grasp), X in DEMONSTRATIONS.items() if o == name})
 
 
 def object_kind(name: str) -> Literal["tool", "book"]:
