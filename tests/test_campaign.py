@@ -14,12 +14,12 @@ from functools import partial
 import numpy as np
 import pytest
 
+from drake_grasp.campaigns.campaign import ERRORS, RECORDS, Output, run_campaign
 from drake_grasp.cli.main import main
+from drake_grasp.commands.reproduce import run_reproduce
 from drake_grasp.errors import UserError
-from drake_grasp.experiments.campaign import ERRORS, RECORDS, Output, run_campaign
-from drake_grasp.experiments.reproduce import run_reproduce
-from drake_grasp.experiments.trained_grasp import TrialResult, TrialSpec
-from drake_grasp.experiments.trained_grasp_experiment import EXPERIMENT, paper_design, summarise
+from drake_grasp.pipelines.trained_grasp.experiment import EXPERIMENT, paper_design, summarise
+from drake_grasp.pipelines.trained_grasp.trial import TrialResult, TrialSpec
 
 VARYING = ("wall_time_s", "pid")  # what may differ between runs of one trial
 
@@ -212,7 +212,7 @@ def test_ray_gives_the_same_records(tmp_path):
 
 def test_reproduce_all_runs_every_pipeline_and_tables_their_figures(tmp_path, monkeypatch):
     """``reproduce all`` on stand-in experiments (the real ones are each a long run of their own)."""
-    from drake_grasp.experiments import reproduce
+    from drake_grasp.commands import reproduce
 
     calls = []
 

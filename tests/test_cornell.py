@@ -7,8 +7,7 @@ import numpy as np
 import pytest
 
 from drake_grasp.errors import UserError
-from drake_grasp.grasping.rectangles import GraspRectangle, angle_difference
-from drake_grasp.learning.cornell import (
+from drake_grasp.learning.data.cornell import (
     INPUT_PX,
     CornellImage,
     PointCloud,
@@ -26,6 +25,7 @@ from drake_grasp.learning.cornell import (
     write_cornell_image,
     write_depth_tiff,
 )
+from drake_grasp.perception.rectangles import GraspRectangle, angle_difference
 
 CORNELL_HEADER = ("# .PCD v.7 - Point Cloud Data file format\nFIELDS x y z rgb index\nSIZE 4 4 4 4 4\nTYPE F F F F U\n"
                   "COUNT 1 1 1 1 1\nWIDTH {n}\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS {n}\nDATA ascii\n")

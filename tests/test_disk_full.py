@@ -7,13 +7,12 @@ import os
 from functools import partial
 
 import pytest
-
-from drake_grasp.cli.main import main
-from drake_grasp.experiments import campaign
-from drake_grasp.experiments.campaign import RECORDS, run_campaign
-from drake_grasp.io import atomic_write_text
-
 from test_campaign import FakeSpec, fake_failed, fake_trial
+
+from drake_grasp.campaigns import campaign
+from drake_grasp.campaigns.campaign import RECORDS, run_campaign
+from drake_grasp.cli.main import main
+from drake_grasp.io import atomic_write_text
 
 
 def _full(*_args, **_kwargs):

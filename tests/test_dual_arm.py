@@ -2,10 +2,10 @@
 
 import numpy as np
 
-from drake_grasp.experiments.dual_arm import HOLDERS, dual_design, run_dual_trial
-from drake_grasp.experiments.trained_grasp import CAMERA, TrialRun, held_objects_rig, look_at, present
 from drake_grasp.grasping.taught import load_taught_grasps
 from drake_grasp.paths import models_root
+from drake_grasp.pipelines.trained_grasp.dual_arm import HOLDERS, dual_design, run_dual_trial
+from drake_grasp.pipelines.trained_grasp.trial import CAMERA, TrialRun, held_objects_rig, look_at, present
 from drake_grasp.poses import pose_error
 
 

@@ -3,14 +3,15 @@ wait that keeps two arms whose paths cross apart."""
 
 import numpy as np
 import pytest
+from helpers import planning_for
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.trajectories import PiecewisePolynomial
 
-from drake_grasp.experiments.dual_arm import DualTrialResult, dual_design
-from drake_grasp.experiments.trained_grasp_experiment import EXPERIMENT, summarise
-from drake_grasp.planning.ik import IkOptions, arm_scene, solve_arm_ik
+from drake_grasp.pipelines.trained_grasp.dual_arm import DualTrialResult, dual_design
+from drake_grasp.pipelines.trained_grasp.experiment import EXPERIMENT, summarise
+from drake_grasp.planning.ik import IkOptions, plant_positions, solve_arm_ik
+from drake_grasp.planning.motion_systems import TOGETHER_CLEARANCE, run_together
 from drake_grasp.planning.planner import GraspPlan, PlanFailure, merge_plans
-from drake_grasp.planning.systems import TOGETHER_CLEARANCE, run_together
 from drake_grasp.planning.trajectory import check_arms_trajectory
 
 ARMS = ("right", "left")
@@ -59,10 +60,10 @@ def pr2(shipped_station):
     home = station.robots["pr2"].home
 
     def hand_at(arm, y):
-        ik = solve_arm_ik(station, context, ("pr2", arm), RigidTransform(RotationMatrix(), [0.45, y, 1.15]),
+        ik = solve_arm_ik(planning_for(station), plant_positions(station, context), ("pr2", arm), RigidTransform(RotationMatrix(), [0.45, y, 1.15]),
                           IkOptions(min_distance=None))
         assert ik.success, ik.reason
-        q, rows = home.copy(), arm_scene(station, "pr2", arm).arm_in_posture
+        q, rows = home.copy(), planning_for(station).arm("pr2", arm).arm_in_posture
         q[rows] = ik.q[rows]
         return q
 
@@ -75,23 +76,23 @@ def test_arms_whose_paths_cross_clear_each_other_when_one_waits(pr2):
     # Each hand passes through the middle, halfway, on its way to its own side: together they meet there.
     plans = [_plan(arm, [home, *postures[arm]]) for arm in ARMS]
     clearance = TOGETHER_CLEARANCE["to_pregrasp"]
-    rows = [arm_scene(station, "pr2", arm).arm_in_posture for arm in ARMS]
+    rows = [planning_for(station).arm("pr2", arm).arm_in_posture for arm in ARMS]
     together = merge_plans(plans, rows).to_pregrasp
-    distance, pair = check_arms_trajectory(station, context, "pr2", list(ARMS), together, clearance)
+    distance, pair = check_arms_trajectory(planning_for(station), plant_positions(station, context), "pr2", list(ARMS), together, clearance)
     assert distance < 0.0 and pair.count("pr2::") == 2  # the hands collide
-    both = run_together(station, context, "pr2", plans)
+    both = run_together(planning_for(station), plant_positions(station, context), "pr2", plans)
     assert isinstance(both, GraspPlan), both.reason
     assert both.info["waits"] == [{"phase": "to_pregrasp", "arm": "right", "delay_s": 0.5}]  # 0.25 of the left's 2 s
     assert both.to_pregrasp.end_time() == pytest.approx(2.5)
     np.testing.assert_allclose(both.to_pregrasp.value(0.4).ravel()[rows[0]], home[rows[0]], atol=1e-3)  # waiting
-    assert check_arms_trajectory(station, context, "pr2", list(ARMS), both.to_pregrasp, clearance)[0] >= clearance
-    apart = run_together(station, context, "pr2", [_plan(arm, [home, postures[arm][1]]) for arm in ARMS])
+    assert check_arms_trajectory(planning_for(station), plant_positions(station, context), "pr2", list(ARMS), both.to_pregrasp, clearance)[0] >= clearance
+    apart = run_together(planning_for(station), plant_positions(station, context), "pr2", [_plan(arm, [home, postures[arm][1]]) for arm in ARMS])
     assert isinstance(apart, GraspPlan) and apart.info["waits"] == []
 
 
 def test_arms_that_end_in_the_same_place_fail_though_either_waits(pr2):
     station, context, home, postures = pr2
-    failure = run_together(station, context, "pr2", [_plan(arm, [home, postures[arm][0]]) for arm in ARMS])
+    failure = run_together(planning_for(station), plant_positions(station, context), "pr2", [_plan(arm, [home, postures[arm][0]]) for arm in ARMS])
     assert isinstance(failure, PlanFailure) and failure.outcome == "planning_failed"
     assert "to_pregrasp" in failure.reason and "waiting did not help" in failure.reason
 

@@ -11,11 +11,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from pydrake.math import RigidTransform
 
+from drake_grasp.campaigns.campaign import load_records
 from drake_grasp.errors import UserError
-from drake_grasp.experiments.campaign import load_records
-from drake_grasp.grasping.rectangles import GraspRectangle, iou, rectangle_metric
 from drake_grasp.grasping.taught import load_taught_grasp
 from drake_grasp.perception.camera import CameraModel
+from drake_grasp.perception.rectangles import GraspRectangle, iou, rectangle_metric
 from drake_grasp.scenarios.scenario import load_scenario
 
 FUZZ = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])

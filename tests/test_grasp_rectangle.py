@@ -7,13 +7,13 @@ import numpy as np
 import pytest
 from pydrake.math import RigidTransform, RollPitchYaw
 
-from drake_grasp.experiments import grasp_rectangle as gr
-from drake_grasp.experiments.grasp_rectangle_experiment import paper_design, summarise
 from drake_grasp.grasping.deprojection import DeprojectionError, deproject
-from drake_grasp.grasping.rectangles import GraspRectangle
 from drake_grasp.grasping.targets import PlanFailure, PlanRequest
 from drake_grasp.perception.camera import CameraModel
 from drake_grasp.perception.detections import RectangleDetection
+from drake_grasp.perception.rectangles import GraspRectangle
+from drake_grasp.pipelines.grasp_rectangle import trial as gr
+from drake_grasp.pipelines.grasp_rectangle.experiment import paper_design, summarise
 from drake_grasp.planning.planner import Mode
 
 

@@ -8,8 +8,8 @@ import pytest
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 
 from drake_grasp.catalogue import BOOK_THICKNESS
+from drake_grasp.commands.pose_scenes import sample_pose
 from drake_grasp.errors import UserError
-from drake_grasp.experiments.pose_scenes import sample_pose
 from drake_grasp.perception.camera import CameraModel
 from drake_grasp.perception.homography import HomographyPoseEstimator, PlanarTarget, annotate
 from drake_grasp.poses import pose_error

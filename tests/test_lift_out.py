@@ -3,14 +3,16 @@ ranked by it, and a person's pinch from above that a straight lift would drag th
 
 import numpy as np
 import pytest
+from helpers import planning_for
 from pydrake.geometry import Box, Capsule, Cylinder, Sphere
 from pydrake.math import RigidTransform, RotationMatrix
 
-from drake_grasp.experiments.trained_grasp import MOTION, trial_rig, withdrawal
 from drake_grasp.grasping.targets import GraspTarget
-from drake_grasp.perception.obstacles import ObstacleBox
+from drake_grasp.perception.obstacles import ObstacleBox, PerceivedWorld
+from drake_grasp.pipelines.trained_grasp.trial import MOTION, trial_rig, withdrawal
 from drake_grasp.planning.grasp_motion import withdrawals
-from drake_grasp.planning.world import PerceivedWorld, _shape_points, swept_clearance, use_world
+from drake_grasp.planning.ik import plant_positions
+from drake_grasp.planning.world import _shape_points, swept_clearance
 
 
 @pytest.mark.parametrize("shape", [Sphere(0.014), Box(0.04, 0.02, 0.01), Cylinder(0.012, 0.09), Capsule(0.01, 0.05)])
@@ -53,7 +55,7 @@ def screwdriver_scene():
     station.plant.SetFreeBodyPose(station.plant_context(scene), body,
                                   X_WO @ station.holds[0].object.GetFixedPoseInBodyFrame().inverse())
     yield station, scene, rig.instances[0], X_WO
-    use_world(station, None)
+    planning_for(station).use_world(None)
 
 
 def test_the_carried_object_is_swept_against_the_boxes_the_camera_saw(screwdriver_scene):
@@ -63,10 +65,10 @@ def test_the_carried_object_is_swept_against_the_boxes_the_camera_saw(screwdrive
     station, scene, instance, X_WO = screwdriver_scene
     box = ObstacleBox(X_WO.translation() + [0.0, 0.06, 0.0], np.full(3, 0.02))
     steps = np.linspace(0.0, 1.0, 7)[:, None]
-    use_world(station, PerceivedWorld([], frozenset()))
-    assert np.all(swept_clearance(station, scene, instance, [steps * [0.0, 0.06, 0.0]], reach=0.05)[0] == 0.05)
-    use_world(station, PerceivedWorld([box], frozenset()))
-    toward, away = swept_clearance(station, scene, instance, [steps * [0.0, 0.06, 0.0], steps * [0.0, -0.06, 0.0]],
+    planning_for(station).use_world(PerceivedWorld([], frozenset()))
+    assert np.all(swept_clearance(planning_for(station), plant_positions(station, scene), instance, [steps * [0.0, 0.06, 0.0]], reach=0.05)[0] == 0.05)
+    planning_for(station).use_world(PerceivedWorld([box], frozenset()))
+    toward, away = swept_clearance(planning_for(station), plant_positions(station, scene), instance, [steps * [0.0, 0.06, 0.0], steps * [0.0, -0.06, 0.0]],
                                    reach=0.05)
     assert toward[0] == pytest.approx(0.06 - 0.01 - 0.011, abs=0.003)
     assert np.all(np.diff(toward) < 0) and toward[-1] < -0.005
@@ -81,15 +83,15 @@ def test_a_hold_from_above_is_left_down_and_out_not_lifted_through(screwdriver_s
     p_WO = X_WO.translation()
     hand = [ObstacleBox(p_WO + [dx, dy, dz], np.full(3, 0.02)) for dx in (-0.04, -0.02, 0.0, 0.02, 0.04)
             for dy, dz in ((0.04, 0.04), (0.04, 0.06), (0.02, 0.06), (0.0, 0.06), (0.04, 0.08))]
-    use_world(station, PerceivedWorld(hand, frozenset()))
+    planning_for(station).use_world(PerceivedWorld(hand, frozenset()))
     X_WG = RigidTransform(RotationMatrix.MakeXRotation(np.pi), p_WO)
     target = GraspTarget("left", X_WG, X_WG, instance, withdraw_W=withdrawal(p_WO, hand))
     assert target.withdraw_W[2] < 0  # down and out
-    best = withdrawals(station, scene, target, MOTION)[0]
+    best = withdrawals(planning_for(station), plant_positions(station, scene), target, MOTION)[0]
     lift = np.array([best[0], best[1], MOTION.lift_height])
     path = np.vstack([np.linspace(0, 1, 8)[:, None] * best, best + np.linspace(0, 1, 12)[:, None] * (lift - best)])
     straight = np.linspace(0, 1, 12)[:, None] * [0.0, 0.0, MOTION.lift_height]
-    cleared, lifted = swept_clearance(station, scene, instance, [path, straight], reach=0.05)
+    cleared, lifted = swept_clearance(planning_for(station), plant_positions(station, scene), instance, [path, straight], reach=0.05)
     assert cleared.min() > 0.005
     assert lifted.min() < 0.0
 
@@ -100,14 +102,14 @@ def test_a_screwdriver_pinched_from_above_comes_out_of_the_fingers_aligned():
     it, withdraws it down and out, and it stays within the tolerance of its taught grasp."""
     from pydrake.math import RigidTransform, RotationMatrix
 
-    from drake_grasp.experiments.trained_grasp import (
+    from drake_grasp.pipelines.trained_grasp.experiment import shipped_grasps
+    from drake_grasp.pipelines.trained_grasp.trial import (
         TaughtTask,
         TrialRun,
         pose_holder,
         score_hold,
         search_looks,
     )
-    from drake_grasp.experiments.trained_grasp_experiment import shipped_grasps
     from drake_grasp.planning.planner import Mode
 
     rig = trial_rig("hand", "screwdriver")

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from drake_grasp.experiments.pose_scenes import sample_pose
+from drake_grasp.commands.pose_scenes import sample_pose
 from drake_grasp.perception.camera import CameraModel
 from drake_grasp.perception.markers import ColorMarkerPoseEstimator, MarkerTool, direction_cosines, fit_sphere_centre
 from drake_grasp.poses import pose_error

@@ -3,7 +3,7 @@
 import pytest
 import torch
 
-from drake_grasp.learning.mpcnn import CLASSES, MPCNN, normalise
+from drake_grasp.learning.models.mpcnn import CLASSES, MPCNN, normalise
 
 
 def test_layer_shapes_and_size_are_the_papers():

@@ -12,8 +12,8 @@ from pydrake.systems.framework import DiagramBuilder
 
 from drake_grasp.cli.main import main
 from drake_grasp.io import depth_to_millimetres, write_png
+from drake_grasp.perception.estimator_system import PoseEstimatorSystem
 from drake_grasp.perception.markers import ColorMarkerPoseEstimator, MarkerTool
-from drake_grasp.perception.systems import PoseEstimatorSystem
 from drake_grasp.poses import pose_error
 from drake_grasp.scenarios.scenario import load_scenario
 from drake_grasp.scenarios.station import build_station

@@ -9,8 +9,8 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.trajectories import PiecewisePolynomial
 
 from drake_grasp.perception.detections import PoseEstimate
+from drake_grasp.planning.motion_systems import TrajectorySource
 from drake_grasp.planning.planner import GraspPlan, GraspPlanner, Mode, PlanFailure, merge_plans
-from drake_grasp.planning.systems import TrajectorySource
 
 
 def _line(q0, q1, duration):

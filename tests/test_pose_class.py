@@ -6,13 +6,14 @@ from collections import Counter
 import numpy as np
 import pytest
 import torch
+from helpers import planning_for
 from pydrake.math import RigidTransform, RotationMatrix
 
-from drake_grasp.experiments import pose_class as pc
-from drake_grasp.experiments.pose_class_experiment import paper_design, summarise
 from drake_grasp.grasping.targets import GraspTargets, PlanFailure, PlanRequest
 from drake_grasp.perception.detections import PoseClassDetection, SceneDetection
-from drake_grasp.perception.pose_class import bearing_deg, world_yaw
+from drake_grasp.perception.pose_classifier import bearing_deg, world_yaw
+from drake_grasp.pipelines.pose_class import trial as pc
+from drake_grasp.pipelines.pose_class.experiment import paper_design, summarise
 from drake_grasp.planning import grasp_motion
 from drake_grasp.planning.ik import IkOptions, posture_indices, solve_arm_ik
 from drake_grasp.planning.trajectory import ToolMotionOptions, TrajectoryResult
@@ -48,7 +49,7 @@ def station():
 
 def test_the_grasp_transform_takes_the_tasks_object_at_its_class_yaw_and_puts_its_centre_down(station):
     X_WT = pc.table_top(station, station.diagram.CreateDefaultContext())
-    transform = pc.PoseClassGraspTransform(station, X_WT)
+    transform = pc.PoseClassGraspTransform(planning_for(station), X_WT)
     yaw = np.radians(75.0)
     p_WO = X_WT @ np.array([0.12, 0.05, pc.LYING["screwdriver"][1]])
     pen = PoseClassDetection(True, 0.9, object="pen", pose_class=20, yaw=0.3, p_WO=X_WT @ np.array([0.2, -0.1, 0.006]))
@@ -84,7 +85,7 @@ def test_the_grasp_transform_takes_the_tasks_object_at_its_class_yaw_and_puts_it
 
 def test_the_object_is_put_down_only_at_turns_clear_of_the_objects_seen(station):
     X_WT = pc.table_top(station, station.diagram.CreateDefaultContext())
-    transform = pc.PoseClassGraspTransform(station, X_WT)
+    transform = pc.PoseClassGraspTransform(planning_for(station), X_WT)
     destination = X_WT @ np.array([*pc.DESTINATION_T, 0.0])
     box = PoseClassDetection(True, 0.9, object="box", pose_class=0, yaw=0.0, p_WO=X_WT @ np.array([0.15, 0.1, 0.02]))
     # A screwdriver lying along y 7 cm beside the destination: the box (5.5 cm each way) fits only along y.
@@ -109,11 +110,11 @@ def test_a_carry_the_tool_cannot_make_in_a_straight_line_goes_through_joint_spac
     box = PoseClassDetection(True, 0.9, object="box", pose_class=1, yaw=np.radians(244.3),
                              p_WO=X_WT @ np.array([0.271, 0.016, 0.02]))
     destination = X_WT @ np.array([*pc.DESTINATION_T, 0.0])
-    targets = pc.PoseClassGraspTransform(station, X_WT).targets(_request([box], station),
+    targets = pc.PoseClassGraspTransform(planning_for(station), X_WT).targets(_request([box], station),
                                                                 pc.PoseClassTask("box", destination))
     target = targets.objects[0][0][pc.ARM]
     X_WG_lift = RigidTransform(target.X_WG.rotation(), target.X_WG.translation() + [0, 0, pc.MOTION.lift_height])
-    lifted = solve_arm_ik(station, targets.scene, (pc.ROBOT, pc.ARM), X_WG_lift, IkOptions(restarts=2))
+    lifted = solve_arm_ik(planning_for(station), targets.q_plant, (pc.ROBOT, pc.ARM), X_WG_lift, IkOptions(restarts=2))
     assert lifted.success
     # The tool's straight line across fails (seed 2027 trial 117: the arm could not keep the tool on it).
     straight = grasp_motion.straight_line_tool_motion
@@ -155,7 +156,7 @@ def test_footprint_distance_is_the_gap_between_capsules():
 
 def test_an_object_no_segment_was_classified_as_is_a_recognition_failure(station):
     X_WT = pc.table_top(station, station.diagram.CreateDefaultContext())
-    transform = pc.PoseClassGraspTransform(station, X_WT)
+    transform = pc.PoseClassGraspTransform(planning_for(station), X_WT)
     box = PoseClassDetection(True, 0.9, object="box", pose_class=2, yaw=0.3, p_WO=X_WT @ np.array([0.1, 0.0, 0.025]))
     failure = transform.targets(_request([box], station), pc.PoseClassTask("pen", np.zeros(3)))
     assert isinstance(failure, PlanFailure) and failure.outcome == "not_recognised" and "box" in failure.reason
@@ -245,9 +246,9 @@ def test_the_classifier_finds_an_object_by_its_coloured_part_and_which_end_is_wh
     """A synthetic pen seen straight down from 1 m: a blue barrel and a red cap along +x. Its class (the pen's,
     spanning 180 deg) says only the axis; the barrel's side of the segment's centroid says which way x points,
     and the barrel's centroid where the pen's centre is."""
-    from drake_grasp.grasping.pose_classes import pose_classes
     from drake_grasp.perception.camera import CameraModel
-    from drake_grasp.perception.pose_class import ObjectModel, PoseClassifier
+    from drake_grasp.perception.pose_classes import pose_classes
+    from drake_grasp.perception.pose_classifier import ObjectModel, PoseClassifier
     from drake_grasp.perception.segmentation import ColourDictionary
 
     camera = CameraModel(640, 480, 600.0, 600.0, 319.5, 239.5,

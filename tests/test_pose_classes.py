@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from drake_grasp.grasping.pose_classes import class_centre_yaw, pose_class, pose_classes, yaw_error_deg
+from drake_grasp.perception.pose_classes import class_centre_yaw, pose_class, pose_classes, yaw_error_deg
 
 
 def test_there_are_44_classes_as_the_paper_counts_them():

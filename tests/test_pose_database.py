@@ -7,8 +7,8 @@ import cv2
 import numpy as np
 
 from drake_grasp.cli.main import main
-from drake_grasp.experiments.pose_database import SHIPPED_DICTIONARY, design
 from drake_grasp.perception.segmentation import ColourDictionary
+from drake_grasp.pipelines.pose_class.database import SHIPPED_DICTIONARY, design
 
 
 def test_the_design_counts_are_the_papers():
@@ -55,7 +55,7 @@ def test_a_crop_sees_the_table_from_above_so_a_yaw_is_a_plain_rotation():
 
     from drake_grasp.paths import models_root
     from drake_grasp.perception.camera import CameraModel
-    from drake_grasp.perception.pose_class import CROP, WINDOW_M, crop_corners
+    from drake_grasp.perception.pose_classifier import CROP, WINDOW_M, crop_corners
     from drake_grasp.perception.segmentation import Segment
 
     camera = CameraModel.from_yaml(models_root() / "pose_class" / "camera.yaml")

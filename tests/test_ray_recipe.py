@@ -29,7 +29,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import ray
-from drake_grasp.experiments.campaign import Output, run_campaign
+from drake_grasp.campaigns.campaign import Output, run_campaign
 
 @dataclass(frozen=True)
 class Spec:

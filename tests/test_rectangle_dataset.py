@@ -13,7 +13,6 @@ from shapely.geometry import Polygon
 from drake_grasp.assets.shapes import DEFAULT_COUNT, FAMILIES, MAX_MASS, dataset_shapes, generate
 from drake_grasp.cli.main import main
 from drake_grasp.errors import UserError
-from drake_grasp.experiments.rectangle_dataset import design, groups, run_dataset
 from drake_grasp.grasping.rectangle_labels import (
     ARM5,
     Item,
@@ -24,8 +23,9 @@ from drake_grasp.grasping.rectangle_labels import (
     rest_height,
     to_rectangle,
 )
-from drake_grasp.learning.cornell import find_cornell
+from drake_grasp.learning.data.cornell import find_cornell
 from drake_grasp.perception.camera import CameraModel
+from drake_grasp.pipelines.grasp_rectangle.dataset import design, groups, run_dataset
 
 
 def test_shapes_are_a_pure_function_of_seed_and_index_and_distinct():
@@ -124,7 +124,7 @@ def test_contacts_must_lie_in_the_friction_cone():
 
 
 def test_labels_of_an_object_are_spread_positives_and_near_misses_that_match_none():
-    from drake_grasp.grasping.rectangles import matches
+    from drake_grasp.perception.rectangles import matches
 
     grasps = label_item(BAR, [], np.random.default_rng(0))
     positives, negatives = [g for g in grasps if g.positive], [g for g in grasps if not g.positive]

@@ -9,10 +9,10 @@ import torch
 
 from drake_grasp.cli.main import main
 from drake_grasp.errors import UserError
-from drake_grasp.grasping.rectangles import GraspRectangle, angle_to_bin, bin_to_angle, matches
 from drake_grasp.learning import pose_training
-from drake_grasp.learning.cornell import PointCloud, write_cornell_image
-from drake_grasp.learning.rectangle_models import (
+from drake_grasp.learning.data.cornell import PointCloud, write_cornell_image
+from drake_grasp.learning.evaluation.rectangles import evaluate
+from drake_grasp.learning.models.rectangle_nets import (
     ARCHS,
     SIZE_UNIT_PX,
     GraspMapNet,
@@ -23,13 +23,9 @@ from drake_grasp.learning.rectangle_models import (
     load_backbone_state_dict,
     parameter_count,
 )
-from drake_grasp.learning.rectangle_training import (
-    InputGeometry,
-    evaluate,
-    load_checkpoint,
-    load_predictor,
-    train,
-)
+from drake_grasp.learning.models.rectangle_predictor import InputGeometry, load_checkpoint, load_predictor
+from drake_grasp.learning.training.rectangles import train
+from drake_grasp.perception.rectangles import GraspRectangle, angle_to_bin, bin_to_angle, matches
 
 BENCH_M, BAR_HEIGHT_M = 1.05, 0.03
 
@@ -293,7 +289,7 @@ def test_command_line(folder, checkpoint, tmp_path, capsys):
 
 
 def test_heights_are_measured_from_the_fitted_surface_so_a_clouds_range_reads_flat():
-    from drake_grasp.learning.rectangle_training import InputGeometry
+    from drake_grasp.learning.models.rectangle_predictor import InputGeometry
 
     rows, cols = np.mgrid[0:224, 0:224].astype(np.float32)
     x, y = (cols - 40.0) / 577.0, (rows - 10.0) / 577.0  # a window off the image's centre, as the bench's is

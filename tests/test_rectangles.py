@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from drake_grasp.grasping.rectangles import (
+from drake_grasp.perception.rectangles import (
     ANGLE_BINS,
     GraspRectangle,
     angle_difference,

@@ -59,7 +59,7 @@ def test_the_dictionary_saves_as_arrays_only(dictionary, tmp_path):
 
 
 def test_the_pose_class_benchmark_segments_the_rendered_box():
-    from drake_grasp.experiments.bench import pose_class_rows
+    from drake_grasp.commands.bench import pose_class_rows
 
     row = pose_class_rows(repeats=3)
     assert row["segments_found"] == 1  # the station's box, from a dictionary fitted on its own crops

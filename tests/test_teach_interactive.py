@@ -11,9 +11,9 @@ from pydrake.math import RigidTransform, RollPitchYaw
 
 from drake_grasp.cli.main import main
 from drake_grasp.errors import UserError
-from drake_grasp.experiments.teach import QUIT, RECORD, SLIDERS, SNAP, InteractiveTeacher, teach
 from drake_grasp.grasping.taught import load_taught_grasp
 from drake_grasp.grasping.transforms import pregrasp_pose
+from drake_grasp.pipelines.trained_grasp.teach import QUIT, RECORD, SLIDERS, SNAP, InteractiveTeacher, teach
 from drake_grasp.poses import pose_error
 
 IK_TOLERANCE = (5e-4, np.radians(0.5))  # the teaching IK's (m, rad)

@@ -2,9 +2,11 @@
 
 import numpy as np
 import pytest
+from helpers import planning_for
 
-from drake_grasp.experiments.teach import teach
-from drake_grasp.experiments.trained_grasp import (
+from drake_grasp.pipelines.trained_grasp.demonstrations import DEMONSTRATIONS
+from drake_grasp.pipelines.trained_grasp.teach import teach
+from drake_grasp.pipelines.trained_grasp.trial import (
     TrialSpec,
     place_object,
     present,
@@ -12,7 +14,7 @@ from drake_grasp.experiments.trained_grasp import (
     symmetric_variants,
     trial_rig,
 )
-from drake_grasp.grasping.demonstrations import DEMONSTRATIONS
+from drake_grasp.planning.ik import plant_positions
 from drake_grasp.poses import pose_error
 
 
@@ -66,8 +68,8 @@ def _seen_tripod_scene(roll: float):
     from pydrake.math import RigidTransform, RollPitchYaw
     from pydrake.systems.analysis import Simulator
 
-    from drake_grasp.experiments.trained_grasp import look_at, planning_scene, scene_context
     from drake_grasp.grasping.targets import PlanRequest
+    from drake_grasp.pipelines.trained_grasp.trial import leave_unknown_out_of_renders, look_at, planning_scene
 
     rig = trial_rig("tripod", "wrench")
     station = rig.station
@@ -84,7 +86,8 @@ def _seen_tripod_scene(roll: float):
     request = PlanRequest([estimate], station.plant.GetPositions(station.plant_context(context),
                                                                  station.robots["pr2"].model),
                           station.robots["pr2"].home, depth, camera, 0.15, [(depth, camera)])
-    scene = scene_context(station)
+    scene = station.diagram.CreateDefaultContext()
+    leave_unknown_out_of_renders(station, scene)
     poses, world = planning_scene(station, scene, request, [rig.method.symmetry], [rig.instances[0]])
     return station, X_WO, context, scene, poses, world
 
@@ -112,8 +115,8 @@ def test_ik_keeps_clear_of_the_tripod_it_saw():
     tripod's model is not checked) and refuses it in the world the depth frame built."""
     from pydrake.math import RigidTransform, RotationMatrix
 
+    from drake_grasp.perception.obstacles import PerceivedWorld
     from drake_grasp.planning.ik import IkOptions, solve_arm_ik
-    from drake_grasp.planning.world import PerceivedWorld, use_world
 
     station, _, context, scene, _, world = _seen_tripod_scene(0.0)
     holder = station.holds[0].holder.model_instance()
@@ -121,19 +124,19 @@ def test_ik_keeps_clear_of_the_tripod_it_saw():
     # Approach forward with the fingers closing vertically: the column runs between them through both.
     X_WG = RigidTransform(RotationMatrix(np.column_stack([[1, 0, 0], [0, 0, 1], [0, -1, 0]])), p_WC - [0, 0, 0.1])
     try:
-        use_world(station, PerceivedWorld([], world.known))
-        assert solve_arm_ik(station, scene, ("pr2", "right"), X_WG, IkOptions()).success
-        use_world(station, world)
-        assert not solve_arm_ik(station, scene, ("pr2", "right"), X_WG, IkOptions()).success
+        planning_for(station).use_world(PerceivedWorld([], world.known))
+        assert solve_arm_ik(planning_for(station), plant_positions(station, scene), ("pr2", "right"), X_WG, IkOptions()).success
+        planning_for(station).use_world(world)
+        assert not solve_arm_ik(planning_for(station), plant_positions(station, scene), ("pr2", "right"), X_WG, IkOptions()).success
     finally:
-        use_world(station, None)
+        planning_for(station).use_world(None)
 
 
 @pytest.mark.parametrize("holder", ["tripod", "hand"])
 def test_presentations_follow_the_experimenters_rules(holder, wrench_side_grasps):
     """The taught grasp approaches from the robot's side and the holder's free side; tripod heads tilt at
     most 60 deg; a person's forearm points away from the robot."""
-    from drake_grasp.experiments.trained_grasp import TrialRun, look_at
+    from drake_grasp.pipelines.trained_grasp.trial import TrialRun, look_at
 
     rig = trial_rig(holder, "wrench")
     hold = rig.station.holds[0]
@@ -157,7 +160,7 @@ def test_presentations_follow_the_experimenters_rules(holder, wrench_side_grasps
 def _run_taught(rig, grasps: dict, side: str, seed: int, lateral=None):
     """Present the wrench to ``side`` (as a trial does), run the trial from home with the search looks, and
     return (outcome, the presented pose X_WO)."""
-    from drake_grasp.experiments.trained_grasp import LATERAL, TaughtTask, TrialRun, search_looks
+    from drake_grasp.pipelines.trained_grasp.trial import LATERAL, TaughtTask, TrialRun, search_looks
 
     trial = TrialRun(rig.trial, (seed, 0))
     X_WO = present(rig, trial, 0, np.random.default_rng([seed, 0]), "wrench", side, grasps[side].X_OG,
@@ -170,7 +173,7 @@ def test_a_lift_through_the_clamp_is_a_failure(wrench_side_grasps):
     """Lifting down, into the tripod's clamp: the planner knows no clamp and finishes, but after release the
     wrench collides with its holder, so the clamp holds it back and twists it in the fingers (without holder
     collisions it would follow the gripper exactly)."""
-    from drake_grasp.experiments.trained_grasp import score_hold
+    from drake_grasp.pipelines.trained_grasp.trial import score_hold
     from drake_grasp.planning.planner import Mode
 
     rig = trial_rig("tripod", "wrench", lift_height=-0.06)
@@ -200,8 +203,8 @@ def test_the_search_finds_an_object_outside_the_first_view(wrench_side_grasps):
 
 
 def test_the_gripper_withdraws_the_object_away_from_what_holds_it():
-    from drake_grasp.experiments.trained_grasp import WITHDRAW, withdrawal
     from drake_grasp.perception.obstacles import ObstacleBox
+    from drake_grasp.pipelines.trained_grasp.trial import WITHDRAW, withdrawal
 
     p_WO = np.array([0.6, -0.2, 1.0])
 
@@ -226,9 +229,9 @@ def test_a_users_object_is_registered_by_name_and_bad_registrations_are_refused(
 
     from drake_grasp.assets.objects import write_planar_object
     from drake_grasp.errors import UserError
-    from drake_grasp.experiments.trained_grasp import HeldObject, held_object, object_kind, register_object
     from drake_grasp.paths import sdf_root
     from drake_grasp.perception.methods import make_method
+    from drake_grasp.pipelines.trained_grasp.trial import HeldObject, held_object, object_kind, register_object
 
     photo = sdf_root() / "textures" / "sticker_book_cover.png"
     sdf = write_planar_object(tmp_path, "test_user_book", photo, 0.2, 0.27)
@@ -259,7 +262,7 @@ def test_an_open_finger_that_pushes_the_object_out_of_the_hand_is_dropped(wrench
 
     from pydrake.math import RigidTransform
 
-    from drake_grasp.experiments.trained_grasp import score_hold
+    from drake_grasp.pipelines.trained_grasp.trial import score_hold
     from drake_grasp.planning.planner import Mode
 
     rig = trial_rig("hand", "wrench")

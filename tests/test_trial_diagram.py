@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 from pydrake.math import RigidTransform
 
-from drake_grasp.experiments.trained_grasp import pose_holder, trial_rig
-from drake_grasp.experiments.trials import TrialRun
+from drake_grasp.pipelines.trained_grasp.trial import pose_holder, trial_rig
+from drake_grasp.trials.runner import TrialRun
 
 
 def _connections(diagram):
@@ -105,14 +105,14 @@ def test_nothing_is_touched_at_home():
     assert monitor.first_contact(rig.trial.diagram.GetSubsystemContext(monitor, trial.root)) is None
 
 
-def test_the_chained_strategy_plans_what_the_blocks_plan():
-    """The blocks as one call (PlanStrategy): a request -> the same grasp transform, IK and trajectory
-    optimisation code the diagram runs, for the rig's own task."""
-    from drake_grasp.experiments.trained_grasp import TaughtTask, look_at, present
-    from drake_grasp.experiments.trained_grasp_experiment import shipped_grasps
+def test_the_blocks_plan_in_turn_from_a_request():
+    """The blocks' own methods called in turn, as their calcs run them in the diagram: a request -> grasp
+    transform -> IK (its solutions, solved in its own block) -> trajectory optimisation, for the rig's own task."""
     from drake_grasp.grasping.targets import PlanRequest
+    from drake_grasp.pipelines.trained_grasp.experiment import shipped_grasps
+    from drake_grasp.pipelines.trained_grasp.trial import TaughtTask, look_at, present
+    from drake_grasp.planning.motion_systems import IkSolutions
     from drake_grasp.planning.planner import GraspPlan
-    from drake_grasp.planning.systems import ChainedStrategy
 
     rig = trial_rig("tripod", "wrench", sensing="ideal")
     station = rig.station
@@ -129,8 +129,15 @@ def test_the_chained_strategy_plans_what_the_blocks_plan():
     q_posture = station.diagram.GetOutputPort("pr2.position_measured").Eval(trial.context)
     request = PlanRequest([estimate], station.plant.GetPositions(station.plant_context(trial.context), model),
                           q_posture, np.where(images["depth"] > 0, images["depth"], np.nan), camera, 0.0)
-    strategy = ChainedStrategy(rig.trial.grasp_transform.transform, rig.trial.ik, rig.trial.trajectory_optimization)
-    plan = strategy.plan(request, TaughtTask([grasps], [rig.method.symmetry], [rig.instances[0]]))
+    transform, ik, motion = rig.trial.grasp_transform.transform, rig.trial.ik, rig.trial.trajectory_optimization
+
+    def plan_of(task):
+        return motion.plan(ik.solutions(transform.targets(request, task), request), request)
+
+    solutions = ik.solutions(transform.targets(request, TaughtTask([grasps], [rig.method.symmetry],
+                                                                   [rig.instances[0]])), request)
+    assert isinstance(solutions, IkSolutions) and solutions.candidates[0]  # solved before the motion is planned
+    plan = motion.plan(solutions, request)
     assert isinstance(plan, GraspPlan) and plan.info["arm"] in ("right", "left") and plan.release_hold
     assert plan.to_pregrasp.end_time() > 0 and plan.approach.end_time() > 0 and plan.lift.end_time() > 0
-    assert strategy.plan(request, None).outcome == "planning_failed"  # no task, no plan: said, not raised
+    assert plan_of(None).outcome == "planning_failed"  # no task, no plan: said, not raised

@@ -6,11 +6,17 @@ import numpy as np
 import pytest
 
 from drake_grasp.cli.main import main
-from drake_grasp.experiments.trained_grasp import (TRIPOD_CLEARANCE, WIDE_REGION, TrialRun, present, run_trial,
-                                                   trial_rig)
-from drake_grasp.experiments.trained_grasp_experiment import EXPERIMENT, shipped_grasps, summarise
-from drake_grasp.experiments.pipelines import DesignOptions
-from drake_grasp.experiments.wide import FIRST_TRIAL, claim_verdict, heading, wide_design
+from drake_grasp.pipelines.trained_grasp.experiment import EXPERIMENT, shipped_grasps, summarise
+from drake_grasp.pipelines.trained_grasp.trial import (
+    TRIPOD_CLEARANCE,
+    WIDE_REGION,
+    TrialRun,
+    present,
+    run_trial,
+    trial_rig,
+)
+from drake_grasp.pipelines.trained_grasp.wide import FIRST_TRIAL, claim_verdict, heading, wide_design
+from drake_grasp.trials.experiment import DesignOptions
 
 
 def test_the_wide_design_covers_every_row_for_both_holders_and_stays_apart_from_the_papers():

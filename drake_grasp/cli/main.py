@@ -14,8 +14,8 @@ from typing import Callable, NoReturn, Sequence
 from drake_grasp import __version__
 from drake_grasp.catalogue import ARMS, OBJECTS, RECTANGLE_METHOD, perception_methods
 from drake_grasp.errors import UserError
-from drake_grasp.experiments.pipelines import SENSING
-from drake_grasp.experiments.pipelines import names as pipeline_names
+from drake_grasp.trials.experiment import SENSING
+from drake_grasp.pipelines.registry import names as pipeline_names
 
 
 class _Parser(argparse.ArgumentParser):
@@ -40,8 +40,8 @@ def _given_options(function: Callable, what: str, **given) -> dict:
 
 
 def cmd_scene(args: argparse.Namespace) -> int:
-    from drake_grasp.experiments.report import markdown_table, write_report
-    from drake_grasp.experiments.scene import run_scene
+    from drake_grasp.campaigns.report import markdown_table, write_report
+    from drake_grasp.commands.scene import run_scene
 
     started = time.perf_counter()
     out = _out(args, "scene")
@@ -63,8 +63,8 @@ def cmd_scene(args: argparse.Namespace) -> int:
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
-    from drake_grasp.experiments.demo import run_demo
-    from drake_grasp.experiments.report import write_report
+    from drake_grasp.commands.demo import run_demo
+    from drake_grasp.campaigns.report import write_report
 
     started = time.perf_counter()
     out = _out(args, "demo")
@@ -77,8 +77,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
-    from drake_grasp.experiments.bench import run_bench
-    from drake_grasp.experiments.report import write_report
+    from drake_grasp.commands.bench import run_bench
+    from drake_grasp.campaigns.report import write_report
 
     started = time.perf_counter()
     out = _out(args, "bench")
@@ -90,8 +90,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 
 def cmd_eval_pose(args: argparse.Namespace) -> int:
-    from drake_grasp.experiments.eval_pose import run_eval_pose
-    from drake_grasp.experiments.report import write_report
+    from drake_grasp.commands.eval_pose import run_eval_pose
+    from drake_grasp.campaigns.report import write_report
 
     started = time.perf_counter()
     out = _out(args, "eval-pose")
@@ -106,7 +106,7 @@ def cmd_eval_pose(args: argparse.Namespace) -> int:
 def cmd_perceive(args: argparse.Namespace) -> int:
     import json
 
-    from drake_grasp.experiments.report import write_report
+    from drake_grasp.campaigns.report import write_report
     from drake_grasp.io import write_png
     from drake_grasp.perception.camera import CameraModel, read_depth, read_rgb
     from drake_grasp.perception.methods import make_method
@@ -120,7 +120,7 @@ def cmd_perceive(args: argparse.Namespace) -> int:
                             f"the camera {args.camera} is {camera.width}x{camera.height}")
     if args.method == RECTANGLE_METHOD:
         from drake_grasp.perception.grasp_rectangles import annotate
-        from drake_grasp.perception.methods import rectangle_detector, rectangles_json
+        from drake_grasp.learning.models.rectangle_predictor import rectangle_detector, rectangles_json
 
         if args.object or args.texture:
             raise UserError(f"--object and --texture are pose methods' options, not {RECTANGLE_METHOD}'s")
@@ -147,8 +147,8 @@ def cmd_perceive(args: argparse.Namespace) -> int:
 
 
 def cmd_teach(args: argparse.Namespace) -> int:
-    from drake_grasp.experiments.report import write_report
-    from drake_grasp.experiments.teach import InteractiveTeacher, teach
+    from drake_grasp.campaigns.report import write_report
+    from drake_grasp.pipelines.trained_grasp.teach import InteractiveTeacher, teach
     from drake_grasp.grasping.taught import default_grasp_path, save_taught_grasp
     from drake_grasp.grasping.transforms import homogeneous
 
@@ -179,8 +179,8 @@ def cmd_teach(args: argparse.Namespace) -> int:
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
-    from drake_grasp.experiments.report import write_report
-    from drake_grasp.experiments.reproduce import run_reproduce, run_reproduce_all
+    from drake_grasp.campaigns.report import write_report
+    from drake_grasp.commands.reproduce import run_reproduce, run_reproduce_all
 
     started = time.perf_counter()
     out = _out(args, f"reproduce-{args.pipeline}")
@@ -199,8 +199,8 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 def cmd_calibrate(args: argparse.Namespace) -> int:
-    from drake_grasp.experiments.calibrate import run_calibration
-    from drake_grasp.experiments.report import write_report
+    from drake_grasp.trials.calibration import run_calibration
+    from drake_grasp.campaigns.report import write_report
 
     started = time.perf_counter()
     out = _out(args, "calibrate")
@@ -212,8 +212,8 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
 
 
 def cmd_dataset(args: argparse.Namespace) -> int:
-    from drake_grasp.experiments.pipelines import pipeline
-    from drake_grasp.experiments.report import write_report
+    from drake_grasp.pipelines.registry import pipeline
+    from drake_grasp.campaigns.report import write_report
 
     run_dataset = pipeline(args.pipeline).load_dataset()
     started = time.perf_counter()
@@ -229,10 +229,10 @@ def cmd_dataset(args: argparse.Namespace) -> int:
 
 
 def cmd_train(args: argparse.Namespace) -> int:
-    from drake_grasp.experiments.pipelines import pipeline
-    from drake_grasp.experiments.report import write_report
+    from drake_grasp.pipelines.registry import pipeline
+    from drake_grasp.campaigns.report import write_report
 
-    learning = pipeline(args.pipeline).load_learning()
+    learning = pipeline(args.pipeline).load_training()
     started = time.perf_counter()
     out = Path(args.out) if args.out else Path("out") / f"train-{args.pipeline}" / "model.pt"
     options = _given_options(learning.train, f"train {args.pipeline}", epochs=args.epochs, optimizer=args.optimizer,
@@ -246,10 +246,10 @@ def cmd_train(args: argparse.Namespace) -> int:
 
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
-    from drake_grasp.experiments.pipelines import pipeline
-    from drake_grasp.experiments.report import write_report
+    from drake_grasp.pipelines.registry import pipeline
+    from drake_grasp.campaigns.report import write_report
 
-    learning = pipeline(args.pipeline).load_learning()
+    learning = pipeline(args.pipeline).load_evaluation()
     started = time.perf_counter()
     out = _out(args, f"evaluate-{args.pipeline}")
     checkpoint = Path(args.checkpoint) if args.checkpoint else learning.SHIPPED
@@ -262,8 +262,8 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
 
 
 def cmd_stream(args: argparse.Namespace) -> int:
-    from drake_grasp.experiments.report import write_report
-    from drake_grasp.experiments.stream import LinkOptions, run_stream
+    from drake_grasp.campaigns.report import write_report
+    from drake_grasp.pipelines.grasp_rectangle.stream import LinkOptions, run_stream
 
     started = time.perf_counter()
     out = _out(args, "stream")

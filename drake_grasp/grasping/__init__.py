@@ -1,1 +1,1 @@
-"""Grasping: the trained-grasp transforms (paper sec. V) and the taught-grasp files."""
+"""Grasping: grasp transforms, taught grasps (X_OG, paper sec. V), deprojection of grasp rectangles and their labels."""

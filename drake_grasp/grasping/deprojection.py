@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from drake_grasp.grasping.rectangles import GraspRectangle
+from drake_grasp.perception.rectangles import GraspRectangle
 from drake_grasp.perception.camera import CameraModel
 
 TOP_PERCENTILE = 90.0  # of the heights between the jaws: the object's top (robust to depth noise at its edges)

@@ -45,7 +45,7 @@ from shapely.geometry.base import BaseGeometry
 
 from drake_grasp.assets.objects import FRICTION
 from drake_grasp.assets.robots import ARM5_GRIPPER, PAD_FRICTION
-from drake_grasp.grasping.rectangles import GraspRectangle, angle_difference, matches
+from drake_grasp.perception.rectangles import GraspRectangle, angle_difference, matches
 from drake_grasp.perception.camera import CameraModel
 
 POSITIVE = "antipodal"

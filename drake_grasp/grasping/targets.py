@@ -10,17 +10,14 @@ them, each an arm -> :class:`GraspTarget` map.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Protocol
+from typing import Any, Protocol
 
 import numpy as np
 from pydrake.math import RigidTransform
-from pydrake.systems.framework import Context
 
 from drake_grasp.perception.camera import CameraModel
 from drake_grasp.perception.detections import Detection
-
-if TYPE_CHECKING:
-    from drake_grasp.planning.world import PerceivedWorld
+from drake_grasp.perception.obstacles import PerceivedWorld
 
 
 @dataclass
@@ -58,15 +55,15 @@ class GraspTarget:
 
 @dataclass
 class GraspTargets:
-    """Per object, the alternatives to try in order (each an arm -> target map), in a planning scene.
+    """Per object, the alternatives to try in order (each an arm -> target map), in the world as believed.
 
-    ``scene`` is a station context holding the planning scene (the robot as measured, the objects as
-    estimated, obstacles); IK and trajectory optimisation plan in it, against ``world`` when the robot models
-    only itself (obstacles seen by its camera; None: the station's own models). ``preferred`` is the arm tried
-    first. With several objects each is grasped by its own arm, all at once.
+    ``q_plant`` is the plant's positions in that world (the robot as measured, the objects as estimated); IK
+    and trajectory optimisation plan at them, against ``world`` when the robot models only itself (obstacles
+    seen by its camera; None: the station's own models). ``preferred`` is the arm tried first. With several
+    objects each is grasped by its own arm, all at once.
     """
 
-    scene: Context
+    q_plant: np.ndarray
     objects: list[list[dict[str, GraspTarget]]]
     preferred: str | None = None
     info: dict[str, Any] = field(default_factory=dict)

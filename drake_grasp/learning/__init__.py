@@ -1,1 +1,1 @@
-"""Learned models, their datasets and training (pose-class's MPCNN; grasp-rectangle's networks with its issue)."""
+"""Learned models: networks (``models/``), data readers (``data/``: Cornell, the pose database), training and evaluation loops."""

@@ -81,7 +81,7 @@ class SceneDetection(Detection):
 
 @dataclass
 class RectangleDetection(Detection):
-    """Grasp rectangles in the image, best first (:class:`drake_grasp.grasping.rectangles.GraspRectangle`)."""
+    """Grasp rectangles in the image, best first (:class:`drake_grasp.perception.rectangles.GraspRectangle`)."""
 
     rectangles: list[Any] = field(default_factory=list)
 

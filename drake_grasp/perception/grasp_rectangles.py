@@ -1,7 +1,7 @@
 """Grasp-rectangle perception (paper 002): a network predicts 5-D grasp rectangles on the camera's colour and depth
 frame; the best ones, within the region the robot can reach, are its detection.
 
-The network is any :class:`RectanglePredictor` (:func:`drake_grasp.learning.rectangle_training.load_predictor`
+The network is any :class:`RectanglePredictor` (:func:`drake_grasp.learning.training.rectangles.load_predictor`
 loads a trained one): colour and depth in, scored rectangles in full-image pixels out. Nothing here reads the
 simulator; the region of interest is the robot's reachable bench as the calibrated camera sees it.
 """
@@ -12,10 +12,10 @@ from typing import Protocol
 
 import numpy as np
 
-from drake_grasp.grasping.rectangles import GraspRectangle
+from drake_grasp.perception.rectangles import GraspRectangle
 from drake_grasp.perception.camera import CameraModel
 from drake_grasp.perception.detections import RectangleDetection
-from drake_grasp.visualization.images import draw_rectangle, draw_text
+from drake_grasp.perception.drawing import draw_rectangle, draw_text
 
 
 class RectanglePredictor(Protocol):

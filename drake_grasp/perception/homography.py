@@ -47,7 +47,7 @@ from drake_grasp.errors import UserError
 from drake_grasp.paths import sdf_root
 from drake_grasp.perception.camera import CameraModel, read_rgb
 from drake_grasp.perception.detections import PoseEstimate
-from drake_grasp.visualization.images import draw_frame, draw_polygon, draw_text
+from drake_grasp.perception.drawing import draw_frame, draw_polygon, draw_text
 
 Roi = tuple[int, int, int, int]  # x0, y0, x1, y1 (exclusive) in frame pixels
 

@@ -30,7 +30,7 @@ from drake_grasp.catalogue import MARKER_RADIUS, OBJECTS, Symmetry, object_spec,
 from drake_grasp.errors import UserError
 from drake_grasp.perception.camera import CameraModel
 from drake_grasp.perception.detections import PoseEstimate
-from drake_grasp.visualization.images import draw_frame, draw_text
+from drake_grasp.perception.drawing import draw_frame, draw_text
 
 MARKER_CANDIDATES = 3  # blobs of each colour considered (other tools in view may carry the same colours)
 

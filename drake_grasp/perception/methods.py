@@ -1,20 +1,19 @@
 """The perception methods by name: one place that turns a pose method's name and options into an estimator,
-its annotation and the object's symmetry (for scoring), and the grasp-rectangle method (a trained model's grasp
-rectangles, :func:`rectangle_detector`)."""
+its annotation and the object's symmetry (for scoring). The grasp-rectangle method (a trained model's grasp
+rectangles) is :func:`drake_grasp.learning.models.rectangle_predictor.rectangle_detector`."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Protocol
+from typing import Callable, Protocol
 
 import numpy as np
 
 from drake_grasp.catalogue import Symmetry, perception_methods
 from drake_grasp.errors import UserError
 from drake_grasp.perception.camera import CameraModel
-from drake_grasp.perception.detections import PoseEstimate, RectangleDetection
-from drake_grasp.perception.grasp_rectangles import RectangleGraspDetector
+from drake_grasp.perception.detections import PoseEstimate
 
 
 class PoseEstimator(Protocol):
@@ -52,26 +51,3 @@ def make_method(method: str, object_name: str | None = None, texture: str | Path
             target = PlanarTarget.for_object(object_name or "sticker_book")
         return PoseMethod(method, target.name, HomographyPoseEstimator(target), annotate, "none")
     raise UserError(f"unknown method '{method}' (known: {', '.join(perception_methods())})")
-
-
-
-def rectangle_detector(checkpoint: Path | None = None, *, top_k: int = 5,
-                       min_score: float = 0.1) -> RectangleGraspDetector:
-    """The grasp-rectangle method: grasp-rectangle's perception block's detector with ``checkpoint``'s model (the
-    shipped compact one by default), looking anywhere in the frame: up to ``top_k`` rectangles scoring at least
-    ``min_score``."""
-    from drake_grasp.learning.rectangle_training import SHIPPED, load_predictor
-
-    return RectangleGraspDetector(load_predictor(checkpoint or SHIPPED), top_k=top_k, min_score=min_score)
-
-
-def rectangles_json(detection: RectangleDetection) -> dict[str, Any]:
-    """``{"valid", "rectangles": [{"x", "y", "theta", "w", "h", "score"}]}`` (pixels, theta in rad, w the opening
-    and h the jaw as Cornell's), as ``perceive`` prints a grasp-rectangle detection."""
-    from drake_grasp.learning.rectangle_training import rectangle_json
-
-    out: dict[str, Any] = {"valid": detection.valid, "rectangles": [
-        rectangle_json((r, s)) for r, s in zip(detection.rectangles, detection.details.get("scores", []))]}
-    if not detection.valid:
-        out["reason"] = detection.reason
-    return out

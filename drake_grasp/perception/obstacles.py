@@ -12,7 +12,7 @@ slabs along z), far fewer than voxels for the distance queries.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -102,3 +102,15 @@ def obstacle_boxes(views: Sequence[tuple[np.ndarray, CameraModel]], options: Occ
     lower = np.asarray(options.lower, float)
     return [ObstacleBox(lower + (first + last + 1) * options.voxel / 2, (last - first + 1) * options.voxel)
             for first, last in merge_boxes(grid)]
+
+
+@dataclass(frozen=True, eq=False)
+class PerceivedWorld:
+    """Obstacle boxes seen by a camera and the model instances the robot models (every other model's
+    geometry is left out of planning); the planners check them through
+    :meth:`~drake_grasp.planning.scene.PlanningScene.use_world`; ``build_s``: the wall time it took to build."""
+
+    boxes: Sequence[ObstacleBox]
+    known: frozenset[str]
+    build_s: float = 0.0
+    info: dict = field(default_factory=dict)

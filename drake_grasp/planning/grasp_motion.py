@@ -2,7 +2,8 @@
 straight lift (optionally checked: something between the fingers), and optionally a carry to a place pose where
 the gripper opens, and the way home again.
 
-It plans in a planning scene (a station context) for one arm of one robot; the gripper's opening comes from its
+It plans in a :class:`~drake_grasp.planning.scene.PlanningScene`, the world given as the plant's positions
+``q_plant``, for one arm of one robot; the gripper's opening comes from its
 finger joints' limits. The trajectories are posture vectors over time from 0, as
 :class:`~drake_grasp.planning.planner.GraspPlan` carries them.
 """
@@ -10,10 +11,10 @@ finger joints' limits. The trajectories are posture vectors over time from 0, as
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 from pydrake.math import RigidTransform
-from pydrake.systems.framework import Context
 from pydrake.trajectories import PiecewisePolynomial, Trajectory
 
 from drake_grasp.grasping.targets import GraspTarget, PlanFailure
@@ -29,6 +30,9 @@ from drake_grasp.planning.trajectory import (
 )
 from drake_grasp.planning.world import swept_clearance
 from drake_grasp.scenarios.station import Station
+
+if TYPE_CHECKING:
+    from drake_grasp.planning.scene import PlanningScene
 
 # Ways out of a holder (unit vectors, world frame): the eight horizontal headings, down, and down at 45 deg along
 # each heading; up is the lift's own way.
@@ -83,38 +87,39 @@ def gripper_closed(station: Station, robot: str, gripper: str) -> float:
     return round(float(right.position_lower_limits()[0] - left.position_upper_limits()[0]), 6)
 
 
-def plan_grasp_motion(station: Station, scene: Context, robot: str, target: GraspTarget, q_now: np.ndarray,
+def plan_grasp_motion(planning: PlanningScene, q_plant: np.ndarray, robot: str, target: GraspTarget, q_now: np.ndarray,
                       q_pregrasp: np.ndarray, options: GraspMotionOptions) -> GraspPlan | PlanFailure:
     """Path from ``q_now`` to the pre-grasp posture ``q_pregrasp``, straight approach to ``target.X_WG`` and lift,
-    for ``target.arm`` of ``robot`` in the planning scene ``scene``."""
+    for ``target.arm`` of ``robot`` in ``planning``, the world at ``q_plant``."""
     arm, X_WG = target.arm, target.X_WG
+    station = planning.station
 
     def via() -> list[np.ndarray]:
         """When the way in is blocked (often by the object itself): pass a posture further back along the
         approach axis."""
-        back = solve_arm_ik(station, scene, (robot, arm),
+        back = solve_arm_ik(planning, q_plant, (robot, arm),
                             pregrasp_pose(X_WG, options.pregrasp_distance + options.retreat),
                             IkOptions(restarts=2, orientation=options.ik_orientation), q_seed=q_pregrasp)
         return [back.q] if back.success else []
 
-    to_pregrasp = plan_collision_free(station, scene, robot, arm, q_now, q_pregrasp, options.path, via=via)
+    to_pregrasp = plan_collision_free(planning, q_plant, robot, arm, q_now, q_pregrasp, options.path, via=via)
     if not to_pregrasp.success:
         return PlanFailure("planning_failed", to_pregrasp.reason, {"arm": arm})
     motion = ToolMotionOptions(ik=IkOptions(restarts=0, min_distance=options.approach_clearance,
                                             allow_contact=(target.object,), orientation=options.ik_orientation),
                                tool_speed=options.tool_speed)
-    approach = straight_line_tool_motion(station, scene, robot, arm, q_pregrasp, X_WG, options.steps, motion)
+    approach = straight_line_tool_motion(planning, q_plant, robot, arm, q_pregrasp, X_WG, options.steps, motion)
     if not approach.success:
         return PlanFailure("unreachable", f"approach: {approach.reason}", {"arm": arm})
     q_grasp = approach.trajectory.value(approach.trajectory.end_time()).ravel()
-    lift = _lift(station, scene, robot, target, q_grasp, options, motion)
+    lift = _lift(planning, q_plant, robot, target, q_grasp, options, motion)
     if isinstance(lift, PlanFailure):
         return lift
     place = None
     places = target.X_WG_places or (() if options.X_WG_place is None else (options.X_WG_place,))
     if places:
         q_lifted = lift.trajectory.value(lift.trajectory.end_time()).ravel()
-        carries = (_carry(station, scene, robot, arm, q_lifted, X_WG_place, options, motion) for X_WG_place in places)
+        carries = (_carry(planning, q_plant, robot, arm, q_lifted, X_WG_place, options, motion) for X_WG_place in places)
         failures = []
         for carry in carries:
             if not isinstance(carry, PlanFailure):
@@ -126,7 +131,7 @@ def plan_grasp_motion(station: Station, scene: Context, robot: str, target: Gras
             return PlanFailure(failures[0].outcome, failures[0].reason + more, failures[0].info)
     to_home = None
     if place is not None and options.return_home:
-        home = plan_collision_free(station, scene, robot, arm, place.value(place.end_time()).ravel(), q_now,
+        home = plan_collision_free(planning, q_plant, robot, arm, place.value(place.end_time()).ravel(), q_now,
                                    options.path)
         if not home.success:
             return PlanFailure("planning_failed", f"home again: {home.reason}", {"arm": arm})
@@ -140,20 +145,20 @@ def plan_grasp_motion(station: Station, scene: Context, robot: str, target: Gras
                      info={"arm": arm, "X_WG": X_WG}, hold_check=hold_check, to_home=to_home)
 
 
-def _lift(station: Station, scene: Context, robot: str, target: GraspTarget, q_grasp: np.ndarray,
+def _lift(planning: PlanningScene, q_plant: np.ndarray, robot: str, target: GraspTarget, q_grasp: np.ndarray,
           options: GraspMotionOptions, motion: ToolMotionOptions) -> TrajectoryResult | PlanFailure:
     """The lift after closing: to ``options.lift_height`` above the grasp, first out of the holder where
     ``target.withdraw_W`` says something holds the object (:func:`withdrawals`: the ways out tried in turn;
     straight up from the grasp where none plans)."""
     arm, X_WG = target.arm, target.X_WG
     p_WG_up = X_WG.translation() + [0.0, 0.0, options.lift_height]
-    for withdraw_W in withdrawals(station, scene, target, options)[:options.withdraw_tries]:
+    for withdraw_W in withdrawals(planning, q_plant, target, options)[:options.withdraw_tries]:
         X_WG_out = RigidTransform(X_WG.rotation(), X_WG.translation() + withdraw_W)
-        out = straight_line_tool_motion(station, scene, robot, arm, q_grasp, X_WG_out, options.steps, motion)
+        out = straight_line_tool_motion(planning, q_plant, robot, arm, q_grasp, X_WG_out, options.steps, motion)
         if out.success:
             q_out = out.trajectory.value(out.trajectory.end_time()).ravel()
             # Up to the lift's height above the grasp, whichever way the withdrawal went.
-            lift = straight_line_tool_motion(station, scene, robot, arm, q_out,
+            lift = straight_line_tool_motion(planning, q_plant, robot, arm, q_out,
                                              RigidTransform(X_WG.rotation(), p_WG_up + [*withdraw_W[:2], 0.0]),
                                              options.steps, motion)
             if lift.success:
@@ -162,14 +167,14 @@ def _lift(station: Station, scene: Context, robot: str, target: GraspTarget, q_g
                 return TrajectoryResult(True, out.trajectory, out.duration + lift.duration,
                                         out.solve_time_s + lift.solve_time_s, min(out.min_distance, lift.min_distance),
                                         method=out.method)
-    lift = straight_line_tool_motion(station, scene, robot, arm, q_grasp, RigidTransform(X_WG.rotation(), p_WG_up),
+    lift = straight_line_tool_motion(planning, q_plant, robot, arm, q_grasp, RigidTransform(X_WG.rotation(), p_WG_up),
                                      options.steps, motion)
     if not lift.success:
         return PlanFailure("unreachable", f"lift: {lift.reason}", {"arm": arm})
     return lift
 
 
-def withdrawals(station: Station, scene: Context, target: GraspTarget, options: GraspMotionOptions
+def withdrawals(planning: PlanningScene, q_plant: np.ndarray, target: GraspTarget, options: GraspMotionOptions
                 ) -> list[np.ndarray]:
     """The ways (tool displacements, m, world frame) out of the holder before the lift, best first: along
     ``target.withdraw_W`` and the directions of WITHDRAW_DIRECTIONS within 90 deg of it, each by every one of
@@ -184,7 +189,7 @@ def withdrawals(station: Station, scene: Context, target: GraspTarget, options: 
     candidates = [distance * d for d in (away, *directions) for distance in options.withdraw_distances]
     sweeps = [np.vstack([_samples(np.zeros(3), w), _samples(w, np.array([w[0], w[1], options.lift_height]))[1:]])
               for w in candidates]
-    clearance = swept_clearance(station, scene, target.object, sweeps, reach=options.withdraw_margin)
+    clearance = swept_clearance(planning, q_plant, target.object, sweeps, reach=options.withdraw_margin)
     shortfall = [float(np.mean(options.withdraw_margin - c)) for c in clearance]
     order = sorted(range(len(candidates)), key=lambda k: (round(shortfall[k], 4), k))
     return [candidates[k] for k in order]
@@ -196,28 +201,28 @@ def _samples(p_from: np.ndarray, p_to: np.ndarray, step: float = 0.02) -> np.nda
     return p_from + np.linspace(0.0, 1.0, count)[:, None] * (p_to - p_from)
 
 
-def _carry(station: Station, scene: Context, robot: str, arm: str, q_lifted: np.ndarray, X_WG_place: RigidTransform,
+def _carry(planning: PlanningScene, q_plant: np.ndarray, robot: str, arm: str, q_lifted: np.ndarray, X_WG_place: RigidTransform,
            options: GraspMotionOptions, motion: ToolMotionOptions) -> Trajectory | PlanFailure:
     """From the lift, straight across at the lift's height to above ``X_WG_place`` (where the arm cannot keep the
     tool on that line, a collision-free path in joint space to a posture above it), then straight down to it."""
     X_WG_above = RigidTransform(X_WG_place.rotation(), X_WG_place.translation() + [0.0, 0.0, options.lift_height])
-    across = straight_line_tool_motion(station, scene, robot, arm, q_lifted, X_WG_above, options.carry_steps, motion)
+    across = straight_line_tool_motion(planning, q_plant, robot, arm, q_lifted, X_WG_above, options.carry_steps, motion)
     if across.success:
         place = across.trajectory.Clone()
     else:
         # The posture above the place on the branch that reaches down to it: seeded from one at the place.
         ik = IkOptions(restarts=2, orientation=options.ik_orientation)
-        at_place = solve_arm_ik(station, scene, (robot, arm), X_WG_place, ik, q_seed=q_lifted)
-        above = solve_arm_ik(station, scene, (robot, arm), X_WG_above, ik,
+        at_place = solve_arm_ik(planning, q_plant, (robot, arm), X_WG_place, ik, q_seed=q_lifted)
+        above = solve_arm_ik(planning, q_plant, (robot, arm), X_WG_above, ik,
                              q_seed=at_place.q if at_place.success else q_lifted)
         if not above.success:
             return PlanFailure("unreachable", f"carry: {across.reason}; above the place: {above.reason}", {"arm": arm})
-        free = plan_collision_free(station, scene, robot, arm, q_lifted, above.q, options.path)
+        free = plan_collision_free(planning, q_plant, robot, arm, q_lifted, above.q, options.path)
         if not free.success:
             return PlanFailure("unreachable", f"carry: {across.reason}; in joint space: {free.reason}", {"arm": arm})
         place = _piecewise(free.trajectory)
     q_above = place.value(place.end_time()).ravel()
-    down = straight_line_tool_motion(station, scene, robot, arm, q_above, X_WG_place, options.steps, motion)
+    down = straight_line_tool_motion(planning, q_plant, robot, arm, q_above, X_WG_place, options.steps, motion)
     if not down.success:
         return PlanFailure("unreachable", f"place: {down.reason}", {"arm": arm})
     lowering = down.trajectory.Clone()

@@ -1,7 +1,8 @@
 """Inverse kinematics of one arm of a station's robot, collision-aware (Drake's InverseKinematics, SNOPT).
 
-Every planner works in the station's *planning context*, a private context of the station diagram made once
-per station: the caller's context is only read (its plant positions are copied in). While a planner runs,
+Every planner works in the planning context of a :class:`~drake_grasp.planning.scene.PlanningScene`, a private
+context of the station diagram made once per rig: the caller's positions (``q_plant``, the plant's q as the
+planner believes it) are copied in. While a planner runs,
 transient collision filters in that context keep only the pairs whose distance the arm's motion changes
 (the arm's links and hand against everything else: the rest of the robot, holders, tables, objects); the
 hand may touch the bodies named in ``allow_contact`` (the object being grasped).
@@ -18,7 +19,7 @@ import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 from pydrake.geometry import (
@@ -41,6 +42,9 @@ from pydrake.systems.framework import Context
 
 from drake_grasp.poses import angle_between
 from drake_grasp.scenarios.station import Station
+
+if TYPE_CHECKING:
+    from drake_grasp.planning.scene import PlanningScene
 
 DISTANCE_SLACK = 1e-4  # m: how far below min_distance a checked configuration may come (solver tolerance)
 _TIGHTER = 0.98  # the solver's share of a pose tolerance
@@ -166,15 +170,15 @@ class MovingScene:
 
 
 class ArmScene(MovingScene):
-    """One arm of a station's robot in the station's planning context."""
+    """One arm of a station's robot in a planning context (:meth:`PlanningScene.arm` makes each once)."""
 
-    def __init__(self, station: Station, robot: str, arm: str):
+    def __init__(self, station: Station, context: Context, robot: str, arm: str):
         plant = station.plant
         layout = station.robots[robot]
         driver = station.scenario.robots[robot].arms[arm]
         self.station, self.robot, self.arm = station, robot, arm
-        self.context = planning_context(station)
-        self.plant_context = station.plant_context(self.context)
+        self.context = context
+        self.plant_context = station.plant_context(context)
         joints = [plant.GetJointByName(j, layout.model) for j in driver.joints]
         self.arm_indices = np.array([j.position_start() for j in joints])  # in the plant's q
         self.posture_indices = posture_indices(station, robot)
@@ -264,20 +268,6 @@ def _bounding_radius(shape: Shape) -> float:
     raise NotImplementedError(f"no bounding radius for a {type(shape).__name__} on a robot arm")
 
 
-def planning_state(station: Station) -> dict:
-    """Planning state kept on ``station`` itself (so freed with it): ``"context"``, the planning context,
-    and ``(robot, arm)`` -> :class:`ArmScene`."""
-    return station.__dict__.setdefault("_planning_cache", {})
-
-
-def arm_scene(station: Station, robot: str, arm: str) -> ArmScene:
-    """The (cached) :class:`ArmScene` of ``robot``'s ``arm``."""
-    cache = planning_state(station)
-    if (robot, arm) not in cache:
-        cache[robot, arm] = ArmScene(station, robot, arm)
-    return cache[robot, arm]
-
-
 def posture_indices(station: Station, robot: str) -> np.ndarray:
     """Where each entry of ``robot``'s posture vector sits in the plant's q."""
     layout = station.robots[robot]
@@ -305,24 +295,16 @@ def _drop_plant_welds(ik: InverseKinematics) -> None:
             ik.prog().RemoveConstraint(binding)
 
 
-def planning_context(station: Station) -> Context:
-    cache = planning_state(station)
-    if "context" not in cache:
-        cache["context"] = station.diagram.CreateDefaultContext()
-    return cache["context"]
-
-
-def solve_arm_ik(station: Station, context: Context, arm: tuple[str, str], X_WG: RigidTransform,
+def solve_arm_ik(planning: PlanningScene, q_plant: np.ndarray, arm: tuple[str, str], X_WG: RigidTransform,
                  options: IkOptions | None = None, q_seed: np.ndarray | None = None) -> IkResult:
     """Posture of robot ``arm[0]`` that puts ``arm[1]``'s tool frame G at ``X_WG``, moving only that arm.
 
-    ``context`` is a station context (the scene: every other joint and body stays where it is there);
-    the arm's entries of ``q_seed`` (posture vector, default: the posture in ``context``) seed the first try,
-    then up to ``options.restarts`` tries start from uniform samples within the joint limits (seeded). Joints
-    without limits come back within half a turn of the seed.
+    ``q_plant`` is the scene (the plant's q, :func:`plant_positions`: every other joint and body stays where it
+    is there); the arm's entries of ``q_seed`` (posture vector, default: the posture in ``q_plant``) seed the
+    first try, then up to ``options.restarts`` tries start from uniform samples within the joint limits
+    (seeded). Joints without limits come back within half a turn of the seed.
     """
-    scene = arm_scene(station, *arm)
-    return _solve(scene, plant_positions(station, context), X_WG, options or IkOptions(), q_seed)
+    return _solve(planning.arm(*arm), q_plant, X_WG, options or IkOptions(), q_seed)
 
 
 def _solve(scene: ArmScene, q_plant: np.ndarray, X_WG: RigidTransform, options: IkOptions,
@@ -447,7 +429,7 @@ def _meets_tolerances(scene: ArmScene, q_plant: np.ndarray, X_WG: RigidTransform
     return position_error <= options.position_tolerance and angle <= options.orientation_tolerance
 
 
-def solve_ik_any_arm(station: Station, context: Context, robot: str, X_WG_by_arm: dict[str, RigidTransform],
+def solve_ik_any_arm(planning: PlanningScene, q_plant: np.ndarray, robot: str, X_WG_by_arm: dict[str, RigidTransform],
                      options: IkOptions | None = None, preferred: str | None = None,
                      q_seed: np.ndarray | None = None) -> IkResult:
     """IK for whichever arm of ``robot`` reaches its target in ``X_WG_by_arm`` (arm -> tool pose).
@@ -457,24 +439,20 @@ def solve_ik_any_arm(station: Station, context: Context, robot: str, X_WG_by_arm
     The result sums the tries' times and attempts; on failure its reason lists every arm's. ``q_seed`` is
     as in :func:`solve_arm_ik`.
     """
-    return _solve_any(station, plant_positions(station, context), robot, X_WG_by_arm, options or IkOptions(),
-                      preferred, q_seed)
+    options = options or IkOptions()
 
-
-def _solve_any(station: Station, q_plant: np.ndarray, robot: str, X_WG_by_arm: dict[str, RigidTransform],
-               options: IkOptions, preferred: str | None, q_seed: np.ndarray | None) -> IkResult:
     def key(arm: str) -> tuple[bool, bool, float]:
-        scene = arm_scene(station, robot, arm)
+        scene = planning.arm(robot, arm)
         distance = scene.shoulder_distance(q_plant, X_WG_by_arm[arm].translation())
         return distance > scene.reach, arm != preferred, distance
 
     elapsed, attempts, reasons = 0.0, 0, []
     for arm in sorted(X_WG_by_arm, key=key):
-        result = _solve(arm_scene(station, robot, arm), q_plant, X_WG_by_arm[arm], options, q_seed)
+        result = _solve(planning.arm(robot, arm), q_plant, X_WG_by_arm[arm], options, q_seed)
         elapsed += result.solve_time_s
         attempts += result.attempts
         if result.success:
             result.solve_time_s, result.attempts = elapsed, attempts
             return result
         reasons.append(result.reason)
-    return IkResult(False, q_plant[posture_indices(station, robot)], "", elapsed, attempts, "; ".join(reasons))
+    return IkResult(False, q_plant[posture_indices(planning.station, robot)], "", elapsed, attempts, "; ".join(reasons))

@@ -11,7 +11,7 @@ Once every object is seen, its ``request`` output carries a :class:`PlanRequest`
 measured robot state, the held depth frame and the camera pose as the robot knows it), which flows through
 the diagram: grasp transform -> IK -> trajectory optimisation -> back into its ``plan`` input, read in the
 same update. From then on its ``mode`` output (a :class:`PlannerStatus`) drives a
-:class:`~drake_grasp.planning.systems.TrajectorySource` that plays the plan's joint trajectories, and the
+:class:`~drake_grasp.planning.motion_systems.TrajectorySource` that plays the plan's joint trajectories, and the
 planner commands the grippers. RELEASE_HOLD (only for a plan with ``release_hold``) is the phase in which a
 holder lets go: the trial runner, who plays the holder, watches ``mode`` for it.
 
@@ -27,7 +27,6 @@ from __future__ import annotations
 import enum
 import time
 from dataclasses import dataclass, field, replace
-from typing import Protocol
 
 import numpy as np
 from pydrake.common.value import AbstractValue, Value
@@ -84,13 +83,6 @@ class GraspPlan:
     info: dict = field(default_factory=dict)
     hold_check: float | None = None  # m: the fingers' least opening after the lift that means the object is held
     to_home: Trajectory | None = None  # after OPEN, back to the posture the plan started from
-
-
-class PlanStrategy(Protocol):
-    """What plans a grasp from a request: the grasp transform, IK and trajectory optimisation blocks in turn
-    (:class:`~drake_grasp.planning.systems.ChainedStrategy`), or anything else a user writes."""
-
-    def plan(self, request: PlanRequest, task: object) -> GraspPlan | PlanFailure: ...
 
 
 @dataclass

@@ -1,8 +1,8 @@
 """Arm trajectories over a robot's posture vector: collision-free joint-space motions
 (KinematicTrajectoryOptimization, SNOPT), straight-line tool motions (a chain of IK solves).
 
-Like :mod:`drake_grasp.planning.ik`, the planners read the scene from the caller's station context and work
-in the station's planning context; only the chosen arm moves, every other posture joint stays at ``q_start``.
+Like :mod:`drake_grasp.planning.ik`, the planners take the scene as the plant's positions ``q_plant`` and work
+in a :class:`~drake_grasp.planning.scene.PlanningScene`'s planning context; only the chosen arm moves, every other posture joint stays at ``q_start``.
 Every trajectory is checked afterwards along its whole path, not only where it was optimised: distance queries
 over the arm's pairs, spaced by conservative advancement on a grid of ``CHECK_STEP`` of joint-space path.
 """
@@ -13,13 +13,13 @@ import itertools
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 from pydrake.math import BsplineBasis, RigidTransform
 from pydrake.multibody.inverse_kinematics import MinimumDistanceLowerBoundConstraint
 from pydrake.planning import KinematicTrajectoryOptimization
 from pydrake.solvers import MathematicalProgram, MathematicalProgramResult, SnoptSolver, SolutionResult, SolverOptions
-from pydrake.systems.framework import Context
 from pydrake.trajectories import BsplineTrajectory, PiecewisePolynomial, Trajectory
 
 from drake_grasp.planning.ik import (
@@ -30,11 +30,11 @@ from drake_grasp.planning.ik import (
     CollisionOptions,
     IkOptions,
     MovingScene,
-    arm_scene,
-    plant_positions,
     posture_indices,
 )
-from drake_grasp.scenarios.station import Station
+
+if TYPE_CHECKING:
+    from drake_grasp.planning.scene import PlanningScene
 
 CHECK_STEP = 0.01  # rad of joint-space path (Euclidean) between two dense-check samples
 MIN_CHECK_SAMPLES = 200
@@ -86,8 +86,8 @@ class TrajectoryResult:
     method: str = ""  # "direct" (straight joint-space line), "kto" (trajectory optimization) or "cartesian"
 
 
-def _start_positions(scene: ArmScene, context: Context, q_start: np.ndarray) -> np.ndarray:
-    q_plant = plant_positions(scene.station, context)
+def _start_positions(scene: ArmScene, q_plant: np.ndarray, q_start: np.ndarray) -> np.ndarray:
+    q_plant = np.array(q_plant, dtype=float)
     q_plant[scene.posture_indices] = q_start
     return q_plant
 
@@ -137,7 +137,7 @@ def _result(start: float, trajectory: Trajectory | None, min_distance: float, me
                             time.perf_counter() - start, min_distance, reason, method)
 
 
-def plan_collision_free(station: Station, context: Context, robot: str, arm: str, q_start: np.ndarray,
+def plan_collision_free(planning: PlanningScene, q_plant: np.ndarray, robot: str, arm: str, q_start: np.ndarray,
                         q_goal: np.ndarray, options: TrajectoryOptions | None = None,
                         via: Callable[[], list[np.ndarray]] | None = None) -> TrajectoryResult:
     """A collision-free trajectory of ``robot``'s ``arm`` from posture ``q_start`` to ``q_goal``, at rest at both.
@@ -154,12 +154,12 @@ def plan_collision_free(station: Station, context: Context, robot: str, arm: str
     """
     start = time.perf_counter()
     options = options or TrajectoryOptions()
-    scene = arm_scene(station, robot, arm)
+    scene = planning.arm(robot, arm)
     q_start, q_goal = np.asarray(q_start, dtype=float), np.asarray(q_goal, dtype=float)
     others = np.setdiff1d(np.arange(len(q_start)), scene.arm_in_posture)
     if not np.allclose(q_start[others], q_goal[others]):
         raise ValueError(f"q_goal differs from q_start outside the {arm} arm's joints")
-    q_plant = _start_positions(scene, context, q_start)
+    q_plant = _start_positions(scene, q_plant, q_start)
     q0, q1 = q_start[scene.arm_in_posture], q_goal[scene.arm_in_posture]
     v_max = options.velocity_scale * scene.velocity_limit
     with scene.collisions(options.allow_contact):
@@ -321,7 +321,7 @@ def _add_path_clearance(prog: MathematicalProgram, trajopt: KinematicTrajectoryO
     prog.SetInitialGuess(q_s, scene.with_arm(q_plant, x_guess[:, active] @ weights))
 
 
-def straight_line_tool_motion(station: Station, context: Context, robot: str, arm: str, q_start: np.ndarray,
+def straight_line_tool_motion(planning: PlanningScene, q_plant: np.ndarray, robot: str, arm: str, q_start: np.ndarray,
                               X_WG_end: RigidTransform, steps: int,
                               options: ToolMotionOptions | None = None) -> TrajectoryResult:
     """Move the tool frame G along the straight line (and the shortest rotation) from its pose at ``q_start``
@@ -332,9 +332,9 @@ def straight_line_tool_motion(station: Station, context: Context, robot: str, ar
     """
     start = time.perf_counter()
     options = options or ToolMotionOptions()
-    scene = arm_scene(station, robot, arm)
+    scene = planning.arm(robot, arm)
     q_start = np.asarray(q_start, dtype=float)
-    q_plant = _start_positions(scene, context, q_start)
+    q_plant = _start_positions(scene, q_plant, q_start)
     X_WG_start = scene.X_WG(q_plant)
     Q_start, Q_end = X_WG_start.rotation().ToQuaternion(), X_WG_end.rotation().ToQuaternion()
     q_arm = [q_start[scene.arm_in_posture]]
@@ -363,13 +363,13 @@ def straight_line_tool_motion(station: Station, context: Context, robot: str, ar
     return _result(start, trajectory, distance, "cartesian")
 
 
-def check_arms_trajectory(station: Station, context: Context, robot: str, arms: list[str], trajectory: Trajectory,
+def check_arms_trajectory(planning: PlanningScene, q_plant: np.ndarray, robot: str, arms: list[str], trajectory: Trajectory,
                           min_distance: float, allow_contact: tuple[str, ...] = ()) -> tuple[float, str]:
     """Smallest clearance of ``robot``'s ``arms`` moving together along posture ``trajectory`` (their links
     against everything else and against each other), checked along the whole path, and the closest pair."""
-    scene = ArmsScene([arm_scene(station, robot, arm) for arm in arms])
-    q_plant = plant_positions(station, context)
-    q_plant[posture_indices(station, robot)] = trajectory.value(trajectory.start_time()).ravel()
+    scene = ArmsScene([planning.arm(robot, arm) for arm in arms])
+    q_plant = np.array(q_plant, dtype=float)
+    q_plant[posture_indices(planning.station, robot)] = trajectory.value(trajectory.start_time()).ravel()
     with scene.collisions(allow_contact):
         distance, pair, _ = _dense_check(scene, q_plant, trajectory, min_distance - DISTANCE_SLACK)
     return distance, pair

@@ -1,102 +1,56 @@
-"""What the planners plan against when the robot models only itself: a :class:`PerceivedWorld`.
+"""What the planners plan against when the robot models only itself: a perceived world's helpers.
 
 By default the planners of :mod:`drake_grasp.planning.ik` and :mod:`drake_grasp.planning.trajectory` check
-the station's own models (a table a pipeline knows it works at). A perceived world replaces everything the
-robot does not model (``known``: itself, what it stands on, the objects it grasps, placed at their estimates)
-with obstacles seen by its camera (:mod:`drake_grasp.perception.obstacles`): in the station's planning context
-the boxes are registered as anchored collision geometry and every other model's geometry is filtered out of
-the distance queries, so IK's minimum distance and every trajectory check see the boxes and not the models.
+the station's own models (a table a pipeline knows it works at). A
+:class:`~drake_grasp.perception.obstacles.PerceivedWorld` replaces everything the robot does not model
+(``known``: itself, what it stands on, the objects it grasps, placed at their estimates) with obstacles seen by
+its camera: :meth:`~drake_grasp.planning.scene.PlanningScene.use_world` registers the boxes in the planning
+context as anchored collision geometry and filters every other model's geometry out of the distance queries,
+so IK's minimum distance and every trajectory check see the boxes and not the models. Here: the models the
+robot does not know, leaving them out of renders, and how near the boxes come to a carried object.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
-
 from pydrake.geometry import (
     Box,
     Capsule,
-    CollisionFilterDeclaration,
     Convex,
     Cylinder,
     Ellipsoid,
-    GeometryInstance,
-    GeometrySet,
     Mesh,
-    ProximityProperties,
     Role,
     Shape,
     Sphere,
 )
-from pydrake.math import RigidTransform
 from pydrake.multibody.tree import ModelInstanceIndex
 from pydrake.systems.framework import Context
 
-from drake_grasp.perception.obstacles import ObstacleBox
-from drake_grasp.planning.ik import planning_context, planning_state
 from drake_grasp.scenarios.station import Station
 
-
-@dataclass(frozen=True, eq=False)
-class PerceivedWorld:
-    """Obstacle boxes seen by a camera and the model instances the robot models (every other model's
-    geometry is left out of planning); ``build_s``: the wall time it took to build."""
-
-    boxes: Sequence[ObstacleBox]
-    known: frozenset[str]
-    build_s: float = 0.0
-    info: dict = field(default_factory=dict)
-
-
-def use_world(station: Station, world: PerceivedWorld | None) -> None:
-    """Make ``station``'s planning context plan against ``world`` (None: the station's own models)."""
-    state = planning_state(station)
-    if state.get("world") is world:
-        return
-    context = planning_context(station)
-    scene_graph, plant = station.scene_graph, station.plant
-    scene_graph_context = station.diagram.GetMutableSubsystemContext(scene_graph, context)
-    source = plant.get_source_id()
-    manager = scene_graph.collision_filter_manager(scene_graph_context)
-    if state.get("world_filter") is not None:
-        manager.RemoveDeclaration(state.pop("world_filter"))
-    for geometry in state.pop("world_boxes", []):
-        scene_graph.RemoveGeometry(scene_graph_context, source, geometry)
-    state["world"] = world
-    if world is None:
-        return
-    boxes = []
-    for k, box in enumerate(world.boxes):
-        instance = GeometryInstance(RigidTransform(box.p_WB), Box(*box.size), f"perceived_obstacle_{k}")
-        instance.set_proximity_properties(ProximityProperties())
-        boxes.append(scene_graph.RegisterGeometry(scene_graph_context, source, scene_graph.world_frame_id(), instance))
-    state["world_boxes"] = boxes
-    unknown = [g for name in unknown_models(station, world.known)
-               for b in plant.GetBodyIndices(plant.GetModelInstanceByName(name))
-               for g in plant.GetCollisionGeometriesForBody(plant.get_body(b))]
-    if unknown:
-        inspector = scene_graph.get_query_output_port().Eval(scene_graph_context).inspector()
-        everything = GeometrySet(inspector.GetAllGeometryIds(Role.kProximity))
-        state["world_filter"] = manager.ApplyTransient(
-            CollisionFilterDeclaration().ExcludeBetween(GeometrySet(unknown), everything))
+if TYPE_CHECKING:
+    from drake_grasp.planning.scene import PlanningScene
 
 
 SURFACE_SPACING = 0.01  # m between the points swept_clearance puts on a carried object's collision geometry
 
 
-def swept_clearance(station: Station, scene: Context, instance: str, sweeps: Sequence[np.ndarray],
+def swept_clearance(planning: PlanningScene, q_plant: np.ndarray, instance: str, sweeps: Sequence[np.ndarray],
                     reach: float = 0.05) -> list[np.ndarray]:
-    """How near the world in use (:func:`use_world`) comes to model ``instance`` (one body: an object the hand
-    carries) along each of ``sweeps``: arrays (N x 3, m, world frame) of displacements from where the object is
-    in ``scene``; per sweep, per displacement, the signed distance (m) from its collision geometry (points
+    """How near the world in use (:meth:`PlanningScene.use_world`) comes to model ``instance`` (one body: an object
+    the hand carries) along each of ``sweeps``: arrays (N x 3, m, world frame) of displacements from where the
+    object is at the plant's positions ``q_plant``; per sweep, per displacement, the signed distance (m) from its collision geometry (points
     SURFACE_SPACING apart on it) to the nearest obstacle box, ``reach`` where none is nearer. Without a
     perceived world, nothing is near."""
-    world = planning_state(station).get("world")
-    plant = station.plant
+    world = planning.world
+    plant = planning.station.plant
     body = plant.get_body(plant.GetBodyIndices(plant.GetModelInstanceByName(instance))[0])
-    p_WP = plant.EvalBodyPoseInWorld(station.plant_context(scene), body) @ _surface_points(station, body).T
+    planning.set_positions(q_plant)
+    p_WP = plant.EvalBodyPoseInWorld(planning.plant_context, body) @ planning.surface_points(body).T
     boxes = list(world.boxes) if world is not None else []
     p_WC = np.array([b.p_WB for b in boxes]).reshape(-1, 3)
     half = np.array([b.size for b in boxes]).reshape(-1, 3) / 2
@@ -117,16 +71,13 @@ def swept_clearance(station: Station, scene: Context, instance: str, sweeps: Seq
     return clearances
 
 
-def _surface_points(station: Station, body) -> np.ndarray:
+def surface_points(station: Station, body) -> np.ndarray:
     """Points (N x 3, body frame) about SURFACE_SPACING apart on the collision geometry of ``body`` (a convex
-    mesh by its hull's vertices); cached on the station."""
-    cache = planning_state(station).setdefault("surface_points", {})
-    if body.index() not in cache:
-        inspector = station.scene_graph.model_inspector()
-        points = [inspector.GetPoseInFrame(g) @ _shape_points(inspector.GetShape(g), SURFACE_SPACING).T
-                  for g in station.plant.GetCollisionGeometriesForBody(body)]
-        cache[body.index()] = np.hstack(points).T if points else np.zeros((0, 3))
-    return cache[body.index()]
+    mesh by its hull's vertices)."""
+    inspector = station.scene_graph.model_inspector()
+    points = [inspector.GetPoseInFrame(g) @ _shape_points(inspector.GetShape(g), SURFACE_SPACING).T
+              for g in station.plant.GetCollisionGeometriesForBody(body)]
+    return np.hstack(points).T if points else np.zeros((0, 3))
 
 
 def _shape_points(shape: Shape, spacing: float) -> np.ndarray:

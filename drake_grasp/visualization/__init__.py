@@ -1,1 +1,1 @@
-"""Drawing: detections on camera images, frames in Meshcat, plots of results."""
+"""Drawing: frames in Meshcat, plots of results, stills of the robots."""

@@ -1,0 +1,1 @@
+"""The commands above the pipeline registry: demo, scene, reproduce, bench, eval-pose."""

@@ -1,1 +1,0 @@
-"""Experiments: scene rendering, demos, benchmarks and campaigns, and the one report writer."""

@@ -1,0 +1,168 @@
+"""The grasp-rectangle experiment (paper 002, Tables II-III) for the pipeline registry.
+
+* **Table II**, detection: a Cornell-format dataset regenerated from the run's seed (``drake-grasp dataset
+  grasp-rectangle`` into ``DIR/dataset``: shapes none of the shipped models saw, bar the paper's five objects) and
+  every shipped model scored on it with the rectangle metric (:meth:`GraspRectangleExperiment.prepare`, written to
+  ``DIR/table2.json``), beside what each was trained on and the compute it took (from its checkpoint).
+* **Table III**, picking: each of the paper's five objects picked ten times, alone on the bench anywhere in the
+  arm's reach at any yaw (:mod:`drake_grasp.pipelines.grasp_rectangle.trial`).
+
+The report comes from the records (and ``table2.json``) alone, so ``--report-only`` rebuilds it.
+"""
+
+from __future__ import annotations
+
+import json
+from collections import Counter
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+
+from drake_grasp.campaigns.campaign import Output
+from drake_grasp.pipelines.grasp_rectangle.trial import (
+    MODELS,
+    OBJECTS,
+    SIMULATED,
+    RectangleTrialResult,
+    RectangleTrialSpec,
+    grasp_rectangle_rig,
+    run_trial,
+)
+from drake_grasp.trials.experiment import DesignOptions, TrialOptions
+from drake_grasp.campaigns.report import estimate_error_fields, markdown_table, median, timing_fields
+from drake_grasp.trials.runner import recorded_output
+from drake_grasp.io import write_json
+from drake_grasp.visualization.plots import bar_chart
+from drake_grasp.visualization.meshcat import new_meshcat
+
+PICKS = 10  # per object (Table III)
+PAPER_PICKS = {"screwdriver": 9, "marker": 10, "tape_roll": 7, "bottle_cap": 8, "glue_stick": 9}  # of 10 (Table III): 43/50
+PAPER_TABLE_II = {"vgg16": {"train_iou": 0.48, "train_accuracy": 0.844, "iou": 0.45, "accuracy": 0.782},
+                  "resnet50": {"train_iou": 0.62, "train_accuracy": 0.92, "iou": 0.52, "accuracy": 0.833}}
+TABLE_II = "table2.json"
+MANIFEST = MODELS / "models.json"  # the shipped models and how each was trained
+DEMO_TRIALS = [RectangleTrialSpec(0, "screwdriver", 30.0), RectangleTrialSpec(1, "tape_roll", 0.0),
+               RectangleTrialSpec(2, "glue_stick", 120.0)]
+
+
+def paper_design() -> list[RectangleTrialSpec]:
+    """The 50 picks, interleaved so that any prefix samples every object; an object's n-th pick at 36 n deg (the
+    trial adds up to 36 deg more)."""
+    return [RectangleTrialSpec(k * len(OBJECTS) + i, name, 36.0 * k) for k in range(PICKS)
+            for i, name in enumerate(OBJECTS)]
+
+
+class GraspRectangleExperiment:
+    """The registry's :class:`~drake_grasp.trials.experiment.Experiment` of grasp-rectangle."""
+
+    def design(self, options: DesignOptions) -> list[RectangleTrialSpec]:
+        design = paper_design()
+        return design if options.trials is None else design[:options.trials]
+
+    def demo_design(self, trials: int) -> list[RectangleTrialSpec]:
+        return [replace(DEMO_TRIALS[i % len(DEMO_TRIALS)], trial=i) for i in range(trials)]
+
+    def prepare(self, out: Path, seed: int, options: DesignOptions, *, workers: int, backend: str, resume: bool
+                ) -> None:
+        """Table II for a whole run (not for ``--trials N``): the dataset from ``seed`` and every shipped model's
+        rectangle-metric accuracy on it."""
+        if options.trials is not None:
+            return
+        from drake_grasp.pipelines.grasp_rectangle.dataset import run_dataset
+
+        dataset = out / "dataset"
+        run_dataset(dataset, seed, workers=workers, backend=backend, resume=resume)
+        write_json(out / TABLE_II, {"seed": seed, "dataset": str(dataset), "models": table_ii(dataset, out)})
+
+    def trial(self, spec: RectangleTrialSpec, options: TrialOptions) -> Output:
+        if not options.keep_files:
+            return Output(run_trial(spec, options.seed, sensing=options.sensing).record())
+        meshcat = options.live or new_meshcat()
+        result = run_trial(spec, options.seed, keep_frames=True, meshcat=meshcat, sensing=options.sensing,
+                           serial=SIMULATED)
+        return recorded_output(spec.trial, spec.object, result.record(), result.frames, meshcat)
+
+    def failed(self, spec: RectangleTrialSpec, reason: str, seed: int, sensing: str) -> dict[str, Any]:
+        return RectangleTrialResult(spec, seed, "error", sensing, reason=reason).record()
+
+    def diagram_dot(self, spec: RectangleTrialSpec, sensing: str) -> str:
+        return grasp_rectangle_rig(sensing).trial.diagram.GetGraphvizString(max_depth=1)
+
+    def report(self, records: list[dict[str, Any]], out: Path) -> tuple[dict[str, Any], str]:
+        return summarise(records, out)
+
+
+EXPERIMENT = GraspRectangleExperiment()
+
+
+def table_ii(dataset: Path, out: Path) -> list[dict[str, Any]]:
+    """Every shipped model (``models/grasp_rectangle/models.json``: what each was trained on, with what compute,
+    its accuracy on its own training images) scored on ``dataset``: its object-wise test side, and all of it (a
+    dataset from a fresh seed: every shape unseen bar the paper's five objects)."""
+    from drake_grasp.learning.evaluation.rectangles import evaluate
+
+    rows = []
+    for entry in json.loads(MANIFEST.read_text())["models"]:
+        checkpoint = MANIFEST.parent / entry["checkpoint"]
+        fields = evaluate(dataset, checkpoint, plots=out / f"table2_{checkpoint.stem}.png", split="object")
+        rows.append({**{k: entry[k] for k in ("arch", "parameters", "trained_on", "compute", "train_accuracy",
+                                              "train_mean_iou")},
+                     "checkpoint": entry["checkpoint"], "images": fields["images"], "accuracy": fields["accuracy"],
+                     "mean_iou": fields["mean_iou"], "latency_ms": fields["latency_ms"]["median"]})
+    return rows
+
+
+def summarise(records: list[dict[str, Any]], out: Path) -> tuple[dict[str, Any], str]:
+    """Table III (and Table II when the run made one) from the records alone."""
+    rows = []
+    for name in OBJECTS:
+        own = [r for r in records if r["object"] == name]
+        if own:
+            rows.append({"object": name, "grasp": "top", "scenario": own[0]["scenario"], "arm": "arm",
+                         "trials": len(own), "successes": sum(r["outcome"] == "success" for r in own),
+                         "paper_successes_of_10": PAPER_PICKS[name]})
+    fields: dict[str, Any] = {
+        "pipeline": "grasp-rectangle",
+        "sensing": ", ".join(sorted({r.get("sensing", "realistic") for r in records})),
+        "trials": len(records), "successes": sum(r["outcome"] == "success" for r in records), "rows": rows,
+        "outcomes": dict(Counter(r["outcome"] for r in records)),
+        "timing_s": timing_fields(records),
+        "estimate_error": estimate_error_fields(records),
+        "drop_error_mm_median": median([r["drop_error_mm"] for r in records if r["outcome"] == "success"]),
+    }
+    table_ii_body = ""
+    if (out / TABLE_II).is_file():
+        table_ii = json.loads((out / TABLE_II).read_text())
+        fields["table_ii"] = table_ii["models"]
+        table_ii_body = (
+            f"**Table II** (detection; dataset from seed {table_ii['seed']} in `dataset/`, its shapes unseen by "
+            "every model bar the paper's five objects; rectangle metric, top-1):\n\n"
+            + markdown_table(["model", "parameters", "train accuracy", "test accuracy (object-wise)", "test mean IoU",
+                              "latency ms", "trained on", "compute"],
+                             [[m["arch"], m["parameters"], m["train_accuracy"], m["accuracy"], m["mean_iou"],
+                               m["latency_ms"], m["trained_on"], m["compute"]] for m in table_ii["models"]])
+            + "\nThe paper (Cornell, its split): " + "; ".join(
+                f"{arch} train {p['train_accuracy']:.1%} (IoU {p['train_iou']}), test {p['accuracy']:.1%} (IoU {p['iou']})"
+                for arch, p in PAPER_TABLE_II.items()) + ".\n\n")
+    bar_chart(out / "successes.png", [r["object"] for r in rows], [r["trials"] for r in rows],
+              [r["successes"] for r in rows])
+    failures = [f"trial {r['trial']} ({r['object']}, yaw {r['yaw_deg']:.0f} deg): {r['outcome']} {r['reason']}"
+                for r in records if r["outcome"] != "success"]
+    error = fields["estimate_error"]
+    body = (f"Sensing: **{fields['sensing']}** (the overhead camera calibrated, colour and depth).\n\n"
+            + table_ii_body
+            + f"**Table III** (picking): **{fields['successes']}/{len(records)}** picks dropped at the drop place "
+              f"(the paper: 43/50). Outcomes: {fields['outcomes']}.\n\n"
+            + markdown_table(["object", "picks", "successes", "paper (of 10)"],
+                             [[r["object"], r["trials"], r["successes"], r["paper_successes_of_10"]] for r in rows])
+            + f"\nThe planned grasp against the object as it lay, over the {error['trials']} planned picks: centre "
+              f"{error['translation_mm_median']} mm from its axis median ({error['translation_mm_p95']} mm p95), "
+              f"closing direction {error['rotation_deg_median']} deg from across it median "
+              f"({error['rotation_deg_p95']} deg p95). Drop error over successes: {fields['drop_error_mm_median']} "
+              f"mm median.\nPerception median {fields['timing_s']['perception_median']} s, planning median "
+              f"{fields['timing_s']['planning_median']} s, trial wall time median "
+              f"{fields['timing_s']['trial_wall_median']} s.\n\n"
+            + ("Failures:\n\n" + "\n".join(f"- {f}" for f in failures) + "\n" if failures else "No failures.\n")
+            + "\nRecords: `trials.jsonl`; chart: `successes.png`.\n")
+    return fields, body

@@ -1,0 +1,392 @@
+"""The grasp-rectangle pipeline end to end (low-cost 5-DOF arm, paper 002); one trial is a pure function of
+(trial spec, seed).
+
+One of the paper's objects lies on the bench in front of the arm, anywhere in its reach (the screwdriver by its
+handle), at any yaw. The overhead
+camera (105 cm above, colour and depth, realistic sensing) sees it; the network's rectangles are the perception
+block's detection (:class:`~drake_grasp.perception.grasp_rectangles.RectangleGraspDetector`, within the reachable
+bench as the calibrated camera sees it); the deprojection is the grasp transform
+(:class:`RectangleGraspTransform`: centre and depth through the calibrated K and X_WC, theta to the wrist's yaw,
+the opening in pixels to millimetres); the shared IK (five joints: position, a vertical approach within 15 deg, the
+closing direction) and trajectory blocks plan the paper's task flow:
+
+HOME -> GET-POSE -> PRE-PICK (5 cm above, the gripper opened to the rectangle's width) -> PICK (straight down,
+close) -> POST-PICK (lift, check the fingers hold something) -> DROP (carry to the fixed drop place, open) -> HOME
+AGAIN, the planner's modes HOME, GET_POSE, PRE_GRASP, GRASP + CLOSE, LIFT, PLACE + OPEN and RETURN.
+
+The robot knows its bench (the reachable region, the drop place), its calibrated camera and its gripper; nothing of
+the object. The planning scene holds the robot as measured and the bench; the simulator's ground truth only places
+the object and scores the trial: success is the object resting on the bench, its nearest point within DROP_TOLERANCE
+of the drop place.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from functools import cache
+from typing import Any
+
+import numpy as np
+from pydrake.geometry import Meshcat
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.systems.framework import Context
+
+from drake_grasp.assets.objects import TAPE_RADII
+from drake_grasp.assets.robots import ARM5_GRIPPER
+from drake_grasp.control.serial_link import SerialLink, SerialStreamer, SimulatedMicrocontroller, arm5_servo_limits
+from drake_grasp.trials.rig import TrialRig, build_trial_rig
+from drake_grasp.planning.ik import plant_positions
+from drake_grasp.planning.scene import PlanningScene
+from drake_grasp.trials.runner import TrialRun
+from drake_grasp.grasping.deprojection import DeprojectionError, TopDownGrasp, deproject
+from drake_grasp.grasping.targets import GraspTarget, GraspTargets, PlanFailure, PlanRequest
+from drake_grasp.grasping.transforms import pregrasp_pose
+from drake_grasp.paths import models_root
+from drake_grasp.perception.camera import CameraModel, plane_region_mask
+from drake_grasp.perception.detections import RectangleDetection
+from drake_grasp.perception.grasp_rectangles import RectangleGraspDetector, RectanglePredictor, annotate
+from drake_grasp.planning.grasp_motion import GraspMotionOptions, gripper_opening
+from drake_grasp.scenarios.scenario import load_scenario, with_objects
+from drake_grasp.scenarios.station import Station, build_station
+
+SCENARIO, CAMERA, ROBOT, ARM = "arm5_bench", "overhead", "arm5", "arm"
+MODELS = models_root() / "grasp_rectangle"  # the shipped network and calibrated camera
+# m in bench::top: where objects are presented, in front of the arm: its shoulder axis is at x = -0.2 and a top-down
+# grasp at the bench reaches 0.245-0.315 m from it (the elbow within its +-90 deg; measured with IK), so this area
+# (0.26-0.31 m) leaves a margin for the grasp's own offset.
+WORKSPACE_B = ((0.06, 0.10), (-0.08, 0.08))
+# m along O's x: the part of an object the experimenter puts in the presentation area (the screwdriver by its handle,
+# whose centre is 5.4 cm from O: with O there, the handle may lie out of reach); the others by O.
+PRESENTED_PART_X = {"screwdriver": -0.054}
+ROI_MARGIN = 0.05  # m around WORKSPACE_B in which perception looks for grasps (an object's end may lie there)
+OBJECTS = ("screwdriver", "marker", "tape_roll", "bottle_cap", "glue_stick")  # Table III, the paper's five
+# How each object rests on the bench: its orientation at yaw 0 and its frame's height above the top (the
+# screwdriver on its two marker spheres, the marker on its cap, the glue stick on its side, the others flat).
+RESTING: dict[str, tuple[RotationMatrix, float]] = {
+    "screwdriver": (RotationMatrix(), 0.014),
+    "marker": (RotationMatrix(), 0.0095),
+    "tape_roll": (RotationMatrix(), 0.01),
+    "bottle_cap": (RotationMatrix(), 0.006),
+    "glue_stick": (RotationMatrix.MakeYRotation(np.pi / 2), 0.0125),
+}
+DROP_B = np.array([-0.02, 0.17])  # m in bench::top: the fixed drop place, beside the workspace, in reach
+DROP_HEIGHT = 0.02  # m above the pick height at which the gripper opens over the drop place
+DROP_TOLERANCE = 0.04  # m: the object's nearest point rests this close to the drop place (a dropped cylinder rolls)
+DROP_TURNS_DEG = (0.0, 90.0, -90.0, 45.0, -45.0)  # the wrist's turn at the drop, tried in order
+MOTION = GraspMotionOptions(pregrasp_distance=0.05, retreat=0.05, lift_height=0.06, approach_clearance=0.001,
+                            ik_orientation="approach_closing", hold_margin=0.001, return_home=True)
+FINGERTIP = ARM5_GRIPPER["finger_x1"] - ARM5_GRIPPER["tool_x"]  # m past the tool frame along the approach
+FINGERTIP_CLEARANCE = 0.004  # m above the surface beside the object that the fingertips go down to
+PAD_DEPTH = 0.03  # m below the object's top that the fingertips need go at most (the pads are 4 cm long)
+OPENING_MARGIN = 0.006  # m wider than the rectangle's opening that the gripper opens at PRE-PICK
+# m the gripper closes past the object's width as the depth between the jaws shows it: its fingers' position gains
+# (300 N/m each) make that about 1.8 N a finger, a grip that holds a 9 cm glue stick taken a little off its middle
+# (4 mm let it pivot into the palm) without all the gripper's 10 N
+SQUEEZE = 0.012
+MAX_TIME = 25.0  # s of simulated time a trial may take
+
+
+# ------------------------------------------------------------------------------------------- the station
+def grasp_rectangle_station(sensing: str = "realistic", meshcat: Meshcat | None = None) -> Station:
+    """The 5-DOF arm's bench with the paper's five objects (model instances named as the objects)."""
+    scenario = load_scenario(SCENARIO)
+    scenario.sensing = sensing
+    return build_station(with_objects(scenario, OBJECTS), meshcat=meshcat,
+                         source=f"{SCENARIO} with the grasp-rectangle objects")
+
+
+def bench_top(station: Station, context: Context) -> RigidTransform:
+    """X_WB of the bench's top (the rig's known furniture)."""
+    return station.fixture_top(context, "bench")
+
+
+def resting_pose(X_WB: RigidTransform, name: str, yaw: float, xy: np.ndarray) -> RigidTransform:
+    """X_WO of object ``name`` resting on the bench at bench point ``xy`` turned ``yaw`` (rad) about the vertical."""
+    R, height = RESTING[name]
+    return X_WB @ RigidTransform(RotationMatrix.MakeZRotation(yaw) @ R, [xy[0], xy[1], height])
+
+
+def set_objects(station: Station, context: Context, poses: dict[str, RigidTransform]) -> None:
+    """Each object of ``poses`` there, the others parked, at rest."""
+    station.place_objects(context, OBJECTS, poses)
+
+
+# ------------------------------------------------------------------------------------------- grasping
+def top_down(yaw: float) -> RotationMatrix:
+    """The tool's orientation approaching straight down (x = -z_W), closing (y) along world yaw ``yaw``."""
+    x = np.array([0.0, 0.0, -1.0])
+    y = np.array([np.cos(yaw), np.sin(yaw), 0.0])
+    return RotationMatrix(np.column_stack([x, y, np.cross(x, y)]))
+
+
+def tool_height(grasp: TopDownGrasp) -> float:
+    """z_W of the tool frame for ``grasp``: the fingertips FINGERTIP_CLEARANCE above the surface beside the object,
+    or PAD_DEPTH below a taller object's top."""
+    return max(grasp.support_height + FINGERTIP_CLEARANCE, grasp.top_height - PAD_DEPTH) + FINGERTIP
+
+
+@dataclass
+class RectangleTask:
+    """A trial's task: the model instance the fingers may touch (the contact monitor's, not the planner's: the
+    planning scene has no object in it) and the drop place (W)."""
+
+    object: str
+    drop_W: np.ndarray
+
+
+class RectangleGraspTransform:
+    """Grasp-rectangle's grasp-transform block: each detected rectangle (best first), deprojected
+    (:func:`~drake_grasp.grasping.deprojection.deproject`), is a top-down grasp at its centre on the object's
+    top, closing along its theta (either way round: the gripper is symmetric), the gripper opened to its opening
+    at PRE-PICK, dropped over the drop place. Rectangles wider than the gripper opens are skipped, and said."""
+
+    def __init__(self, planning: PlanningScene):
+        self._station = station = planning.station
+        self._belief = planning.belief  # the robot as measured; no object (the planners leave the objects be)
+        set_objects(station, self._belief, {})
+        self._widest = gripper_opening(station, ROBOT, "gripper")
+
+    def targets(self, request: PlanRequest, task: RectangleTask) -> GraspTargets | PlanFailure:
+        if task is None:
+            return PlanFailure("planning_failed", "no task: set one with TrialRun.set_task")
+        detection: RectangleDetection = request.detections[0]
+        plant = self._station.plant
+        plant.SetPositions(self._station.plant_context(self._belief), self._station.robots[ROBOT].model,
+                           request.q_robot)
+        alternatives, skipped = [], []
+        for k, rectangle in enumerate(detection.rectangles):
+            try:
+                grasp = deproject(rectangle, request.depth, request.camera)
+            except DeprojectionError as e:
+                skipped.append(f"rectangle {k}: {e}")
+                continue
+            if grasp.opening > self._widest:
+                skipped.append(f"rectangle {k}: opening {grasp.opening * 1000:.0f} mm, the gripper "
+                               f"{self._widest * 1000:.0f} mm")
+                continue
+            z = tool_height(grasp)
+            open_width = min(self._widest, grasp.opening + OPENING_MARGIN)
+            close_width = 0.0 if grasp.width is None else max(0.0, grasp.width - SQUEEZE)
+            for turn in (0.0, np.pi):
+                X_WG = RigidTransform(top_down(grasp.yaw + turn), [grasp.p_W[0], grasp.p_W[1], z])
+                places = tuple(RigidTransform(top_down(grasp.yaw + turn + np.radians(d)),
+                                              [task.drop_W[0], task.drop_W[1], z + DROP_HEIGHT])
+                               for d in DROP_TURNS_DEG)
+                alternatives.append({ARM: GraspTarget(
+                    ARM, X_WG, pregrasp_pose(X_WG, MOTION.pregrasp_distance), task.object,
+                    info={"rectangle": k}, X_WG_places=places,
+                    close_width=close_width, open_width=open_width)})
+        if not alternatives:
+            return PlanFailure("unreachable", "no rectangle to grasp: " + "; ".join(skipped))
+        return GraspTargets(plant_positions(self._station, self._belief), [alternatives], preferred=ARM,
+                            info={"skipped": skipped})
+
+
+# ------------------------------------------------------------------------------------------- the rig
+SIMULATED = "simulated"  # the serial option that streams to a simulated microcontroller on a pty
+STREAM_PERIOD = 0.05  # s of simulation time between the joint angles sent over the serial link (20 Hz)
+
+
+@dataclass
+class GraspRectangleRig:
+    trial: TrialRig
+    detector: RectangleGraspDetector
+    X_WB: RigidTransform
+    streamer: SerialStreamer | None = None  # streams the commanded joint angles over the serial link
+    microcontroller: SimulatedMicrocontroller | None = None  # the far end of a simulated link
+
+    @property
+    def station(self) -> Station:
+        return self.trial.station
+
+    def serial_counts(self) -> tuple[int, int]:
+        """(frames acknowledged, sends failed) over the link so far; (0, 0) without one."""
+        if self.streamer is None:
+            return 0, 0
+        return self.streamer.link.frames_acked, len(self.streamer.failures)
+
+
+def shipped_camera() -> CameraModel:
+    """The overhead camera as calibrated (``drake-grasp calibrate arm5_bench --camera overhead``), shipped."""
+    return CameraModel.from_yaml(MODELS / "camera.yaml")
+
+
+def make_rig(predictor: RectanglePredictor, camera: CameraModel, sensing: str = "realistic",
+             meshcat: Meshcat | None = None, serial: str | None = None) -> GraspRectangleRig:
+    """The trial rig: the station, ``predictor`` as the perception block's network, the calibrated ``camera``; with
+    ``serial`` (a port URL, or SIMULATED) the commanded joint angles streamed over the serial link as they are
+    played."""
+    station = grasp_rectangle_station(sensing, meshcat)
+    X_WB = bench_top(station, station.diagram.CreateDefaultContext())
+    detector = RectangleGraspDetector(predictor, roi=plane_region_mask(camera, X_WB, WORKSPACE_B, ROI_MARGIN))
+    streamer = microcontroller = None
+    if serial is not None:
+        limits = arm5_servo_limits()
+        if serial == SIMULATED:
+            microcontroller = SimulatedMicrocontroller(limits)
+        streamer = SerialStreamer(SerialLink(microcontroller.port if microcontroller else serial, limits),
+                                  STREAM_PERIOD)
+    planning = PlanningScene(station)
+    rig = build_trial_rig(planning, robot=ROBOT, camera=CAMERA, estimators=[detector],
+                          transform=RectangleGraspTransform(planning), targets=OBJECTS, motion=MOTION,
+                          annotators=[annotate], look_timeout=1.0, calibration=camera, streamer=streamer)
+    return GraspRectangleRig(rig, detector, X_WB, streamer, microcontroller)
+
+
+@cache
+def grasp_rectangle_rig(sensing: str = "realistic", meshcat: Meshcat | None = None, camera_file: str | None = None,
+                        checkpoint: str | None = None, serial: str | None = None) -> GraspRectangleRig:
+    """The trial rig with the shipped (or given) calibrated camera and network checkpoint (one per process and
+    options: a rig is reused from trial to trial)."""
+    from drake_grasp.learning.models.rectangle_predictor import SHIPPED, load_predictor
+
+    camera = CameraModel.from_yaml(camera_file) if camera_file else shipped_camera()
+    return make_rig(load_predictor(checkpoint or SHIPPED), camera, sensing, meshcat, serial)
+
+
+# ------------------------------------------------------------------------------------------- one trial
+@dataclass(frozen=True)
+class RectangleTrialSpec:
+    """One pick of the design: the object and its nominal yaw (deg; the trial adds up to 36 deg more)."""
+
+    trial: int
+    object: str
+    yaw_deg: float
+
+    @property
+    def scenario(self) -> str:
+        return SCENARIO
+
+
+@dataclass
+class RectangleTrialResult:
+    spec: RectangleTrialSpec
+    seed: int
+    outcome: str
+    sensing: str = "realistic"
+    reason: str = ""
+    drop_error_mm: float | None = None  # the object's final distance from the drop place
+    estimate_error_mm: float | None = None  # the grasp centre's distance from the object's axis / centre (xy)
+    estimate_error_deg: float | None = None  # the closing direction against the object's across-axis direction
+    open_width_mm: float | None = None  # how wide the gripper opened at PRE-PICK (the rectangle's opening + margin)
+    serial_frames: int | None = None  # joint-angle frames the microcontroller acknowledged (None: no link)
+    serial_failures: int | None = None  # sends that failed (each reported, the next period sends again)
+    perception_s: float | None = None
+    planning_s: float | None = None
+    wall_time_s: float = 0.0
+    modes: list[str] = field(default_factory=list)  # the planner's modes after HOME, in order (the task flow)
+    frames: dict[str, np.ndarray] = field(default_factory=dict)
+
+    def record(self) -> dict[str, Any]:
+        r = _round
+        return {"trial": self.spec.trial, "seed": self.seed, "object": self.spec.object, "grasp": "top",
+                "scenario": self.spec.scenario, "arm": ARM if self.planning_s is not None else None,
+                "sensing": self.sensing, "outcome": self.outcome, "reason": self.reason,
+                "yaw_deg": self.spec.yaw_deg, "drop_error_mm": r(self.drop_error_mm),
+                "estimate_error_mm": r(self.estimate_error_mm), "estimate_error_deg": r(self.estimate_error_deg),
+                "open_width_mm": r(self.open_width_mm), "serial_frames": self.serial_frames,
+                "serial_failures": self.serial_failures, "perception_s": r(self.perception_s),
+                "planning_s": r(self.planning_s), "modes": self.modes, "wall_time_s": round(self.wall_time_s, 3)}
+
+
+def _round(value: float | None, digits: int = 4) -> float | None:
+    return None if value is None else round(float(value), digits)
+
+
+def grasp_error(X_WO: RigidTransform, name: str, p_W: np.ndarray, yaw: float) -> tuple[float, float]:
+    """How far (mm, on the bench's plane) a grasp centre lies from the object's axis (a long object: any point along
+    it is a grasp), its centre (the cap) or its wall's middle circle (the tape roll), and how far (deg, modulo 180)
+    its closing direction turns from across that axis (from the radius for the tape roll; the cap: 0, any
+    direction closes across it)."""
+    offset = (np.asarray(p_W, float) - X_WO.translation())[:2]
+    if name == "bottle_cap":
+        return float(np.linalg.norm(offset) * 1000.0), 0.0
+    if name == "tape_roll":  # taken across its wall: from the wall's middle circle, closing along the radius
+        radial = np.degrees(np.arctan2(offset[1], offset[0]))
+        return (float(abs(np.linalg.norm(offset) - np.mean(TAPE_RADII)) * 1000.0),
+                float(abs((np.degrees(yaw) - radial + 90.0) % 180.0 - 90.0)))
+    axis = X_WO.rotation().col(0 if name in ("screwdriver", "marker") else 2)[:2]
+    axis = axis / np.linalg.norm(axis)
+    across = np.arctan2(axis[1], axis[0]) + np.pi / 2
+    turn = abs((np.degrees(yaw - across) + 90.0) % 180.0 - 90.0)
+    return float(abs(axis[0] * offset[1] - axis[1] * offset[0]) * 1000.0), float(turn)
+
+
+def run_trial(spec: RectangleTrialSpec, seed: int, keep_frames: bool = False, meshcat: Meshcat | None = None,
+              sensing: str = "realistic", rig: GraspRectangleRig | None = None, serial: str | None = None
+              ) -> RectangleTrialResult:
+    """Run one pick of the design (see the module's docstring) on ``rig`` (default: the shipped one, streaming
+    over ``serial`` when given)."""
+    start = time.perf_counter()
+    rig = rig or grasp_rectangle_rig(sensing, meshcat, serial=serial)
+    sent_before = rig.serial_counts()
+    station, X_WB = rig.station, rig.X_WB
+    rng = np.random.default_rng([seed, spec.trial])
+    trial = TrialRun(rig.trial, (seed, spec.trial))
+    xy = np.array([rng.uniform(*WORKSPACE_B[0]), rng.uniform(*WORKSPACE_B[1])])
+    yaw = np.radians(spec.yaw_deg + rng.uniform(0.0, 36.0))
+    xy = xy - PRESENTED_PART_X.get(spec.object, 0.0) * np.array([np.cos(yaw), np.sin(yaw)])
+    X_WO = resting_pose(X_WB, spec.object, yaw, xy)
+    set_objects(station, trial.context, {spec.object: X_WO})
+    drop = X_WB @ np.array([*DROP_B, 0.0])
+    trial.set_task(RectangleTask(spec.object, drop))
+    trial.set_targets([spec.object])
+    outcome = trial.run(station.robots[ROBOT].home, [], keep_frames, max_time=MAX_TIME)
+    status = outcome.status
+    result = RectangleTrialResult(spec, seed, "planning_failed", sensing, planning_s=status.planning_wall_s,
+                                  modes=[mode for mode, _ in status.history])
+    if rig.streamer is not None:
+        result.serial_frames, result.serial_failures = (now - before for now, before in
+                                                        zip(rig.serial_counts(), sent_before))
+    seen = status.estimates[0] if status.estimates else None
+    if seen is not None and seen.valid:
+        result.perception_s = seen.details.get("latency_s")
+    if status.plan is not None:
+        X_WG = status.plan.info["X_WG"]
+        yaw = float(np.arctan2(X_WG.rotation().col(1)[1], X_WG.rotation().col(1)[0]))
+        result.estimate_error_mm, result.estimate_error_deg = grasp_error(X_WO, spec.object, X_WG.translation(), yaw)
+        result.open_width_mm = status.plan.open_width * 1000.0
+    if (failure := outcome.unfinished()) is not None:
+        result.outcome, result.reason = failure
+    else:
+        result.outcome, result.reason, result.drop_error_mm = score_drop(station, trial.context, spec.object, drop,
+                                                                         X_WB, outcome.contact)
+    if keep_frames:
+        result.frames = outcome.frames
+    result.wall_time_s = time.perf_counter() - start
+    return result
+
+
+def drop_distance(station: Station, context: Context, name: str, drop_W: np.ndarray) -> float:
+    """How far (m, on the bench's plane) object ``name``'s nearest collision geometry lies from the drop place (its
+    frame is not where it was held: the screwdriver's lies 5 cm from its handle)."""
+    plant = station.plant
+    plant_context = station.plant_context(context)
+    body = plant.GetBodyByName("body", plant.GetModelInstanceByName(name))
+    p_WO = body.EvalPoseInWorld(plant_context).translation()
+    query = plant.get_geometry_query_input_port().Eval(plant_context)
+    own = {g for g in plant.GetCollisionGeometriesForBody(body)}
+    # The drop place at the object's height, so that the distance is one across the bench.
+    p_WQ = np.array([drop_W[0], drop_W[1], p_WO[2]])
+    distances = [d.distance for d in query.ComputeSignedDistanceToPoint(p_WQ, threshold=1.0) if d.id_G in own]
+    return max(0.0, min(distances)) if distances else float(np.linalg.norm(p_WO[:2] - drop_W[:2]))
+
+
+def score_drop(station: Station, context: Context, name: str, drop_W: np.ndarray, X_WB: RigidTransform, contact
+               ) -> tuple[str, str, float]:
+    """Outcome, reason and the object's distance (mm) from the drop place (:func:`drop_distance`): a ``collision``
+    if a robot link touched anything but the object at its fingers; ``success`` when the object rests on the bench
+    within DROP_TOLERANCE of the drop place."""
+    plant = station.plant
+    body = plant.GetBodyByName("body", plant.GetModelInstanceByName(name))
+    p_WO = body.EvalPoseInWorld(station.plant_context(context)).translation()
+    distance = drop_distance(station, context, name, drop_W)
+    if contact is not None:
+        return "collision", str(contact), distance * 1000.0
+    height = p_WO[2] - X_WB.translation()[2]
+    if height > 0.05 or height < 0.0:
+        return "dropped", f"the {name} ended {100 * height:.1f} cm above the bench", distance * 1000.0
+    if distance > DROP_TOLERANCE:
+        return "misplaced", f"{distance * 100:.1f} cm from the drop place", distance * 1000.0
+    return "success", "", distance * 1000.0

@@ -1,0 +1,291 @@
+"""``drake-grasp dataset pose-class``: pose-class's rendered database (Yu et al., Sec. IV-A; shared/DATA.md).
+
+Each image shows one of the five objects lying (or, for the cup and the bottle, standing) on the LWA 4D's table,
+anywhere on its free area in the camera's view, at a yaw inside one of the 44 pose classes, under one
+illumination (:mod:`drake_grasp.scenarios.illumination`), through the colour sensor model of realistic sensing:
+
+* **train**: every 5 deg of each class's 30 deg, under the five training lights (30 images a class, 1320);
+* **test1**: every 2 deg (15 yaws a class), under the three other test lights (45 a class, 1980);
+* **test2**: test1's 7 central yaws a class (21 a class, 924), marked ``central`` in the manifest.
+
+The crop a network sees comes from the segmentation (:mod:`drake_grasp.perception.segmentation`), never from
+the simulator: a fixed square of the table about the largest segment, seen from above
+(:func:`drake_grasp.perception.pose_classifier.crop_corners`), as a 46x46 grey image. An image whose object the
+segmentation misses is recorded as missed, with no crop. The segmentation's colour dictionary is the shipped one
+(``models/pose_class/dictionary.npz``, fitted once, as the live pipeline uses it), copied beside the database as
+``dictionary.npz``; with ``fit_dictionary`` (``--fit-dictionary``: other objects, other lights) one is fitted from
+the seed first, from photographs of each object (crops of renders under the training lights) and of the empty
+table. The camera is calibrated from the seed's own checkerboard views. Images are campaign trials: ``--workers`` and ``--resume`` work, and the
+manifest is ``trials.jsonl`` (object, class, yaw, illumination, seed, split, crop file).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from functools import cache
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+from pydrake.math import RigidTransform
+from pydrake.systems.framework import Context
+
+from drake_grasp.catalogue import POSE_CLASS_OBJECTS
+from drake_grasp.io import atomic_write_text
+from drake_grasp.learning.data.pose_database import TABLE
+from drake_grasp.campaigns.campaign import Output
+from drake_grasp.pipelines.pose_class.trial import (
+    CAMERA,
+    FREE_AREA,
+    SHIPPED_DICTIONARY,
+    SCENARIO,
+    free_area_roi,
+    line_of_sight_turn,
+    object_pose,
+    pose_class_station,
+    set_objects,
+    table_top,
+)
+from drake_grasp.perception.pose_classes import CLASS_SPAN_DEG, pose_classes
+from drake_grasp.perception.camera import CameraModel
+from drake_grasp.perception.pose_classifier import VIEW, crop_corners, cut
+from drake_grasp.perception.segmentation import ColourDictionary, grey_world, segment
+from drake_grasp.perception.sensing import EXPOSURE_RANGE, camera_colour
+from drake_grasp.scenarios.illumination import TEST, TRAINING
+from drake_grasp.scenarios.station import Station
+
+
+@dataclass(frozen=True)
+class ImageSpec:
+    trial: int
+    split: str  # "train" | "test1"
+    pose_class: int
+    object: str
+    upright: bool
+    yaw_deg: float
+    illumination: str
+    central: bool = False  # test1's 7 central yaws of the class: test2
+
+
+def design() -> list[ImageSpec]:
+    """Every image of the database, numbered."""
+    specs: list[ImageSpec] = []
+    for split, steps, lights in (("train", np.arange(0.0, CLASS_SPAN_DEG, 5.0), TRAINING),
+                                 ("test1", np.arange(1.0, CLASS_SPAN_DEG, 2.0), TEST)):
+        for c in pose_classes():
+            start = 0.0 if c.yaw_centre_deg is None else c.yaw_centre_deg - CLASS_SPAN_DEG / 2
+            for k, step in enumerate(steps):
+                for light in lights:
+                    specs.append(ImageSpec(len(specs), split, c.index, c.object, c.upright, float(start + step), light,
+                                           split == "test1" and 4 <= k <= 10))
+    return specs
+
+
+@cache
+def _table_top() -> RigidTransform:
+    """X_WT of the table's top (the rig's known furniture), the frame the objects lie in."""
+    return table_top(_station(), _context())
+
+
+@cache
+def _camera_position() -> np.ndarray:
+    """Where the camera stands (its set-up), for the line of sight the classes' yaws are taken from."""
+    return _station().camera_model(CAMERA, _context()).X_WC.translation()
+
+
+def table_height() -> float:
+    """The table top's height in the world."""
+    return float(_table_top().translation()[2])
+
+
+def workspace_roi(camera: CameraModel) -> np.ndarray:
+    """HxW bool: the table's free area as ``camera`` (calibrated) sees it (:func:`pose_class.free_area_roi`)."""
+    return free_area_roi(camera, _table_top())
+
+
+def _context(illumination: str | None = None) -> Context:
+    return _lit_context(illumination)
+
+
+def _station(illumination: str | None = None) -> Station:
+    """The pipeline's station (the table with the five objects, parked out of sight) with the camera lit by
+    ``illumination`` (one renderer a station: a renderer updates every pose before it draws); once a process."""
+    return _lit_station(illumination)
+
+
+@cache  # keyed by the argument as given: _station() and _station(None) share one
+def _lit_context(illumination: str | None) -> Context:
+    return _station(illumination).diagram.CreateDefaultContext()
+
+
+@cache
+def _lit_station(illumination: str | None) -> Station:
+    return pose_class_station(illumination)
+
+
+def _place(station: Station, context: Context, object_name: str, upright: bool, yaw_deg: float,
+           xy: np.ndarray) -> None:
+    """Object ``object_name`` (none: "") at table point ``xy`` and world yaw ``yaw_deg``, the others parked."""
+    poses = {} if not object_name else {
+        object_name: object_pose(_table_top(), object_name, upright, np.radians(yaw_deg), xy)}
+    set_objects(station, context, poses)
+
+
+def line_of_sight_offset_deg(xy: np.ndarray) -> float:
+    """How far the camera's line of sight to the table point ``xy`` (table::top) turns from its line of sight to
+    the free area's centre (deg, about the vertical): a class is a yaw relative to the line of sight, what an
+    image can show, and equals the world yaw at the centre."""
+    return line_of_sight_turn(_camera_position(), _table_top(), xy)
+
+
+def render(spec_object: str, upright: bool, yaw_deg: float, illumination: str, rng: np.random.Generator,
+           kinds: tuple[str, ...] = ("rgb",)) -> dict[str, np.ndarray]:
+    """One view of the object at a random spot of the free area, at ``yaw_deg`` from the camera's line of sight
+    (:func:`line_of_sight_offset_deg`), through the colour sensor model."""
+    station, context = _station(illumination), _context(illumination)
+    xy = np.array([rng.uniform(*FREE_AREA[0]), rng.uniform(*FREE_AREA[1])])
+    _place(station, context, spec_object, upright, yaw_deg + line_of_sight_offset_deg(xy), xy)
+    images = station.render(CAMERA, context, ("rgb",))
+    images["rgb"] = camera_colour(images["rgb"], rng, rng.uniform(*EXPOSURE_RANGE))
+    if "label" in kinds:
+        images["label"] = station.render(CAMERA, context, ("label",))["label"]
+    return images
+
+
+def fitted_dictionary(seed: int, camera: CameraModel | None = None, views_per_light: int = 3) -> ColourDictionary:
+    """The colour dictionary from photographs of each object under the training lights (the object's crop,
+    cut with the render's label as a photographer frames it) and of the empty table (its free area as the
+    calibrated ``camera`` sees it, where the segmentation looks; the whole frame without one), white-balanced."""
+    rng = np.random.default_rng([seed, 10 ** 6])
+    station = _station()
+    objects, background = [], []
+    for name in POSE_CLASS_OBJECTS:
+        body = int(station.plant.GetBodyByName("body", station.plant.GetModelInstanceByName(name)).index())
+        for light in TRAINING:
+            for _ in range(views_per_light):
+                images = render(name, False, rng.uniform(0, 360), light, rng, ("rgb", "label"))
+                ys, xs = np.nonzero(images["label"] == body)
+                if len(ys):
+                    objects.append(grey_world(images["rgb"])[ys.min():ys.max() + 1, xs.min():xs.max() + 1])
+    r0, c0, h, w = 0, 0, station.cameras[CAMERA].height, station.cameras[CAMERA].width
+    if camera is not None:
+        rows, cols = np.nonzero(workspace_roi(camera))
+        r0, c0, h, w = rows.min(), cols.min(), rows.max() - rows.min() + 1, cols.max() - cols.min() + 1
+    for light in TRAINING:
+        empty, context = _station(light), _context(light)
+        _place(empty, context, "", False, 0.0, np.zeros(2))
+        frame = grey_world(camera_colour(empty.render(CAMERA, context, ("rgb",))["rgb"], rng,
+                                         rng.uniform(*EXPOSURE_RANGE)))
+        background += [frame[r0 + i * h // 3:r0 + (i + 1) * h // 3, c0 + j * w // 3:c0 + (j + 1) * w // 3]
+                       for i in range(3) for j in range(3)]
+    return ColourDictionary.fit(objects, background, seed=seed, white_balance=True)
+
+
+def crop(rgb: np.ndarray, dictionary: ColourDictionary, roi: np.ndarray | None = None,
+         camera: CameraModel | None = None, table_height: float | None = None) -> tuple[np.ndarray | None, dict[str, Any]]:
+    """The 46x46 grey crop of the frame's largest segment within ``roi`` (None when nothing is segmented): with
+    the calibrated ``camera`` and the table's height, a fixed square of the table about the segment's centre
+    seen from above (the same scale whatever part of the object a light lets the segmentation find), else the
+    segment's box, squared and padded (:func:`pose_class.crop_corners`)."""
+    window, details = _segment_window(rgb, dictionary, roi, camera, table_height)
+    if window is None:
+        return None, details
+    return cut(cv2.cvtColor(np.ascontiguousarray(rgb[:, :, :3]), cv2.COLOR_RGB2GRAY), window), details
+
+
+def _segment_window(rgb: np.ndarray, dictionary: ColourDictionary, roi: np.ndarray | None,
+                    camera: CameraModel | None, table_height: float | None
+                    ) -> tuple[np.ndarray | None, dict[str, Any]]:
+    """The image corners of :func:`crop`'s window in the frame (:func:`pose_class.crop_corners` of the largest
+    segment), and the segmentation's details."""
+    segments = segment(rgb, dictionary, roi=roi)
+    if not segments:
+        return None, {"segments": 0}
+    s = segments[0]
+    return crop_corners(s, camera, table_height), {
+        "segments": len(segments), "box": list(s.box), "centroid_uv": list(s.centroid_uv)}
+
+
+@cache
+def _dictionary(path: str) -> ColourDictionary:
+    return ColourDictionary.load(path)
+
+
+@cache
+def _roi(camera_path: str) -> np.ndarray:
+    return workspace_roi(CameraModel.from_yaml(camera_path))
+
+
+@cache
+def _camera(camera_path: str) -> CameraModel:
+    return CameraModel.from_yaml(camera_path)
+
+
+
+def image_task(spec: ImageSpec, seed: int, dictionary_path: str, camera_path: str) -> Output:
+    """The campaign task of one database image: its manifest record and its crop (segmented within the free
+    area as the calibrated camera ``camera_path`` sees it), with the same window in colour beside it
+    (``colour_crop``: what training's colour-temperature augmentation tints before it turns the crop grey)."""
+    rng = np.random.default_rng([seed, spec.trial])
+    rgb = render(spec.object, spec.upright, spec.yaw_deg, spec.illumination, rng)["rgb"]
+    window, details = _segment_window(rgb, _dictionary(dictionary_path), _roi(camera_path), _camera(camera_path),
+                                      table_height())
+    record = {"trial": spec.trial, "seed": seed, "split": spec.split, "object": spec.object,
+              "class": spec.pose_class, "upright": spec.upright, "yaw_deg": spec.yaw_deg,
+              "illumination": spec.illumination, "central": spec.central, "outcome": "missed" if window is None
+              else "crop", "crop": None if window is None else f"crops/{spec.split}/{spec.trial:05d}.png",
+              "colour_crop": None if window is None else f"crops/{spec.split}/{spec.trial:05d}_rgb.png",
+              "view": VIEW, "wall_time_s": 0.0, **details}
+    if window is None:
+        return Output(record, {})
+    colour = np.ascontiguousarray(rgb[:, :, :3])
+    return Output(record, {record["crop"]: cut(cv2.cvtColor(colour, cv2.COLOR_RGB2GRAY), window),
+                           record["colour_crop"]: cut(colour, window)})
+
+
+def failed_image(spec: ImageSpec, reason: str, seed: int) -> dict[str, Any]:
+    return {"trial": spec.trial, "seed": seed, "split": spec.split, "object": spec.object, "class": spec.pose_class,
+            "outcome": "error", "reason": reason, "crop": None, "wall_time_s": 0.0}
+
+
+def run_dataset(out: Path, seed: int, *, workers: int = 1, backend: str = "local", resume: bool = False,
+                limit: int | None = None, fit_dictionary: bool = False) -> tuple[dict[str, Any], str]:
+    """Calibrate the camera, take the shipped colour dictionary (or, with ``fit_dictionary``, fit one from the
+    seed), then render the database's images (the first ``limit`` of the design, spread over it, when given)
+    through the campaign runner."""
+    from collections import Counter
+    from functools import partial
+
+    from drake_grasp.trials.calibration import run_calibration
+    from drake_grasp.campaigns.campaign import run_campaign
+
+    camera_path = out / "calibration" / "camera.yaml"
+    if not (resume and camera_path.is_file()):
+        run_calibration(SCENARIO, CAMERA, out / "calibration", seed=seed)
+    atomic_write_text(out / "calibration" / TABLE, json.dumps({"height_m": table_height()}) + "\n")
+    dictionary_path = out / "dictionary.npz"
+    if not (resume and dictionary_path.is_file()):
+        dictionary = (fitted_dictionary(seed, CameraModel.from_yaml(camera_path)) if fit_dictionary
+                      else ColourDictionary.load(SHIPPED_DICTIONARY))
+        dictionary.save(dictionary_path)
+    specs = design()
+    if limit is not None:
+        specs = specs[::max(1, len(specs) // limit)][:limit]
+    records = run_campaign(partial(image_task, seed=seed, dictionary_path=str(dictionary_path),
+                                   camera_path=str(camera_path)), specs, out, partial(failed_image, seed=seed),
+                           workers=workers, backend=backend, resume=resume, expect={"seed": seed})
+    counts = Counter((r["split"], r["outcome"]) for r in records)
+    fields = {"images": len(records), "classes": len(pose_classes()),
+              "splits": {split: {"images": sum(n for (s, _), n in counts.items() if s == split),
+                                 "crops": counts.get((split, "crop"), 0), "missed": counts.get((split, "missed"), 0)}
+                         for split in ("train", "test1")},
+              "test2_images": sum(1 for r in records if r.get("central")), "dictionary": str(dictionary_path),
+              "dictionary_fitted": fit_dictionary,
+              "camera": str(camera_path)}
+    body = (f"pose-class database: {len(records)} images of {fields['classes']} classes "
+            f"(train {fields['splits']['train']}, test I {fields['splits']['test1']}, test II "
+            f"{fields['test2_images']} of test I's central yaws); crops from the segmentation in `crops/`, manifest "
+            "`trials.jsonl`, colour dictionary `dictionary.npz`, calibrated camera `calibration/camera.yaml`.\n")
+    return fields, body

@@ -1,0 +1,1 @@
+"""The shared trial machinery: the trial rig builder, the trial runner, the contact monitor, the holders, the experiment base every pipeline fills in, and the rendered-board camera calibration rig."""
