@@ -14,8 +14,8 @@ from typing import Callable, NoReturn, Sequence
 from drake_grasp import __version__
 from drake_grasp.catalogue import ARMS, OBJECTS, RECTANGLE_METHOD, perception_methods
 from drake_grasp.errors import UserError
-from drake_grasp.trials.experiment import SENSING
 from drake_grasp.pipelines.registry import names as pipeline_names
+from drake_grasp.trials.experiment import SENSING
 
 
 class _Parser(argparse.ArgumentParser):
@@ -63,8 +63,8 @@ def cmd_scene(args: argparse.Namespace) -> int:
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
-    from drake_grasp.commands.demo import run_demo
     from drake_grasp.campaigns.report import write_report
+    from drake_grasp.commands.demo import run_demo
 
     started = time.perf_counter()
     out = _out(args, "demo")
@@ -77,8 +77,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
-    from drake_grasp.commands.bench import run_bench
     from drake_grasp.campaigns.report import write_report
+    from drake_grasp.commands.bench import run_bench
 
     started = time.perf_counter()
     out = _out(args, "bench")
@@ -90,8 +90,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 
 def cmd_eval_pose(args: argparse.Namespace) -> int:
-    from drake_grasp.commands.eval_pose import run_eval_pose
     from drake_grasp.campaigns.report import write_report
+    from drake_grasp.commands.eval_pose import run_eval_pose
 
     started = time.perf_counter()
     out = _out(args, "eval-pose")
@@ -119,8 +119,8 @@ def cmd_perceive(args: argparse.Namespace) -> int:
             raise UserError(f"{getattr(args, name[2:])}: image is {image.shape[1]}x{image.shape[0]}, "
                             f"the camera {args.camera} is {camera.width}x{camera.height}")
     if args.method == RECTANGLE_METHOD:
-        from drake_grasp.perception.grasp_rectangles import annotate
         from drake_grasp.learning.models.rectangle_predictor import rectangle_detector, rectangles_json
+        from drake_grasp.perception.grasp_rectangles import annotate
 
         if args.object or args.texture:
             raise UserError(f"--object and --texture are pose methods' options, not {RECTANGLE_METHOD}'s")
@@ -148,9 +148,9 @@ def cmd_perceive(args: argparse.Namespace) -> int:
 
 def cmd_teach(args: argparse.Namespace) -> int:
     from drake_grasp.campaigns.report import write_report
-    from drake_grasp.pipelines.trained_grasp.teach import InteractiveTeacher, teach
     from drake_grasp.grasping.taught import default_grasp_path, save_taught_grasp
     from drake_grasp.grasping.transforms import homogeneous
+    from drake_grasp.pipelines.trained_grasp.teach import InteractiveTeacher, teach
 
     if args.timeout is not None and not args.interactive:
         raise UserError("--timeout applies to --interactive only")
@@ -199,8 +199,8 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 def cmd_calibrate(args: argparse.Namespace) -> int:
-    from drake_grasp.trials.calibration import run_calibration
     from drake_grasp.campaigns.report import write_report
+    from drake_grasp.trials.calibration import run_calibration
 
     started = time.perf_counter()
     out = _out(args, "calibrate")
@@ -212,8 +212,8 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
 
 
 def cmd_dataset(args: argparse.Namespace) -> int:
-    from drake_grasp.pipelines.registry import pipeline
     from drake_grasp.campaigns.report import write_report
+    from drake_grasp.pipelines.registry import pipeline
 
     run_dataset = pipeline(args.pipeline).load_dataset()
     started = time.perf_counter()
@@ -229,8 +229,8 @@ def cmd_dataset(args: argparse.Namespace) -> int:
 
 
 def cmd_train(args: argparse.Namespace) -> int:
-    from drake_grasp.pipelines.registry import pipeline
     from drake_grasp.campaigns.report import write_report
+    from drake_grasp.pipelines.registry import pipeline
 
     learning = pipeline(args.pipeline).load_training()
     started = time.perf_counter()
@@ -246,8 +246,8 @@ def cmd_train(args: argparse.Namespace) -> int:
 
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
-    from drake_grasp.pipelines.registry import pipeline
     from drake_grasp.campaigns.report import write_report
+    from drake_grasp.pipelines.registry import pipeline
 
     learning = pipeline(args.pipeline).load_evaluation()
     started = time.perf_counter()

@@ -15,15 +15,15 @@ from typing import Any
 
 import numpy as np
 
-from drake_grasp.errors import UserError
 from drake_grasp.campaigns.campaign import RECORDS, load_records
-from drake_grasp.trials.experiment import DesignOptions
-from drake_grasp.pipelines.registry import names, pipeline
 from drake_grasp.campaigns.report import markdown_table
 from drake_grasp.commands.reproduce import TIMING_FIELDS, run_reproduce
+from drake_grasp.errors import UserError
+from drake_grasp.pipelines.registry import names, pipeline
 from drake_grasp.progress import progress
 from drake_grasp.scenarios.scenario import Scenario, load_scenario, shipped_scenarios
 from drake_grasp.scenarios.station import build_station
+from drake_grasp.trials.experiment import DesignOptions
 
 
 def realtime_factor(scenario: Scenario, duration: float) -> float:
@@ -120,9 +120,9 @@ def grasp_rectangle_rows(repeats: int = 50) -> dict[str, Any]:
     preparation."""
     import torch
 
-    from drake_grasp.pipelines.grasp_rectangle.trial import CAMERA, SCENARIO
     from drake_grasp.learning.models.rectangle_nets import grconvnet_sized, parameter_count
     from drake_grasp.learning.models.rectangle_predictor import SHIPPED, RectanglePredictor, load_predictor
+    from drake_grasp.pipelines.grasp_rectangle.trial import CAMERA, SCENARIO
 
     compact = load_predictor(SHIPPED, top_k=1)
     reference = RectanglePredictor(grconvnet_sized(), compact.geometry, top_k=1)

@@ -14,14 +14,14 @@ from typing import Any
 
 from pydrake.geometry import Meshcat
 
-from drake_grasp.errors import UserError
 from drake_grasp.campaigns.campaign import run_campaign
-from drake_grasp.trials.experiment import SENSING, TrialOptions
-from drake_grasp.pipelines.registry import Pipeline, pipeline
 from drake_grasp.campaigns.report import markdown_table
 from drake_grasp.commands.scene import run_scene
+from drake_grasp.errors import UserError
 from drake_grasp.io import atomic_write_text
+from drake_grasp.pipelines.registry import Pipeline, pipeline
 from drake_grasp.progress import progress
+from drake_grasp.trials.experiment import SENSING, TrialOptions
 
 
 def run_demo(name: str, out: Path, trials: int | None = None, seed: int = 0, meshcat: Meshcat | None = None,

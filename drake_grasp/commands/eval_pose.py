@@ -19,18 +19,18 @@ from pydrake.geometry import Box, Cylinder, Sphere
 from pydrake.multibody.parsing import AddModel, ModelDirective
 
 from drake_grasp.assets.objects import write_planar_object
-from drake_grasp.catalogue import COVER_LIFT, objects_seen_by, perception_methods
-from drake_grasp.errors import UserError
-from drake_grasp.commands.pose_scenes import sample_pose
 from drake_grasp.campaigns.report import markdown_table
+from drake_grasp.catalogue import COVER_LIFT, objects_seen_by, perception_methods
+from drake_grasp.commands.pose_scenes import sample_pose
+from drake_grasp.errors import UserError
 from drake_grasp.io import atomic_write_text, write_png
-from drake_grasp.perception.sensing import kinect_noise
+from drake_grasp.perception.drawing import draw_frame
 from drake_grasp.perception.methods import PoseMethod, make_method
+from drake_grasp.perception.sensing import kinect_noise
 from drake_grasp.poses import pose_error
 from drake_grasp.progress import progress
 from drake_grasp.scenarios.scenario import load_scenario
 from drake_grasp.scenarios.station import Station, build_station
-from drake_grasp.perception.drawing import draw_frame
 from drake_grasp.visualization.plots import histogram
 
 SCENARIO = "pr2_workspace"

@@ -13,11 +13,11 @@ from functools import partial
 from pathlib import Path
 from typing import Any
 
-from drake_grasp.errors import UserError
 from drake_grasp.campaigns.campaign import RECORDS, load_records, run_campaign
-from drake_grasp.trials.experiment import SENSING, DesignOptions, TrialOptions
-from drake_grasp.pipelines.registry import names, pipeline
 from drake_grasp.campaigns.report import markdown_table, write_report
+from drake_grasp.errors import UserError
+from drake_grasp.pipelines.registry import names, pipeline
+from drake_grasp.trials.experiment import SENSING, DesignOptions, TrialOptions
 from drake_grasp.visualization.stills import robot_stills
 
 # The record fields that measure the computer, not the trial: they differ between runs of the same trial.

@@ -17,8 +17,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from drake_grasp.perception.rectangles import GraspRectangle
 from drake_grasp.perception.camera import CameraModel
+from drake_grasp.perception.rectangles import GraspRectangle
 
 TOP_PERCENTILE = 90.0  # of the heights between the jaws: the object's top (robust to depth noise at its edges)
 SUPPORT_PERCENTILE = 20.0  # of the heights under the fingers' ends: the surface the object stands on

@@ -45,8 +45,8 @@ from shapely.geometry.base import BaseGeometry
 
 from drake_grasp.assets.objects import FRICTION
 from drake_grasp.assets.robots import ARM5_GRIPPER, PAD_FRICTION
-from drake_grasp.perception.rectangles import GraspRectangle, angle_difference, matches
 from drake_grasp.perception.camera import CameraModel
+from drake_grasp.perception.rectangles import GraspRectangle, angle_difference, matches
 
 POSITIVE = "antipodal"
 REASONS = ("too wide", "too thin", "finger on the object", "on a neighbour", "friction", "too flat", "off the object")

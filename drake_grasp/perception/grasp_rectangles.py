@@ -12,10 +12,10 @@ from typing import Protocol
 
 import numpy as np
 
-from drake_grasp.perception.rectangles import GraspRectangle
 from drake_grasp.perception.camera import CameraModel
 from drake_grasp.perception.detections import RectangleDetection
 from drake_grasp.perception.drawing import draw_rectangle, draw_text
+from drake_grasp.perception.rectangles import GraspRectangle
 
 
 class RectanglePredictor(Protocol):

@@ -19,9 +19,9 @@ import cv2
 import numpy as np
 import torch
 
-from drake_grasp.perception.pose_classes import pose_classes
 from drake_grasp.perception.camera import CameraModel
 from drake_grasp.perception.detections import PoseClassDetection, SceneDetection
+from drake_grasp.perception.pose_classes import pose_classes
 from drake_grasp.perception.segmentation import ColourDictionary, Segment, grey_world, segment
 
 CROP = 46  # px, the MPCNN's input

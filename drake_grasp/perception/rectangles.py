@@ -19,7 +19,6 @@ from dataclasses import dataclass
 import numpy as np
 from shapely.geometry import Polygon
 
-
 MATCH_MAX_ANGLE = np.radians(30.0)  # rad, a match turns less than this from the truth (paper sec. VIII, 1.)
 MATCH_MIN_IOU = 0.25  # a match overlaps the truth by a Jaccard index above this (paper sec. VIII, 2.)
 ANGLE_BINS = 20  # the classifier's angle classes over 180 deg, 9 deg each (paper sec. V-B)

@@ -187,7 +187,12 @@ class TrajectoryOptimizationSystem(LeafSystem):
             if candidate.target is None:
                 failures.append(PlanFailure("unreachable", candidate.ik.reason))
                 continue
-            plan = plan_grasp_motion(self._planning, q_plant, self._robot, candidate.target, q_now, candidate.ik.q,
+            q_pregrasp = candidate.ik.q
+            if len(solutions.targets.objects) > 1:  # the arms planned before stand elsewhere than IK saw them
+                q_pregrasp = q_now.copy()
+                rows = self._planning.arm(self._robot, candidate.ik.arm).arm_in_posture
+                q_pregrasp[rows] = candidate.ik.q[rows]
+            plan = plan_grasp_motion(self._planning, q_plant, self._robot, candidate.target, q_now, q_pregrasp,
                                      self._options)
             if isinstance(plan, GraspPlan):
                 return plan

@@ -55,7 +55,6 @@ from drake_grasp.perception.camera import CameraModel
 from drake_grasp.perception.sensing import KinematicCameraPose, NoisyImage, set_sensing_seed
 from drake_grasp.scenarios.scenario import Hold, Scenario, package_map
 
-
 PARKING = np.array([-1.2, 1.6, 0.1])  # m in W: on the floor, out of every shipped camera's view and robot's reach
 
 

@@ -32,9 +32,9 @@ from drake_grasp.perception.estimator_system import PoseEstimatorSystem
 from drake_grasp.perception.methods import PoseEstimator
 from drake_grasp.planning.grasp_motion import GraspMotionOptions, gripper_opening
 from drake_grasp.planning.ik import IkOptions
-from drake_grasp.planning.scene import PlanningScene
 from drake_grasp.planning.motion_systems import IkSystem, TrajectoryOptimizationSystem, TrajectorySource
 from drake_grasp.planning.planner import GraspPlanner
+from drake_grasp.planning.scene import PlanningScene
 from drake_grasp.scenarios.station import Station
 from drake_grasp.trials.contacts import ContactMonitor
 

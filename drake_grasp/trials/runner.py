@@ -4,8 +4,10 @@ what it leaves for the pipeline's scorer.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Any, TypeVar
 
 import numpy as np
 from pydrake.geometry import Meshcat
@@ -19,9 +21,9 @@ from drake_grasp.trials.holders import HandOver
 from drake_grasp.trials.rig import TrialRig
 from drake_grasp.visualization.meshcat import draw_triad
 
+R = TypeVar("R")  # a pipeline's trial result: outcome, reason, frames and wall_time_s among its fields
+
 MAX_SIM_TIME = 14.0  # s per trial
-
-
 CHUNK = 0.05  # s between the trial runner's checks (release, contacts, end)
 
 
@@ -151,3 +153,20 @@ def _draw_plan(meshcat: Meshcat, status: PlannerStatus, t: float) -> None:
         meshcat.SetProperty(path, "visible", False, 0.0)
         meshcat.SetTransform(path, X, t)
         meshcat.SetProperty(path, "visible", True, t)
+
+
+def conclude(result: R, outcome: TrialOutcome, score: Callable[[], dict[str, Any]], *, started: float,
+             keep_frames: bool) -> R:
+    """The end of every pipeline's trial: where the planner did not finish, its failure (a collision, the time
+    running out: :meth:`TrialOutcome.unfinished`); else the fields ``score`` gives (the pipeline's scoring of
+    the final state: ``outcome``, ``reason`` and its own figures) set on ``result``; the frames kept with
+    ``keep_frames``; the wall time since ``started`` (``time.perf_counter()``)."""
+    if (failure := outcome.unfinished()) is not None:
+        result.outcome, result.reason = failure
+    else:
+        for name, value in score().items():
+            setattr(result, name, value)
+    if keep_frames:
+        result.frames = outcome.frames
+    result.wall_time_s = time.perf_counter() - started
+    return result

@@ -12,9 +12,9 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.sensors import CameraConfig
 
 from drake_grasp.io import write_png
+from drake_grasp.perception.drawing import draw_text
 from drake_grasp.scenarios.scenario import load_scenario
 from drake_grasp.scenarios.station import build_station
-from drake_grasp.perception.drawing import draw_text
 
 STILL = "still"  # the camera added for the picture
 # Per scenario: the camera's eye p_WE and the point p_WT it looks at (world frame, m), and the caption.

@@ -17,8 +17,10 @@ from matplotlib.figure import Figure
 from drake_grasp.catalogue import POSE_CLASS_OBJECTS
 from drake_grasp.learning.data.pose_database import load_split
 from drake_grasp.learning.models.mpcnn import CLASSES
-from drake_grasp.learning.models.pose_predictor import SHIPPED  # the default checkpoint, for the registry
-from drake_grasp.learning.models.pose_predictor import load_model
+from drake_grasp.learning.models.pose_predictor import (
+    SHIPPED,  # the default checkpoint, for the registry
+    load_model,
+)
 from drake_grasp.perception.pose_classes import pose_classes
 from drake_grasp.visualization.plots import save_figure
 

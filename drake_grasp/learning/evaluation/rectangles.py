@@ -26,8 +26,8 @@ from drake_grasp.learning.data.splits import EVALUATION_SPLITS, split_images
 from drake_grasp.learning.models.rectangle_nets import (
     Prediction,
 )
-from drake_grasp.learning.models.rectangle_predictor import SHIPPED  # the default checkpoint, for the registry
 from drake_grasp.learning.models.rectangle_predictor import (
+    SHIPPED,  # the default checkpoint, for the registry
     InputGeometry,
     RectanglePredictor,
     load_checkpoint,

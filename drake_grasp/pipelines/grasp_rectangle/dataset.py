@@ -51,24 +51,14 @@ from pydrake.multibody.parsing import AddModel, AddWeld, ModelDirective
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Context
 
-from drake_grasp.assets.robots import ARM5_GRIPPER, GripperSpec, add_gripper
 from drake_grasp.assets.objects import FRICTION
+from drake_grasp.assets.robots import ARM5_GRIPPER, GripperSpec, add_gripper
 from drake_grasp.assets.sdf import Box, Hydroelastic, Joint, Link, Model, Shape
 from drake_grasp.assets.shapes import DEFAULT_COUNT, ShapeSpec, dataset_shapes
+from drake_grasp.campaigns.campaign import Output
+from drake_grasp.campaigns.report import markdown_table, median
 from drake_grasp.control.drivers import GripperDriver, RobotDriver
 from drake_grasp.errors import UserError
-from drake_grasp.campaigns.campaign import Output
-from drake_grasp.pipelines.grasp_rectangle.trial import (
-    CAMERA,
-    OBJECTS,
-    RESTING,
-    ROI_MARGIN,
-    SCENARIO,
-    WORKSPACE_B,
-    bench_top,
-)
-from drake_grasp.campaigns.report import markdown_table, median
-from drake_grasp.perception.rectangles import fold_angle
 from drake_grasp.grasping.rectangle_labels import (
     ARM5,
     REASONS,
@@ -84,7 +74,17 @@ from drake_grasp.grasping.rectangle_labels import (
 )
 from drake_grasp.io import atomic_write_text, write_json
 from drake_grasp.learning.data.cornell import inpaint_depth, write_cornell_image
+from drake_grasp.perception.rectangles import fold_angle
 from drake_grasp.perception.sensing import EXPOSURE_RANGE, camera_colour, kinect_depth
+from drake_grasp.pipelines.grasp_rectangle.trial import (
+    CAMERA,
+    OBJECTS,
+    RESTING,
+    ROI_MARGIN,
+    SCENARIO,
+    WORKSPACE_B,
+    bench_top,
+)
 from drake_grasp.scenarios.illumination import ILLUMINATIONS, illuminated, with_illuminations
 from drake_grasp.scenarios.scenario import Scenario, load_scenario
 from drake_grasp.scenarios.station import Station, build_station

@@ -14,12 +14,14 @@ from __future__ import annotations
 
 import json
 from collections import Counter
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
+from pydrake.geometry import Meshcat
+from pydrake.systems.framework import Diagram
 
-from drake_grasp.campaigns.campaign import Output
+from drake_grasp.campaigns.report import estimate_error_fields, markdown_table, median, timing_fields
+from drake_grasp.io import write_json
 from drake_grasp.pipelines.grasp_rectangle.trial import (
     MODELS,
     OBJECTS,
@@ -29,12 +31,9 @@ from drake_grasp.pipelines.grasp_rectangle.trial import (
     grasp_rectangle_rig,
     run_trial,
 )
-from drake_grasp.trials.experiment import DesignOptions, TrialOptions
-from drake_grasp.campaigns.report import estimate_error_fields, markdown_table, median, timing_fields
-from drake_grasp.trials.runner import recorded_output
-from drake_grasp.io import write_json
+from drake_grasp.trials.experiment import DesignOptions
+from drake_grasp.trials.skeleton import TrialExperiment
 from drake_grasp.visualization.plots import bar_chart
-from drake_grasp.visualization.meshcat import new_meshcat
 
 PICKS = 10  # per object (Table III)
 PAPER_PICKS = {"screwdriver": 9, "marker": 10, "tape_roll": 7, "bottle_cap": 8, "glue_stick": 9}  # of 10 (Table III): 43/50
@@ -53,15 +52,14 @@ def paper_design() -> list[RectangleTrialSpec]:
             for i, name in enumerate(OBJECTS)]
 
 
-class GraspRectangleExperiment:
-    """The registry's :class:`~drake_grasp.trials.experiment.Experiment` of grasp-rectangle."""
+class GraspRectangleExperiment(TrialExperiment):
+    """Grasp-rectangle's experiment on the shared skeleton (:class:`~drake_grasp.trials.skeleton.TrialExperiment`);
+    a demo pick streams its joint angles to a simulated microcontroller."""
 
-    def design(self, options: DesignOptions) -> list[RectangleTrialSpec]:
-        design = paper_design()
-        return design if options.trials is None else design[:options.trials]
+    demo_trials = DEMO_TRIALS
 
-    def demo_design(self, trials: int) -> list[RectangleTrialSpec]:
-        return [replace(DEMO_TRIALS[i % len(DEMO_TRIALS)], trial=i) for i in range(trials)]
+    def paper_design(self) -> list[RectangleTrialSpec]:
+        return paper_design()
 
     def prepare(self, out: Path, seed: int, options: DesignOptions, *, workers: int, backend: str, resume: bool
                 ) -> None:
@@ -75,19 +73,16 @@ class GraspRectangleExperiment:
         run_dataset(dataset, seed, workers=workers, backend=backend, resume=resume)
         write_json(out / TABLE_II, {"seed": seed, "dataset": str(dataset), "models": table_ii(dataset, out)})
 
-    def trial(self, spec: RectangleTrialSpec, options: TrialOptions) -> Output:
-        if not options.keep_files:
-            return Output(run_trial(spec, options.seed, sensing=options.sensing).record())
-        meshcat = options.live or new_meshcat()
-        result = run_trial(spec, options.seed, keep_frames=True, meshcat=meshcat, sensing=options.sensing,
-                           serial=SIMULATED)
-        return recorded_output(spec.trial, spec.object, result.record(), result.frames, meshcat)
+    def run_trial(self, spec: RectangleTrialSpec, *, seed: int, sensing: str, keep_frames: bool = False,
+                  meshcat: Meshcat | None = None) -> RectangleTrialResult:
+        return run_trial(spec, seed, keep_frames=keep_frames, meshcat=meshcat, sensing=sensing,
+                         serial=SIMULATED if keep_frames else None)
 
-    def failed(self, spec: RectangleTrialSpec, reason: str, seed: int, sensing: str) -> dict[str, Any]:
-        return RectangleTrialResult(spec, seed, "error", sensing, reason=reason).record()
+    def error_result(self, spec: RectangleTrialSpec, *, seed: int, sensing: str, reason: str) -> RectangleTrialResult:
+        return RectangleTrialResult(spec, seed, "error", sensing, reason=reason)
 
-    def diagram_dot(self, spec: RectangleTrialSpec, sensing: str) -> str:
-        return grasp_rectangle_rig(sensing).trial.diagram.GetGraphvizString(max_depth=1)
+    def trial_diagram(self, spec: RectangleTrialSpec, sensing: str) -> Diagram:
+        return grasp_rectangle_rig(sensing).trial.diagram
 
     def report(self, records: list[dict[str, Any]], out: Path) -> tuple[dict[str, Any], str]:
         return summarise(records, out)

@@ -10,18 +10,18 @@ from typing import Any
 
 import numpy as np
 
+from drake_grasp.campaigns.report import markdown_table
 from drake_grasp.control.joint_trajectory import load_trajectory
 from drake_grasp.control.serial_link import (
     LinkError,
-    ServoLimitError,
     SerialLink,
+    ServoLimitError,
     SimulatedMicrocontroller,
     arm5_servo_limits,
     round_trip_s,
     stream_trajectory,
 )
 from drake_grasp.errors import UserError
-from drake_grasp.campaigns.report import markdown_table
 
 
 @dataclass(frozen=True)

@@ -35,10 +35,6 @@ from pydrake.systems.framework import Context
 from drake_grasp.assets.objects import TAPE_RADII
 from drake_grasp.assets.robots import ARM5_GRIPPER
 from drake_grasp.control.serial_link import SerialLink, SerialStreamer, SimulatedMicrocontroller, arm5_servo_limits
-from drake_grasp.trials.rig import TrialRig, build_trial_rig
-from drake_grasp.planning.ik import plant_positions
-from drake_grasp.planning.scene import PlanningScene
-from drake_grasp.trials.runner import TrialRun
 from drake_grasp.grasping.deprojection import DeprojectionError, TopDownGrasp, deproject
 from drake_grasp.grasping.targets import GraspTarget, GraspTargets, PlanFailure, PlanRequest
 from drake_grasp.grasping.transforms import pregrasp_pose
@@ -47,8 +43,12 @@ from drake_grasp.perception.camera import CameraModel, plane_region_mask
 from drake_grasp.perception.detections import RectangleDetection
 from drake_grasp.perception.grasp_rectangles import RectangleGraspDetector, RectanglePredictor, annotate
 from drake_grasp.planning.grasp_motion import GraspMotionOptions, gripper_opening
+from drake_grasp.planning.ik import plant_positions
+from drake_grasp.planning.scene import PlanningScene
 from drake_grasp.scenarios.scenario import load_scenario, with_objects
 from drake_grasp.scenarios.station import Station, build_station
+from drake_grasp.trials.rig import TrialRig, build_trial_rig
+from drake_grasp.trials.runner import TrialRun, conclude
 
 SCENARIO, CAMERA, ROBOT, ARM = "arm5_bench", "overhead", "arm5", "arm"
 MODELS = models_root() / "grasp_rectangle"  # the shipped network and calibrated camera
@@ -313,7 +313,7 @@ def grasp_error(X_WO: RigidTransform, name: str, p_W: np.ndarray, yaw: float) ->
     return float(abs(axis[0] * offset[1] - axis[1] * offset[0]) * 1000.0), float(turn)
 
 
-def run_trial(spec: RectangleTrialSpec, seed: int, keep_frames: bool = False, meshcat: Meshcat | None = None,
+def run_trial(spec: RectangleTrialSpec, seed: int, *, keep_frames: bool = False, meshcat: Meshcat | None = None,
               sensing: str = "realistic", rig: GraspRectangleRig | None = None, serial: str | None = None
               ) -> RectangleTrialResult:
     """Run one pick of the design (see the module's docstring) on ``rig`` (default: the shipped one, streaming
@@ -347,15 +347,12 @@ def run_trial(spec: RectangleTrialSpec, seed: int, keep_frames: bool = False, me
         yaw = float(np.arctan2(X_WG.rotation().col(1)[1], X_WG.rotation().col(1)[0]))
         result.estimate_error_mm, result.estimate_error_deg = grasp_error(X_WO, spec.object, X_WG.translation(), yaw)
         result.open_width_mm = status.plan.open_width * 1000.0
-    if (failure := outcome.unfinished()) is not None:
-        result.outcome, result.reason = failure
-    else:
-        result.outcome, result.reason, result.drop_error_mm = score_drop(station, trial.context, spec.object, drop,
-                                                                         X_WB, outcome.contact)
-    if keep_frames:
-        result.frames = outcome.frames
-    result.wall_time_s = time.perf_counter() - start
-    return result
+
+    def score() -> dict[str, Any]:
+        return dict(zip(("outcome", "reason", "drop_error_mm"),
+                        score_drop(station, trial.context, spec.object, drop, X_WB, outcome.contact)))
+
+    return conclude(result, outcome, score, started=start, keep_frames=keep_frames)
 
 
 def drop_distance(station: Station, context: Context, name: str, drop_W: np.ndarray) -> float:

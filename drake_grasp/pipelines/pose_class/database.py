@@ -32,15 +32,20 @@ import numpy as np
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import Context
 
+from drake_grasp.campaigns.campaign import Output
 from drake_grasp.catalogue import POSE_CLASS_OBJECTS
 from drake_grasp.io import atomic_write_text
 from drake_grasp.learning.data.pose_database import TABLE
-from drake_grasp.campaigns.campaign import Output
+from drake_grasp.perception.camera import CameraModel
+from drake_grasp.perception.pose_classes import CLASS_SPAN_DEG, pose_classes
+from drake_grasp.perception.pose_classifier import VIEW, crop_corners, cut
+from drake_grasp.perception.segmentation import ColourDictionary, grey_world, segment
+from drake_grasp.perception.sensing import EXPOSURE_RANGE, camera_colour
 from drake_grasp.pipelines.pose_class.trial import (
     CAMERA,
     FREE_AREA,
-    SHIPPED_DICTIONARY,
     SCENARIO,
+    SHIPPED_DICTIONARY,
     free_area_roi,
     line_of_sight_turn,
     object_pose,
@@ -48,11 +53,6 @@ from drake_grasp.pipelines.pose_class.trial import (
     set_objects,
     table_top,
 )
-from drake_grasp.perception.pose_classes import CLASS_SPAN_DEG, pose_classes
-from drake_grasp.perception.camera import CameraModel
-from drake_grasp.perception.pose_classifier import VIEW, crop_corners, cut
-from drake_grasp.perception.segmentation import ColourDictionary, grey_world, segment
-from drake_grasp.perception.sensing import EXPOSURE_RANGE, camera_colour
 from drake_grasp.scenarios.illumination import TEST, TRAINING
 from drake_grasp.scenarios.station import Station
 
@@ -258,8 +258,8 @@ def run_dataset(out: Path, seed: int, *, workers: int = 1, backend: str = "local
     from collections import Counter
     from functools import partial
 
-    from drake_grasp.trials.calibration import run_calibration
     from drake_grasp.campaigns.campaign import run_campaign
+    from drake_grasp.trials.calibration import run_calibration
 
     camera_path = out / "calibration" / "camera.yaml"
     if not (resume and camera_path.is_file()):

@@ -17,20 +17,25 @@ from __future__ import annotations
 
 import json
 from collections import Counter
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
+from pydrake.geometry import Meshcat
+from pydrake.systems.framework import Diagram
 
-from drake_grasp.campaigns.campaign import Output
-from drake_grasp.trials.experiment import DesignOptions, TrialOptions
-from drake_grasp.trials.runner import recorded_output
-from drake_grasp.pipelines.pose_class.trial import TABLE_II_OBJECTS, PoseTrialResult, PoseTrialSpec, pose_class_rig, run_trial
 from drake_grasp.campaigns.report import estimate_error_fields, markdown_table, median, timing_fields
 from drake_grasp.io import write_json
+from drake_grasp.pipelines.pose_class.trial import (
+    TABLE_II_OBJECTS,
+    PoseTrialResult,
+    PoseTrialSpec,
+    pose_class_rig,
+    run_trial,
+)
 from drake_grasp.scenarios.illumination import TEST
+from drake_grasp.trials.experiment import DesignOptions
+from drake_grasp.trials.skeleton import TrialExperiment
 from drake_grasp.visualization.plots import bar_chart
-from drake_grasp.visualization.meshcat import new_meshcat
 
 PAPER = {"box": 3, "screwdriver": 2, "pen": 0}  # grasp failures in 60 (Table II)
 PAPER_TABLE_I = {"test1": 0.055, "test2": 0.011}
@@ -59,15 +64,13 @@ def paper_design() -> list[PoseTrialSpec]:
     return specs
 
 
-class PoseClassExperiment:
-    """The registry's :class:`~drake_grasp.trials.experiment.Experiment` of pose-class."""
+class PoseClassExperiment(TrialExperiment):
+    """Pose-class's experiment on the shared skeleton (:class:`~drake_grasp.trials.skeleton.TrialExperiment`)."""
 
-    def design(self, options: DesignOptions) -> list[PoseTrialSpec]:
-        design = paper_design()
-        return design if options.trials is None else design[:options.trials]
+    demo_trials = DEMO_TRIALS
 
-    def demo_design(self, trials: int) -> list[PoseTrialSpec]:
-        return [replace(DEMO_TRIALS[i % len(DEMO_TRIALS)], trial=i) for i in range(trials)]
+    def paper_design(self) -> list[PoseTrialSpec]:
+        return paper_design()
 
     def prepare(self, out: Path, seed: int, options: DesignOptions, *, workers: int, backend: str, resume: bool
                 ) -> None:
@@ -75,27 +78,24 @@ class PoseClassExperiment:
         error rates on it."""
         if options.trials is not None:
             return
-        from drake_grasp.pipelines.pose_class.database import run_dataset
-        from drake_grasp.learning.models.pose_predictor import SHIPPED
         from drake_grasp.learning.evaluation.pose_classes import evaluate
+        from drake_grasp.learning.models.pose_predictor import SHIPPED
+        from drake_grasp.pipelines.pose_class.database import run_dataset
 
         database = out / "database"
         run_dataset(database, seed, workers=workers, backend=backend, resume=resume)
         fields = evaluate(database, SHIPPED, plots=out / "confusion.png")
         write_json(out / TABLE_I, {"seed": seed, "checkpoint": str(SHIPPED), **fields})
 
-    def trial(self, spec: PoseTrialSpec, options: TrialOptions) -> Output:
-        if not options.keep_files:
-            return Output(run_trial(spec, options.seed, sensing=options.sensing).record())
-        meshcat = options.live or new_meshcat()
-        result = run_trial(spec, options.seed, keep_frames=True, meshcat=meshcat, sensing=options.sensing)
-        return recorded_output(spec.trial, spec.object, result.record(), result.frames, meshcat)
+    def run_trial(self, spec: PoseTrialSpec, *, seed: int, sensing: str, keep_frames: bool = False,
+                  meshcat: Meshcat | None = None) -> PoseTrialResult:
+        return run_trial(spec, seed, keep_frames=keep_frames, meshcat=meshcat, sensing=sensing)
 
-    def failed(self, spec: PoseTrialSpec, reason: str, seed: int, sensing: str) -> dict[str, Any]:
-        return PoseTrialResult(spec, seed, "error", sensing, reason=reason).record()
+    def error_result(self, spec: PoseTrialSpec, *, seed: int, sensing: str, reason: str) -> PoseTrialResult:
+        return PoseTrialResult(spec, seed, "error", sensing, reason=reason)
 
-    def diagram_dot(self, spec: PoseTrialSpec, sensing: str) -> str:
-        return pose_class_rig(spec.illumination, sensing).trial.diagram.GetGraphvizString(max_depth=1)
+    def trial_diagram(self, spec: PoseTrialSpec, sensing: str) -> Diagram:
+        return pose_class_rig(spec.illumination, sensing).trial.diagram
 
     def report(self, records: list[dict[str, Any]], out: Path) -> tuple[dict[str, Any], str]:
         return summarise(records, out)

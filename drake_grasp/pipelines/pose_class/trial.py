@@ -22,28 +22,28 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from shapely.geometry import LineString
 from pydrake.geometry import Meshcat
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import Context
+from shapely.geometry import LineString
 
 from drake_grasp.catalogue import POSE_CLASS_OBJECTS
-from drake_grasp.trials.rig import TrialRig, build_trial_rig
-from drake_grasp.planning.ik import plant_positions
-from drake_grasp.planning.scene import PlanningScene
-from drake_grasp.trials.runner import TrialRun
-from drake_grasp.perception.pose_classes import pose_class, yaw_error_deg
 from drake_grasp.grasping.targets import GraspTarget, GraspTargets, PlanFailure, PlanRequest
 from drake_grasp.grasping.transforms import pregrasp_pose
 from drake_grasp.paths import models_root
 from drake_grasp.perception.camera import CameraModel, plane_region_mask
 from drake_grasp.perception.detections import PoseClassDetection, SceneDetection
+from drake_grasp.perception.pose_classes import pose_class, yaw_error_deg
 from drake_grasp.perception.pose_classifier import ObjectModel, PoseClassifier, annotate, bearing_deg
 from drake_grasp.perception.segmentation import ColourDictionary
 from drake_grasp.planning.grasp_motion import GraspMotionOptions
+from drake_grasp.planning.ik import plant_positions
+from drake_grasp.planning.scene import PlanningScene
 from drake_grasp.scenarios.illumination import under_illumination
 from drake_grasp.scenarios.scenario import load_scenario, with_objects
 from drake_grasp.scenarios.station import Station, build_station
+from drake_grasp.trials.rig import TrialRig, build_trial_rig
+from drake_grasp.trials.runner import TrialRun, conclude
 
 SCENARIO, CAMERA, ROBOT, ARM = "lwa4d_table", "workspace", "lwa4d", "arm"
 MODELS = models_root() / "pose_class"  # the shipped MPCNN, colour dictionary and calibrated camera
@@ -370,7 +370,7 @@ def line_of_sight_turn(p_WC: np.ndarray, X_WT: RigidTransform, xy: np.ndarray) -
     return bearing_deg(p_WC, X_WT @ np.array([xy[0], xy[1], 0.0])) - bearing_deg(p_WC, yaw_reference(X_WT))
 
 
-def run_trial(spec: PoseTrialSpec, seed: int, keep_frames: bool = False, meshcat: Meshcat | None = None,
+def run_trial(spec: PoseTrialSpec, seed: int, *, keep_frames: bool = False, meshcat: Meshcat | None = None,
               sensing: str = "realistic") -> PoseTrialResult:
     """Run one trial of the design (see the module's docstring)."""
     start = time.perf_counter()
@@ -402,15 +402,12 @@ def run_trial(spec: PoseTrialSpec, seed: int, keep_frames: bool = False, meshcat
             result.estimate_error_mm = float(np.linalg.norm(found.p_WO[:2] - p_true[:2]) * 1000.0)
             result.estimate_error_deg = yaw_error_deg(spec.object, np.degrees(found.yaw), np.degrees(yaw))
     result.planning_s = status.planning_wall_s
-    if (failure := outcome.unfinished()) is not None:
-        result.outcome, result.reason = failure
-    else:
-        result.outcome, result.reason, result.place_error_mm = score_place(station, trial.context, spec.object,
-                                                                           destination, outcome.contact)
-    if keep_frames:
-        result.frames = outcome.frames
-    result.wall_time_s = time.perf_counter() - start
-    return result
+
+    def score() -> dict[str, Any]:
+        return dict(zip(("outcome", "reason", "place_error_mm"),
+                        score_place(station, trial.context, spec.object, destination, outcome.contact)))
+
+    return conclude(result, outcome, score, started=start, keep_frames=keep_frames)
 
 
 def score_place(station: Station, context: Context, name: str, destination_W: np.ndarray, contact

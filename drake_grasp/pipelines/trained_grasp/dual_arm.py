@@ -19,19 +19,19 @@ import numpy as np
 from pydrake.geometry import Meshcat
 
 from drake_grasp.catalogue import ARMS
+from drake_grasp.grasping.taught import TaughtGrasp
 from drake_grasp.pipelines.trained_grasp.trial import (
     ROBOT,
     TaughtTask,
     TrialResult,
-    TrialRun,
     TrialSpec,
-    _fill_common,
+    fill_common,
     held_objects_rig,
     present,
     score_hold,
     search_looks,
 )
-from drake_grasp.grasping.taught import TaughtGrasp
+from drake_grasp.trials.runner import TrialRun, conclude
 
 HOLDERS = ("tripod", "hand")  # hold 0 (tripod) for the right arm (ARMS[0]), hold 1 (hand) for the left
 LATERAL = (0.10, 0.22)  # m: both objects within the head camera's view when it looks straight ahead
@@ -61,7 +61,7 @@ def dual_design(trials: int, first_index: int = 0) -> list[TrialSpec]:
     return specs
 
 
-def run_dual_trial(spec: TrialSpec, seed: int, grasps: dict[tuple[str, str, str], TaughtGrasp],
+def run_dual_trial(spec: TrialSpec, seed: int, grasps: dict[tuple[str, str, str], TaughtGrasp], *,
                    keep_frames: bool = False, meshcat: Meshcat | None = None, sensing: str = "realistic"
                    ) -> DualTrialResult:
     """One dual-arm trial; ``grasps`` keyed by (object, grasp, arm)."""
@@ -81,20 +81,18 @@ def run_dual_trial(spec: TrialSpec, seed: int, grasps: dict[tuple[str, str, str]
                               rig.instances))
     outcome = trial.run(rig.station.robots[ROBOT].home, search_looks(rig.station), keep_frames)
     result = DualTrialResult(spec, seed, "planning_failed", sensing)
-    _fill_common(result, outcome, X_WO_true0, [m.symmetry for m in rig.methods])
+    fill_common(result, outcome, X_WO_true0, [m.symmetry for m in rig.methods])
     if outcome.status.plan is not None:
         result.waits = outcome.status.plan.info.get("waits", [])
-    if outcome.status.mode.value == "done":
-        result.arm = "both"
+
+    def score() -> dict[str, Any]:
+        """Both arms' holds; the trial's outcome the first arm's failure, if any."""
         scores = [score_hold(rig.station, trial.context, i, ARMS[i], X_WO_true0[i], taught[i].X_OG,
                              rig.methods[i].symmetry, outcome) for i in range(2)]
         failed = [(arm, s) for arm, s in zip(ARMS, scores) if s[0] != "success"]
-        result.outcome = failed[0][1][0] if failed else "success"
-        result.reason = (str(outcome.contact) if outcome.contact is not None else
-                         "; ".join(f"{arm} arm: {s[1]}" for arm, s in failed))
-        result.translation_error_mm = max(s[2] for s in scores)
-        result.rotation_error_deg = max(s[3] for s in scores)
-    if keep_frames:
-        result.frames = outcome.frames
-    result.wall_time_s = time.perf_counter() - start
-    return result
+        return {"arm": "both", "outcome": failed[0][1][0] if failed else "success",
+                "reason": (str(outcome.contact) if outcome.contact is not None else
+                           "; ".join(f"{arm} arm: {s[1]}" for arm, s in failed)),
+                "translation_error_mm": max(s[2] for s in scores), "rotation_error_deg": max(s[3] for s in scores)}
+
+    return conclude(result, outcome, score, started=start, keep_frames=keep_frames)

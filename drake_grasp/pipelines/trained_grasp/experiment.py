@@ -16,23 +16,22 @@ paths would cross), reported apart with the waits; ``--presentations wide`` runs
 from __future__ import annotations
 
 from collections import Counter
-from dataclasses import replace
 from functools import cache
 from pathlib import Path
 from typing import Any
 
+from pydrake.geometry import Meshcat
+from pydrake.systems.framework import Diagram
 
-from drake_grasp.campaigns.campaign import Output
-from drake_grasp.pipelines.trained_grasp.dual_arm import HOLDERS, DualTrialResult, dual_design, run_dual_trial
-from drake_grasp.trials.experiment import DesignOptions, TrialOptions
 from drake_grasp.campaigns.report import estimate_error_fields, markdown_table, median, timing_fields
-from drake_grasp.pipelines.trained_grasp.trial import TrialResult, TrialSpec, held_objects_rig, run_trial, trial_rig
-from drake_grasp.trials.runner import recorded_output
-from drake_grasp.pipelines.trained_grasp.wide import wide_design, wide_fields, wide_section
 from drake_grasp.grasping.taught import TaughtGrasp, load_taught_grasps
 from drake_grasp.paths import models_root
+from drake_grasp.pipelines.trained_grasp.dual_arm import HOLDERS, DualTrialResult, dual_design, run_dual_trial
+from drake_grasp.pipelines.trained_grasp.trial import TrialResult, TrialSpec, held_objects_rig, run_trial, trial_rig
+from drake_grasp.pipelines.trained_grasp.wide import wide_design, wide_fields, wide_section
+from drake_grasp.trials.experiment import DesignOptions
+from drake_grasp.trials.skeleton import TrialExperiment
 from drake_grasp.visualization.plots import bar_chart
-from drake_grasp.visualization.meshcat import new_meshcat
 
 PAPER = {"successes": 72, "trials": 75}
 # (holder, object, grasp, trials), then how many of the holder's trials go to the right arm.
@@ -65,41 +64,34 @@ def shipped_grasps() -> dict[tuple[str, str, str], TaughtGrasp]:
     return load_taught_grasps(models_root() / "grasps")
 
 
-class TrainedGraspExperiment:
-    """The registry's :class:`~drake_grasp.trials.experiment.Experiment` of trained-grasp."""
+class TrainedGraspExperiment(TrialExperiment):
+    """Trained-grasp's experiment on the shared skeleton (:class:`~drake_grasp.trials.skeleton.TrialExperiment`):
+    the paper's rows, then dual-arm trials; or the wide presentations."""
+
+    demo_trials = DEMO_TRIALS
+
+    def paper_design(self) -> list[TrialSpec]:
+        return paper_design()
 
     def design(self, options: DesignOptions) -> list[TrialSpec]:
         if options.presentations == "wide":
             return wide_design(options.trials)
-        design = paper_design()
-        if options.trials is not None:
-            design = design[:options.trials]
-        return design + dual_design(options.dual_arm, first_index=len(paper_design()))
+        return super().design(options) + dual_design(options.dual_arm, first_index=len(paper_design()))
 
-    def demo_design(self, trials: int) -> list[TrialSpec]:
-        return [replace(DEMO_TRIALS[i % len(DEMO_TRIALS)], trial=i) for i in range(trials)]
-
-    def trial(self, spec: TrialSpec, options: TrialOptions) -> Output:
-        """One trial (single- or dual-arm); with ``keep_files`` its Meshcat recording and annotated frames."""
+    def run_trial(self, spec: TrialSpec, *, seed: int, sensing: str, keep_frames: bool = False,
+                  meshcat: Meshcat | None = None) -> TrialResult | DualTrialResult:
+        """One trial, single- or dual-arm."""
         run = run_dual_trial if spec.setting == "dual-arm" else run_trial
-        if not options.keep_files:
-            return Output(run(spec, options.seed, shipped_grasps(), sensing=options.sensing).record())
-        meshcat = options.live or new_meshcat()
-        result = run(spec, options.seed, shipped_grasps(), keep_frames=True, meshcat=meshcat, sensing=options.sensing)
-        return recorded_output(spec.trial, spec.object, result.record(), result.frames, meshcat)
+        return run(spec, seed, shipped_grasps(), keep_frames=keep_frames, meshcat=meshcat, sensing=sensing)
 
-    def failed(self, spec: TrialSpec, reason: str, seed: int, sensing: str) -> dict[str, Any]:
-        """The record of a trial that raised."""
+    def error_result(self, spec: TrialSpec, *, seed: int, sensing: str, reason: str) -> TrialResult | DualTrialResult:
         result = DualTrialResult if spec.setting == "dual-arm" else TrialResult
-        return result(spec, seed, "error", sensing, reason=reason).record()
+        return result(spec, seed, "error", sensing, reason=reason)
 
-    def diagram_dot(self, spec: TrialSpec, sensing: str) -> str:
-        """The Graphviz of ``spec``'s trial diagram (the station as one box)."""
+    def trial_diagram(self, spec: TrialSpec, sensing: str) -> Diagram:
         if spec.setting == "dual-arm":
-            rig = held_objects_rig(HOLDERS, tuple(spec.object.split("+")), spec.scenario, None, sensing)
-        else:
-            rig = trial_rig(spec.holder, spec.object, None, sensing)
-        return rig.trial.diagram.GetGraphvizString(max_depth=1)
+            return held_objects_rig(HOLDERS, tuple(spec.object.split("+")), spec.scenario, None, sensing).trial.diagram
+        return trial_rig(spec.holder, spec.object, None, sensing).trial.diagram
 
     def report(self, records: list[dict[str, Any]], out: Path) -> tuple[dict[str, Any], str]:
         return summarise(records, out)

@@ -23,6 +23,8 @@ from pydrake.systems.framework import Context
 
 from drake_grasp.catalogue import ARMS
 from drake_grasp.errors import UserError
+from drake_grasp.grasping.taught import TaughtGrasp
+from drake_grasp.grasping.transforms import grasp_pose, pregrasp_pose, taught_relative_grasp
 from drake_grasp.pipelines.trained_grasp.trial import (
     CAMERA,
     PREGRASP_DISTANCE,
@@ -33,8 +35,6 @@ from drake_grasp.pipelines.trained_grasp.trial import (
     place_object,
     trial_rig,
 )
-from drake_grasp.grasping.taught import TaughtGrasp
-from drake_grasp.grasping.transforms import grasp_pose, pregrasp_pose, taught_relative_grasp
 from drake_grasp.planning.ik import IkOptions, IkResult, plant_positions, posture_indices, solve_arm_ik
 from drake_grasp.planning.scene import PlanningScene
 from drake_grasp.scenarios.station import Station

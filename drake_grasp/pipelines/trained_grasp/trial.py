@@ -30,25 +30,24 @@ from pydrake.systems.framework import Context
 
 from drake_grasp.catalogue import ARMS, OBJECTS, Symmetry
 from drake_grasp.errors import UserError
-from drake_grasp.trials.runner import TrialOutcome, TrialRun
-from drake_grasp.trials.rig import TrialRig, build_trial_rig
-from drake_grasp.planning.ik import plant_positions
-from drake_grasp.planning.scene import PlanningScene
-from drake_grasp.pipelines.trained_grasp.demonstrations import DEMONSTRATIONS, HOLD_POINTS
 from drake_grasp.grasping.targets import GraspTarget, GraspTargets, PlanFailure, PlanRequest
 from drake_grasp.grasping.taught import TaughtGrasp
 from drake_grasp.grasping.transforms import grasp_pose, pregrasp_pose
 from drake_grasp.perception.camera import CameraModel
 from drake_grasp.perception.camera_pose import ReferencePlane
 from drake_grasp.perception.methods import PoseMethod, make_method
-from drake_grasp.perception.obstacles import ObstacleBox, OccupancyOptions, obstacle_boxes
+from drake_grasp.perception.obstacles import ObstacleBox, OccupancyOptions, PerceivedWorld, obstacle_boxes
+from drake_grasp.pipelines.trained_grasp.demonstrations import DEMONSTRATIONS, HOLD_POINTS
 from drake_grasp.planning.grasp_motion import GraspMotionOptions
+from drake_grasp.planning.ik import plant_positions
 from drake_grasp.planning.planner import Mode
-from drake_grasp.perception.obstacles import PerceivedWorld
+from drake_grasp.planning.scene import PlanningScene
 from drake_grasp.planning.world import leave_out_of_renders, unknown_models
 from drake_grasp.poses import pose_error
 from drake_grasp.scenarios.scenario import load_scenario
 from drake_grasp.scenarios.station import Station, build_station
+from drake_grasp.trials.rig import TrialRig, build_trial_rig
+from drake_grasp.trials.runner import TrialOutcome, TrialRun, conclude
 
 ROBOT = "pr2"
 CAMERA = "head"
@@ -615,7 +614,7 @@ def withdrawal(p_WO: np.ndarray, boxes: list[ObstacleBox], distance: float = WIT
 
 
 # ------------------------------------------------------------------------------------------- one trial
-def run_trial(spec: TrialSpec, seed: int, grasps: dict[tuple[str, str, str], TaughtGrasp],
+def run_trial(spec: TrialSpec, seed: int, grasps: dict[tuple[str, str, str], TaughtGrasp], *,
               keep_frames: bool = False, meshcat: Meshcat | None = None, sensing: str = "realistic") -> TrialResult:
     """Run one trial of the experiment design; ``grasps`` keyed by (object, grasp, arm). With ``meshcat``
     the trial is drawn there and recorded (publish the recording afterwards)."""
@@ -637,21 +636,18 @@ def run_trial(spec: TrialSpec, seed: int, grasps: dict[tuple[str, str, str], Tau
         result.approach_W = presented_approach(X_WO_true0, arm_grasps.get(side_of(X_WO_true0.translation()),
                                                                           side_grasp).X_OG,
                                                rig.method.symmetry)
-    _fill_common(result, outcome, [X_WO_true0], [rig.method.symmetry])
-    if outcome.status.mode == Mode.DONE:
-        result.arm = outcome.status.plan.info["arm"]
-        result.outcome, result.reason, result.translation_error_mm, result.rotation_error_deg = score_hold(
-            station, trial.context, 0, result.arm, X_WO_true0, arm_grasps[result.arm].X_OG, rig.method.symmetry,
-            outcome)
-    elif (failure := outcome.unfinished()) is not None:
-        result.outcome, result.reason = failure
-    if keep_frames:
-        result.frames = outcome.frames
-    result.wall_time_s = time.perf_counter() - start
-    return result
+    fill_common(result, outcome, [X_WO_true0], [rig.method.symmetry])
+
+    def score() -> dict[str, Any]:
+        arm = outcome.status.plan.info["arm"]
+        return dict(zip(("arm", "outcome", "reason", "translation_error_mm", "rotation_error_deg"),
+                        (arm, *score_hold(station, trial.context, 0, arm, X_WO_true0, arm_grasps[arm].X_OG,
+                                          rig.method.symmetry, outcome))))
+
+    return conclude(result, outcome, score, started=start, keep_frames=keep_frames)
 
 
-def _fill_common(result: TrialResult, outcome: TrialOutcome, X_WO_true0: list[RigidTransform],
+def fill_common(result: TrialResult, outcome: TrialOutcome, X_WO_true0: list[RigidTransform],
                  symmetries: list[Symmetry]) -> None:
     """Perception, planning-scene and planning figures, and the planner's own failure, into ``result``."""
     status = outcome.status
