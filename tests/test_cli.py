@@ -99,7 +99,9 @@ def test_demo_writes_the_contract_files(tmp_path, argv):
         assert set(report["estimate_error"]) >= {"translation_mm_median", "translation_mm_p95", "rotation_deg_median",
                                                  "rotation_deg_p95"}
         dot = (out / "diagram.dot").read_text()
-        for block in ("perception_0", "grasp_transform", "ik", "trajectory_optimization", "planner"):
+        # The station one level deeper (diagram.dot, max_depth 2): its plant, scene graph and cameras beside the blocks.
+        for block in ("perception_0", "grasp_transform", "ik", "trajectory_optimization", "planner", "MultibodyPlant",
+                      "SceneGraph", "RgbdSensor"):
             assert block in dot
 
 

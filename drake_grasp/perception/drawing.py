@@ -32,10 +32,18 @@ def draw_polygon(rgb: np.ndarray, corners_uv: np.ndarray, colour=(255, 255, 0), 
     return rgb
 
 
+CAPTION_SCALE, CAPTION_ROW_PX = 0.5, 20  # font scale and row pitch of the captions on a frame
+
+
 def draw_text(rgb: np.ndarray, text: str, row: int = 0, colour=(255, 255, 255)) -> np.ndarray:
-    y = 18 + 18 * row
-    cv2.putText(rgb, text, (6, y), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (0, 0, 0), 3, cv2.LINE_AA)
-    cv2.putText(rgb, text, (6, y), cv2.FONT_HERSHEY_SIMPLEX, 0.5, colour, 1, cv2.LINE_AA)
+    """A caption on row ``row`` of ``rgb`` (in place): the text over a dark band of its own, so that captions
+    on different rows never overlap and read on any background."""
+    (width, height), baseline = cv2.getTextSize(text, cv2.FONT_HERSHEY_SIMPLEX, CAPTION_SCALE, 1)
+    top = 2 + CAPTION_ROW_PX * row
+    y = top + height + 3
+    band = rgb[top:min(rgb.shape[0], top + CAPTION_ROW_PX - 2), 2:min(rgb.shape[1], width + 12)]
+    band[...] = (0.35 * band).astype(rgb.dtype)
+    cv2.putText(rgb, text, (6, y), cv2.FONT_HERSHEY_SIMPLEX, CAPTION_SCALE, colour, 1, cv2.LINE_AA)
     return rgb
 
 

@@ -51,11 +51,12 @@ class RectangleGraspDetector:
                                            "predicted": len(predicted)})
 
 
-def annotate(rgb: np.ndarray, detection: RectangleDetection, camera: CameraModel) -> np.ndarray:
-    """The detection's rectangles drawn on ``rgb`` (the best thicker), its score, or why it is invalid."""
+def annotate(rgb: np.ndarray, detection: RectangleDetection, camera: CameraModel, *, row: int = 0) -> np.ndarray:
+    """The detection's rectangles drawn on ``rgb`` (the best thicker), and on caption row ``row`` its score or why
+    it is invalid."""
     out = np.ascontiguousarray(rgb[:, :, :3]).copy()
     rectangles = getattr(detection, "rectangles", [])
     for k, rectangle in reversed(list(enumerate(rectangles))):
         draw_rectangle(out, rectangle.corners(), thickness=2 if k == 0 else 1)
     text = f"best score {detection.quality:.2f}" if detection.valid else f"no grasp: {detection.reason}"
-    return draw_text(out, text)
+    return draw_text(out, text, row)

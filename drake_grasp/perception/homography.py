@@ -468,8 +468,9 @@ class HomographyPoseEstimator:
         return ""
 
 
-def annotate(rgb: np.ndarray, estimate: PoseEstimate, camera: CameraModel) -> np.ndarray:
-    """A copy of ``rgb`` with the cover quadrilateral, the estimated frame and a status line drawn on it."""
+def annotate(rgb: np.ndarray, estimate: PoseEstimate, camera: CameraModel, *, row: int = 0) -> np.ndarray:
+    """A copy of ``rgb`` with the cover quadrilateral, the estimated frame and a status line (caption row ``row``)
+    drawn on it."""
     out = np.ascontiguousarray(rgb[:, :, :3]).copy()
     corners = estimate.details.get("corners_uv")
     if corners is not None:
@@ -478,9 +479,9 @@ def annotate(rgb: np.ndarray, estimate: PoseEstimate, camera: CameraModel) -> np
         draw_frame(out, camera, estimate.X_WO, length=0.06)
         text = (f"inliers {estimate.details.get('inliers', 0)}/{estimate.details.get('matches', 0)}"
                 f"  quality {estimate.quality:.2f}")
-        draw_text(out, text, colour=(255, 255, 0))
+        draw_text(out, text, row, colour=(255, 255, 0))
     else:
-        draw_text(out, f"no pose: {estimate.reason}", colour=(255, 80, 80))
+        draw_text(out, f"no pose: {estimate.reason}", row, colour=(255, 80, 80))
     return out
 
 

@@ -270,8 +270,9 @@ class ColorMarkerPoseEstimator:
         return z / np.linalg.norm(z)
 
 
-def annotate(rgb: np.ndarray, estimate: PoseEstimate, camera: CameraModel) -> np.ndarray:
-    """The markers found and the estimated object frame, drawn on a copy of ``rgb``."""
+def annotate(rgb: np.ndarray, estimate: PoseEstimate, camera: CameraModel, *, row: int = 0) -> np.ndarray:
+    """The markers found and the estimated object frame, drawn on a copy of ``rgb``, the status on caption row
+    ``row``."""
     out = np.ascontiguousarray(rgb[:, :, :3]).copy()
     for key, colour in (("yellow_uv", (255, 255, 0)), ("green_uv", (0, 255, 0))):
         if key in estimate.details:
@@ -281,7 +282,7 @@ def annotate(rgb: np.ndarray, estimate: PoseEstimate, camera: CameraModel) -> np
         draw_frame(out, camera, estimate.X_WO, length=0.06)
         angles = estimate.details.get("direction_cosines_deg")
         if angles:
-            draw_text(out, "direction cosines (deg): " + ", ".join(f"{a:.1f}" for a in angles))
+            draw_text(out, "direction cosines (deg): " + ", ".join(f"{a:.1f}" for a in angles), row)
     else:
-        draw_text(out, f"no pose: {estimate.reason}", colour=(255, 120, 120))
+        draw_text(out, f"no pose: {estimate.reason}", row, colour=(255, 120, 120))
     return out

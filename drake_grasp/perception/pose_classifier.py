@@ -178,8 +178,9 @@ class PoseClassifier:
         return np.array([x + cols.mean(), y + rows.mean()])
 
 
-def annotate(rgb: np.ndarray, detection: SceneDetection, camera: CameraModel) -> np.ndarray:
-    """Each segment's box and its class (object, class index, yaw, probability) drawn on ``rgb``."""
+def annotate(rgb: np.ndarray, detection: SceneDetection, camera: CameraModel, *, row: int = 0) -> np.ndarray:
+    """Each segment's box and its class (object, class index, yaw, probability) drawn on ``rgb`` beside the box
+    (``row``: the caption row, unused: the labels sit at their segments)."""
     out = np.ascontiguousarray(rgb[:, :, :3]).copy()
     for o in getattr(detection, "objects", []):
         x, y, w, h = o.details["box"]

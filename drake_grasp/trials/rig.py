@@ -14,8 +14,9 @@ simulates one trial on the rig and hands the final state to the pipeline's score
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -38,7 +39,10 @@ from drake_grasp.planning.scene import PlanningScene
 from drake_grasp.scenarios.station import Station
 from drake_grasp.trials.contacts import ContactMonitor
 
-Annotate = Callable[[np.ndarray, Detection, CameraModel], np.ndarray]
+class Annotate(Protocol):
+    """Draws a detection on a copy of a frame, its caption on caption row ``row`` (one row per object)."""
+
+    def __call__(self, rgb: np.ndarray, detection: Detection, camera: CameraModel, *, row: int = 0) -> np.ndarray: ...
 
 
 @dataclass

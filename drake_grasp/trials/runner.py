@@ -110,8 +110,8 @@ class TrialRun:
                 # The frame as the camera delivered it, drawn with the pose the robot believed it was taken from.
                 image = station.diagram.GetOutputPort(f"{rig.camera}.rgb_image").Eval(context).data[:, :, :3].copy()
                 camera = rig.believed_camera(self.root)
-                for annotate, estimate in zip(rig.annotators, status.estimates):
-                    image = annotate(image, estimate, camera)
+                for row, (annotate, estimate) in enumerate(zip(rig.annotators, status.estimates)):
+                    image = annotate(image, estimate, camera, row=row)  # one caption row per object
                 frames["perceived"] = image
             self._hand_over(status, hand_overs, monitor_context)
             if status.mode in (Mode.DONE, Mode.FAILED):
