@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from collections import Counter
 from pathlib import Path
 from typing import Any
 
@@ -61,3 +62,33 @@ def estimate_error_fields(records: list[dict[str, Any]]) -> dict[str, Any]:
     return {"trials": len(detected), "translation_mm_median": median(millimetres),
             "translation_mm_p95": percentile(millimetres, 95), "rotation_deg_median": median(degrees),
             "rotation_deg_p95": percentile(degrees, 95)}
+
+
+def experiment_fields(pipeline: str, records: list[dict[str, Any]], rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """The fields every grasp experiment's report.json carries (``shared/CONTRACT.md``), from its records: the
+    pipeline, the sensing, trials, successes, the table's ``rows``, outcome counts, timing medians and the
+    perception error against the truth."""
+    return {
+        "pipeline": pipeline,
+        "sensing": ", ".join(sorted({r.get("sensing", "realistic") for r in records})),
+        "trials": len(records), "successes": sum(r["outcome"] == "success" for r in records), "rows": rows,
+        "outcomes": dict(Counter(r["outcome"] for r in records)),
+        "timing_s": timing_fields(records),
+        "estimate_error": estimate_error_fields(records),
+    }
+
+
+def timing_sentence(timing: dict[str, Any]) -> str:
+    """report.md's sentence of an experiment's ``timing_s`` medians."""
+    return (f"Perception median {timing['perception_median']} s, planning median {timing['planning_median']} s, "
+            f"trial wall time median {timing['trial_wall_median']} s.\n\n")
+
+
+def failures_section(failures: list[str]) -> str:
+    """report.md's list of the failed trials (one line each), or that there were none."""
+    return "Failures:\n\n" + "\n".join(f"- {f}" for f in failures) + "\n" if failures else "No failures.\n"
+
+
+def report_tail(timing: dict[str, Any], failures: list[str], chart: str = "successes.png") -> str:
+    """The end of a grasp experiment's report.md: its timings, its failures, where its records and chart are."""
+    return timing_sentence(timing) + failures_section(failures) + f"\nRecords: `trials.jsonl`; chart: `{chart}`.\n"

@@ -13,14 +13,13 @@ The report comes from the records (and ``table2.json``) alone, so ``--report-onl
 from __future__ import annotations
 
 import json
-from collections import Counter
 from pathlib import Path
 from typing import Any
 
 from pydrake.geometry import Meshcat
 from pydrake.systems.framework import Diagram
 
-from drake_grasp.campaigns.report import estimate_error_fields, markdown_table, median, timing_fields
+from drake_grasp.campaigns.report import experiment_fields, markdown_table, median, report_tail
 from drake_grasp.io import write_json
 from drake_grasp.pipelines.grasp_rectangle.trial import (
     MODELS,
@@ -118,12 +117,7 @@ def summarise(records: list[dict[str, Any]], out: Path) -> tuple[dict[str, Any],
                          "trials": len(own), "successes": sum(r["outcome"] == "success" for r in own),
                          "paper_successes_of_10": PAPER_PICKS[name]})
     fields: dict[str, Any] = {
-        "pipeline": "grasp-rectangle",
-        "sensing": ", ".join(sorted({r.get("sensing", "realistic") for r in records})),
-        "trials": len(records), "successes": sum(r["outcome"] == "success" for r in records), "rows": rows,
-        "outcomes": dict(Counter(r["outcome"] for r in records)),
-        "timing_s": timing_fields(records),
-        "estimate_error": estimate_error_fields(records),
+        **experiment_fields("grasp-rectangle", records, rows),
         "drop_error_mm_median": median([r["drop_error_mm"] for r in records if r["outcome"] == "success"]),
     }
     table_ii_body = ""
@@ -155,9 +149,6 @@ def summarise(records: list[dict[str, Any]], out: Path) -> tuple[dict[str, Any],
               f"{error['translation_mm_median']} mm from its axis median ({error['translation_mm_p95']} mm p95), "
               f"closing direction {error['rotation_deg_median']} deg from across it median "
               f"({error['rotation_deg_p95']} deg p95). Drop error over successes: {fields['drop_error_mm_median']} "
-              f"mm median.\nPerception median {fields['timing_s']['perception_median']} s, planning median "
-              f"{fields['timing_s']['planning_median']} s, trial wall time median "
-              f"{fields['timing_s']['trial_wall_median']} s.\n\n"
-            + ("Failures:\n\n" + "\n".join(f"- {f}" for f in failures) + "\n" if failures else "No failures.\n")
-            + "\nRecords: `trials.jsonl`; chart: `successes.png`.\n")
+              f"mm median.\n"
+            + report_tail(fields["timing_s"], failures))
     return fields, body

@@ -23,7 +23,7 @@ from typing import Any
 from pydrake.geometry import Meshcat
 from pydrake.systems.framework import Diagram
 
-from drake_grasp.campaigns.report import estimate_error_fields, markdown_table, median, timing_fields
+from drake_grasp.campaigns.report import experiment_fields, markdown_table, median, report_tail
 from drake_grasp.io import write_json
 from drake_grasp.pipelines.pose_class.trial import (
     TABLE_II_OBJECTS,
@@ -123,14 +123,9 @@ def summarise(records: list[dict[str, Any]], out: Path) -> tuple[dict[str, Any],
                                                  for r in own),
                 "paper_grasp_failures": PAPER[name]})
     fields: dict[str, Any] = {
-        "pipeline": "pose-class",
-        "sensing": ", ".join(sorted({r.get("sensing", "realistic") for r in records})),
-        "trials": len(records), "successes": sum(r["outcome"] == "success" for r in records), "rows": rows,
+        **experiment_fields("pose-class", records, rows),
         "table_ii": table_ii,
-        "outcomes": dict(Counter(r["outcome"] for r in records)),
         "recognition": dict(Counter(r["recognition"] for r in records)),
-        "timing_s": timing_fields(records),
-        "estimate_error": estimate_error_fields(records),
         "place_error_mm_median": median([r["place_error_mm"] for r in records if r["outcome"] == "success"]),
     }
     table_i_body = ""
@@ -165,9 +160,5 @@ def summarise(records: list[dict[str, Any]], out: Path) -> tuple[dict[str, Any],
               f"position {error['translation_mm_median']} mm median ({error['translation_mm_p95']} mm p95), yaw "
               f"(class centre vs truth) {error['rotation_deg_median']} deg median ({error['rotation_deg_p95']} "
               f"deg p95). Place error over successes: {fields['place_error_mm_median']} mm median.\n"
-              f"Perception median {fields['timing_s']['perception_median']} s, planning median "
-              f"{fields['timing_s']['planning_median']} s, trial wall time median "
-              f"{fields['timing_s']['trial_wall_median']} s.\n\n"
-            + ("Failures:\n\n" + "\n".join(f"- {f}" for f in failures) + "\n" if failures else "No failures.\n")
-            + "\nRecords: `trials.jsonl`; chart: `successes.png`.\n")
+            + report_tail(fields["timing_s"], failures))
     return fields, body

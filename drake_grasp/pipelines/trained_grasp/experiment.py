@@ -23,7 +23,7 @@ from typing import Any
 from pydrake.geometry import Meshcat
 from pydrake.systems.framework import Diagram
 
-from drake_grasp.campaigns.report import estimate_error_fields, markdown_table, median, timing_fields
+from drake_grasp.campaigns.report import estimate_error_fields, failures_section, markdown_table, median, timing_fields
 from drake_grasp.grasping.taught import TaughtGrasp, load_taught_grasps
 from drake_grasp.paths import models_root
 from drake_grasp.pipelines.trained_grasp.dual_arm import HOLDERS, DualTrialResult, dual_design, run_dual_trial
@@ -174,7 +174,7 @@ def summarise(records: list[dict[str, Any]], out: Path) -> tuple[dict[str, Any],
               f"{timing['planning_scene_median']} s, {fields['obstacles_median']} boxes median), search looks "
               f"before the object was seen (trials: looks) {fields['looks']}, grasp done {timing['grasp_done_after_pose_median']} s (simulated) "
               f"after the pose estimate (paper: about 5 s), trial wall time median {timing['trial_wall_median']} s.\n\n"
-            + ("Failures:\n\n" + "\n".join(f"- {f}" for f in failures) + "\n" if failures else "No failures.\n")
+            + failures_section(failures)
             + (f"\nDual-arm (beyond the paper: two objects, both arms planned together): "
                f"**{fields['dual_arm']['successes']}/{len(dual)}**, outcomes {fields['dual_arm']['outcomes']}; "
                f"an arm waited for the other in {fields['dual_arm']['trials_waited']} trials "
