@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test bench assets grasps clean
+.PHONY: demo test bench assets grasps notebooks clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -20,6 +20,10 @@ test: $(STAMP)
 grasps: $(STAMP)
 	for spec in "wrench top" "wrench side" "screwdriver top" "sticker_book side" "cartoon_book side"; do \
 	  for arm in right left; do $(BIN)/drake-grasp teach --object $${spec% *} --grasp $${spec#* } --arm $$arm --grasps models/grasps --out out/teach || exit 1; done; done
+
+# Execute the notebooks in place, keeping their outputs (images made small) for readers who do not run them.
+notebooks: $(STAMP)
+	$(BIN)/python notebooks/execute.py
 
 bench: $(STAMP)
 	$(BIN)/drake-grasp bench

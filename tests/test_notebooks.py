@@ -22,5 +22,17 @@ def test_notebook_runs(path, monkeypatch):
     assert len(images) >= 3  # camera frames, the detections, a trajectory or a confusion matrix
 
 
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
+def test_each_stored_notebook_carries_its_pictures(path):
+    """Stored executed (``make notebooks``), so the pictures show where the notebook is read; images kept small."""
+    notebook = nbformat.read(path, as_version=4)
+    code = [cell for cell in notebook.cells if cell.cell_type == "code"]
+    assert all(cell.get("execution_count") for cell in code), "run `make notebooks` and commit the outputs"
+    images = [o for cell in code for o in cell.get("outputs", []) if "image/png" in o.get("data", {})]
+    assert len(images) >= 3
+    assert not [o for cell in code for o in cell.get("outputs", []) if o.get("output_type") == "error"]
+    assert path.stat().st_size < 1_500_000
+
+
 def test_there_is_a_notebook():
     assert {"trained_grasp", "pose_class"} <= {p.stem for p in NOTEBOOKS}
