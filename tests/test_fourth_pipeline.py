@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import time
-from collections import Counter
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from functools import cache
@@ -23,7 +22,7 @@ from pydrake.geometry import Meshcat
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.systems.framework import Diagram
 
-from drake_grasp.campaigns.report import estimate_error_fields, timing_fields, write_report
+from drake_grasp.campaigns.report import experiment_fields, report_tail, write_report
 from drake_grasp.commands.demo import run_demo
 from drake_grasp.errors import UserError
 from drake_grasp.grasping.targets import GraspTarget, GraspTargets, PlanFailure, PlanRequest
@@ -217,10 +216,10 @@ class ToyExperiment(TrialExperiment):
         successes = sum(r["outcome"] == "success" for r in records)
         rows = [{"object": OBJECT, "grasp": "top", "scenario": SCENARIO, "arm": ARM, "trials": len(records),
                  "successes": successes}]
-        fields = {"trials": len(records), "successes": successes, "rows": rows,
-                  "outcomes": dict(Counter(r["outcome"] for r in records)), "timing_s": timing_fields(records),
-                  "estimate_error": estimate_error_fields(records)}
-        return fields, f"**{successes}/{len(records)}** boxes lifted {LIFTED * 100:.0f} cm.\n"
+        fields = experiment_fields("toy-top-down", records, rows)  # the fields every grasp experiment reports
+        failures = [f"trial {r['trial']}: {r['outcome']} {r['reason']}" for r in records if r["outcome"] != "success"]
+        return fields, (f"**{successes}/{len(records)}** boxes lifted {LIFTED * 100:.0f} cm.\n\n"
+                        + report_tail(fields["timing_s"], failures))
 
 
 EXPERIMENT = ToyExperiment()  # what the registry entry's "module:attribute" names
