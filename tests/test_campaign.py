@@ -165,15 +165,15 @@ def fake_grasp_trial(spec: TrialSpec, seed: int) -> Output:
 def test_the_report_is_rebuilt_from_the_records_of_a_finished_or_interrupted_run(tmp_path):
     design = paper_design()[:6]
     records = run_campaign(partial(fake_grasp_trial, seed=5), design, tmp_path, partial(EXPERIMENT.failed, seed=5, sensing="realistic"))
-    fields, body = run_reproduce("trained-grasp", tmp_path, 6, 5, resume=False, report_only=True)
+    fields, body = run_reproduce("trained-grasp", tmp_path, trials=6, seed=5, report_only=True)
     assert (fields, body) == summarise(records, tmp_path)
     assert fields["trials"] == 6 and fields["successes"] == 4 and fields["outcomes"] == {"unreachable": 2, "success": 4}
     lines = (tmp_path / RECORDS).read_text().splitlines()
     (tmp_path / RECORDS).write_text("\n".join(lines[:4]) + "\n" + lines[4][:30])  # killed during trial 4
-    fields, _ = run_reproduce("trained-grasp", tmp_path, 6, 5, resume=False, report_only=True)
+    fields, _ = run_reproduce("trained-grasp", tmp_path, trials=6, seed=5, report_only=True)
     assert fields["trials"] == 4
     with pytest.raises(UserError, match="seed 5, not 6"):
-        run_reproduce("trained-grasp", tmp_path, 6, 6, resume=False, report_only=True)
+        run_reproduce("trained-grasp", tmp_path, trials=6, seed=6, report_only=True)
 
 
 def test_an_error_record_of_a_grasp_trial_reports(tmp_path):
@@ -216,7 +216,7 @@ def test_reproduce_all_runs_every_pipeline_and_tables_their_figures(tmp_path, mo
 
     calls = []
 
-    def fake_reproduce(name, out, trials, seed, resume, workers, backend, report_only, dual_arm, sensing):
+    def fake_reproduce(name, out, *, trials, seed, resume, workers, backend, report_only, dual_arm, sensing):
         calls.append((name, out.name, trials, seed, sensing))
         out.mkdir(parents=True, exist_ok=True)
         fields = {"trials": 4, "successes": 3, "outcomes": {"success": 3, "dropped": 1}, "sensing": sensing}

@@ -9,7 +9,7 @@ import torch
 
 from drake_grasp.cli.main import main
 from drake_grasp.errors import UserError
-from drake_grasp.learning import pose_training
+from drake_grasp.learning.training import pose_classes as mpcnn_training
 from drake_grasp.learning.data.cornell import PointCloud, write_cornell_image
 from drake_grasp.learning.evaluation.rectangles import evaluate
 from drake_grasp.learning.models.rectangle_nets import (
@@ -285,7 +285,7 @@ def test_command_line(folder, checkpoint, tmp_path, capsys):
     assert main(["evaluate", "pose-class", "--data", str(folder), "--split", "image"]) == 2
     assert "error: --split: evaluate pose-class has no such option" in capsys.readouterr().err
     with pytest.raises(UserError, match="MPCNN only"):
-        pose_training.train(folder, tmp_path / "m.pt", arch="compact")
+        mpcnn_training.train(folder, tmp_path / "m.pt", arch="compact")
 
 
 def test_heights_are_measured_from_the_fitted_surface_so_a_clouds_range_reads_flat():

@@ -40,23 +40,15 @@ def _given_options(function: Callable, what: str, **given) -> dict:
 
 
 def cmd_scene(args: argparse.Namespace) -> int:
-    from drake_grasp.campaigns.report import markdown_table, write_report
-    from drake_grasp.commands.scene import run_scene
+    from drake_grasp.campaigns.report import write_report
+    from drake_grasp.commands.scene import run_scene, scene_report
 
     started = time.perf_counter()
     out = _out(args, "scene")
     meshcat = _live_meshcat(args.meshcat_host) if args.meshcat else None
     result = run_scene(args.scenario, frames_dir=out / "frames", recording=out / "recording.html",
                        duration=args.duration, meshcat=meshcat)
-    fields = {"scenario": str(args.scenario), "duration_s": args.duration, "cameras": result.cameras,
-              "models": result.models, "realtime_factor": round(result.realtime_factor, 3)}
-    rows = [[n, c["width"], c["height"], round(c["fx"], 2), round(c["fy"], 2), c["cx"], c["cy"]]
-            for n, c in result.cameras.items()]
-    body = (f"Scenario `{args.scenario}` simulated for {args.duration} s "
-            f"(real-time factor {result.realtime_factor:.2f}, Meshcat recording on).\n\n"
-            f"Models: {', '.join(result.models)}\n\n"
-            + markdown_table(["camera", "width", "height", "fx", "fy", "cx", "cy"], rows)
-            + "\nFrames in `frames/`, recording in `recording.html`.\n")
+    fields, body = scene_report(args.scenario, args.duration, result)
     write_report(out, "scene", None, started, fields, body)
     print(out / "report.json")
     return 0
@@ -69,7 +61,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     out = _out(args, "demo")
     meshcat = _live_meshcat(args.meshcat_host) if args.meshcat else None
-    fields, body = run_demo(args.pipeline, out, args.trials, args.seed, meshcat=meshcat, workers=args.workers,
+    fields, body = run_demo(args.pipeline, out, trials=args.trials, seed=args.seed, meshcat=meshcat, workers=args.workers,
                             backend=args.backend, resume=args.resume, sensing=args.sensing)
     write_report(out, "demo", args.seed, started, fields, body)
     print(out / "report.md")
@@ -96,8 +88,9 @@ def cmd_eval_pose(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     out = _out(args, "eval-pose")
     objects = [args.object] if args.object else None
-    fields, body = run_eval_pose(args.method, out, args.trials, args.seed, objects, args.texture,
-                                 tuple(args.size) if args.size else None, args.depth_noise, args.frames)
+    fields, body = run_eval_pose(args.method, out, trials=args.trials, seed=args.seed, objects=objects,
+                                 texture=args.texture, size=tuple(args.size) if args.size else None,
+                                 depth_noise=args.depth_noise, annotated_frames=args.frames)
     write_report(out, "eval-pose", args.seed, started, fields, body)
     print(body)
     return 0
@@ -107,39 +100,15 @@ def cmd_perceive(args: argparse.Namespace) -> int:
     import json
 
     from drake_grasp.campaigns.report import write_report
-    from drake_grasp.io import write_png
-    from drake_grasp.perception.camera import CameraModel, read_depth, read_rgb
-    from drake_grasp.perception.methods import make_method
+    from drake_grasp.commands.perceive import run_perceive
 
     started = time.perf_counter()
-    camera = CameraModel.from_yaml(args.camera)
-    rgb, depth = read_rgb(args.rgb), read_depth(args.depth)
-    for name, image in (("--rgb", rgb), ("--depth", depth)):
-        if image.shape[:2] != (camera.height, camera.width):
-            raise UserError(f"{getattr(args, name[2:])}: image is {image.shape[1]}x{image.shape[0]}, "
-                            f"the camera {args.camera} is {camera.width}x{camera.height}")
-    if args.method == RECTANGLE_METHOD:
-        from drake_grasp.learning.models.rectangle_predictor import rectangle_detector, rectangles_json
-        from drake_grasp.perception.grasp_rectangles import annotate
-
-        if args.object or args.texture:
-            raise UserError(f"--object and --texture are pose methods' options, not {RECTANGLE_METHOD}'s")
-        estimator, to_json = rectangle_detector(Path(args.checkpoint) if args.checkpoint else None), rectangles_json
-        extra = {}
-    else:
-        if args.checkpoint:
-            raise UserError(f"--checkpoint is {RECTANGLE_METHOD}'s option, not {args.method}'s")
-        method = make_method(args.method, args.object, args.texture, tuple(args.size) if args.size else None)
-        estimator, annotate, extra = method.estimator, method.annotate, {"object": method.object_name}
-
-        def to_json(estimate):
-            return estimate.to_json()
-    start = time.perf_counter()
-    detection = estimator.estimate(rgb, depth, camera)
-    result = to_json(detection) | {"latency_ms": round((time.perf_counter() - start) * 1000, 3), **extra}
+    result = run_perceive(args.method, rgb=Path(args.rgb), depth=Path(args.depth), camera=Path(args.camera),
+                          object_name=args.object, texture=args.texture,
+                          size=tuple(args.size) if args.size else None,
+                          checkpoint=Path(args.checkpoint) if args.checkpoint else None,
+                          annotate_to=Path(args.annotate) if args.annotate else None)
     print(json.dumps(result))
-    if args.annotate:
-        write_png(Path(args.annotate), annotate(rgb, detection, camera))
     if args.out:
         write_report(Path(args.out), "perceive", None, started, {"method": args.method, **result},
                      f"```json\n{json.dumps(result, indent=2)}\n```\n")
@@ -187,12 +156,13 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     if args.pipeline == "all":
         if args.dual_arm is not None or args.presentations != "paper":
             raise UserError("reproduce all: --dual-arm and --presentations are trained-grasp's; run it alone")
-        fields, body = run_reproduce_all(out, args.trials, args.seed, args.resume, args.workers, args.backend,
-                                         args.report_only, args.sensing)
+        fields, body = run_reproduce_all(out, trials=args.trials, seed=args.seed, resume=args.resume,
+                                         workers=args.workers, backend=args.backend, report_only=args.report_only,
+                                         sensing=args.sensing)
     else:
-        fields, body = run_reproduce(args.pipeline, out, args.trials, args.seed, args.resume, args.workers,
-                                     args.backend, args.report_only, args.dual_arm, args.sensing,
-                                     presentations=args.presentations)
+        fields, body = run_reproduce(args.pipeline, out, trials=args.trials, seed=args.seed, resume=args.resume,
+                                     workers=args.workers, backend=args.backend, report_only=args.report_only,
+                                     dual_arm=args.dual_arm, sensing=args.sensing, presentations=args.presentations)
     write_report(out, "reproduce", args.seed, started, fields, body)
     print(body)
     return 0

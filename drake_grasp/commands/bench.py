@@ -65,7 +65,7 @@ def campaign_rows(trials: int, workers: list[int], out: Path) -> list[dict[str, 
     for k in workers:
         folder = out / f"campaign_workers_{k}"
         start = time.perf_counter()
-        run_reproduce(name, folder, trials, seed=0, resume=False, workers=k)
+        run_reproduce(name, folder, trials=trials, seed=0, workers=k)
         wall = time.perf_counter() - start
         done = load_records(folder / RECORDS, design)
         records = [{key: v for key, v in done[spec.trial].items() if key not in TIMING_FIELDS} for spec in design]
@@ -156,7 +156,7 @@ def _median_ms(run, repeats: int) -> float:
     return 1000.0 * float(np.median(times))
 
 
-def run_bench(suite: str = "all", duration: float = 2.0, campaign_trials: int = 4,
+def run_bench(suite: str = "all", *, duration: float = 2.0, campaign_trials: int = 4,
               campaign_workers: list[int] | None = None, out: Path = Path("out/bench")) -> tuple[dict[str, Any], str]:
     """The benchmarks of ``suite`` (all, stations, campaign, pose-class, grasp-rectangle); returns report fields
     and markdown."""

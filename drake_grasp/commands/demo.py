@@ -24,7 +24,7 @@ from drake_grasp.progress import progress
 from drake_grasp.trials.experiment import SENSING, TrialOptions
 
 
-def run_demo(name: str, out: Path, trials: int | None = None, seed: int = 0, meshcat: Meshcat | None = None,
+def run_demo(name: str, out: Path, *, trials: int | None = None, seed: int = 0, meshcat: Meshcat | None = None,
              workers: int = 1, backend: str = "local", resume: bool = False, sensing: str = "realistic"
              ) -> tuple[dict[str, Any], str]:
     """Run the pipeline's demo; returns report fields and the report's markdown body."""

@@ -101,7 +101,7 @@ def _registered_method(out: Path, texture: Path, size: tuple[float, float]) -> t
     return method, sdf
 
 
-def run_eval_pose(method_name: str, out: Path, trials: int, seed: int, objects: list[str] | None = None,
+def run_eval_pose(method_name: str, out: Path, *, trials: int, seed: int, objects: list[str] | None = None,
                   texture: Path | None = None, size: tuple[float, float] | None = None,
                   depth_noise: str = "none", annotated_frames: int = 4) -> tuple[dict[str, Any], str]:
     """Run the benchmark; returns the report's fields and its markdown body."""

@@ -24,9 +24,9 @@ from drake_grasp.visualization.stills import robot_stills
 TIMING_FIELDS = ("wall_time_s", "perception_s", "planning_s")
 
 
-def run_reproduce(name: str, out: Path, trials: int | None, seed: int, resume: bool, workers: int = 1,
-                  backend: str = "local", report_only: bool = False, dual_arm: int | None = None,
-                  sensing: str = "realistic", *, presentations: str = "paper") -> tuple[dict[str, Any], str]:
+def run_reproduce(name: str, out: Path, *, trials: int | None = None, seed: int = 0, resume: bool = False,
+                  workers: int = 1, backend: str = "local", report_only: bool = False, dual_arm: int | None = None,
+                  sensing: str = "realistic", presentations: str = "paper") -> tuple[dict[str, Any], str]:
     """Run the design's missing trials (all of them without ``resume``; none with ``report_only``), then
     build the report from the records. ``dual_arm``: extra dual-arm trials (default: the pipeline's, with the
     whole paper design; none with ``trials`` or wide ``presentations``)."""
@@ -64,7 +64,7 @@ def run_reproduce(name: str, out: Path, trials: int | None, seed: int, resume: b
 PAPER_SUCCESSES = {"trained-grasp": "72/75", "pose-class": "175/180", "grasp-rectangle": "43/50"}
 
 
-def run_reproduce_all(out: Path, trials: int | None, seed: int, resume: bool, workers: int = 1,
+def run_reproduce_all(out: Path, *, trials: int | None = None, seed: int = 0, resume: bool = False, workers: int = 1,
                       backend: str = "local", report_only: bool = False, sensing: str = "realistic"
                       ) -> tuple[dict[str, Any], str]:
     """Every pipeline's experiment in turn, each into ``out/<pipeline>`` with its own report (as ``reproduce
@@ -73,8 +73,8 @@ def run_reproduce_all(out: Path, trials: int | None, seed: int, resume: bool, wo
     results: dict[str, dict[str, Any]] = {}
     for name in names(with_experiment=True):
         started = time.perf_counter()
-        fields, body = run_reproduce(name, out / name, trials, seed, resume, workers, backend, report_only,
-                                     None, sensing)
+        fields, body = run_reproduce(name, out / name, trials=trials, seed=seed, resume=resume, workers=workers,
+                                     backend=backend, report_only=report_only, dual_arm=None, sensing=sensing)
         results[name] = write_report(out / name, "reproduce", seed, started, fields, body)
     rows = []
     for name, report in results.items():

@@ -11,6 +11,7 @@ import numpy as np
 from pydrake.geometry import Meshcat
 from pydrake.multibody.tree import ModelInstanceIndex
 
+from drake_grasp.campaigns.report import markdown_table
 from drake_grasp.errors import UserError
 from drake_grasp.io import atomic_write_text, depth_to_millimetres, write_png
 from drake_grasp.scenarios.scenario import load_scenario, resolve_scenario_path
@@ -83,3 +84,17 @@ def run_scene(scenario: str | Path, *, frames_dir: Path, recording: Path, durati
     atomic_write_text(recording, station.meshcat.StaticHtml())
     frames = save_camera_frames(station, context, frames_dir, frame_prefix)
     return SceneResult(station, camera_report(station, context), model_names(station), duration, wall, frames)
+
+
+def scene_report(scenario: str | Path, duration: float, result: SceneResult) -> tuple[dict[str, Any], str]:
+    """``scene``'s report: its fields (the cameras' intrinsics and poses, the models) and markdown body."""
+    fields = {"scenario": str(scenario), "duration_s": duration, "cameras": result.cameras,
+              "models": result.models, "realtime_factor": round(result.realtime_factor, 3)}
+    rows = [[n, c["width"], c["height"], round(c["fx"], 2), round(c["fy"], 2), c["cx"], c["cy"]]
+            for n, c in result.cameras.items()]
+    body = (f"Scenario `{scenario}` simulated for {duration} s "
+            f"(real-time factor {result.realtime_factor:.2f}, Meshcat recording on).\n\n"
+            f"Models: {', '.join(result.models)}\n\n"
+            + markdown_table(["camera", "width", "height", "fx", "fy", "cx", "cy"], rows)
+            + "\nFrames in `frames/`, recording in `recording.html`.\n")
+    return fields, body

@@ -5,7 +5,7 @@ Training: online augmentation (a turn of 0-360 deg, a shift, a small scale chang
 labels moved by the same pixel map; colour gain and noise; depth noise, tilt and holes), SGD with momentum 0.9
 (the paper's, the default of its archs) or AdamW (the compact model's default), the learning rate decayed to
 zero along a cosine, a checkpoint after every epoch (atomic, ``weights_only`` loading, resumable), a progress
-bar and the loss curves. The checkpoint records the split (:func:`~drake_grasp.learning.data.cornell.split_images`),
+bar and the loss curves. The checkpoint records the split (:func:`~drake_grasp.learning.data.splits.split_images`),
 its seed and fraction and the folders it trained on, so evaluation counts the test images it trained on.
 """
 
