@@ -1,11 +1,22 @@
-"""Pose arithmetic shared by perception scoring, grasp scoring and tests."""
+"""Pose arithmetic shared by perception scoring, grasp scoring, the pipelines and tests."""
 
 from __future__ import annotations
+
+import operator
+from functools import reduce
 
 import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 
-from drake_grasp.catalogue import Symmetry
+from drake_grasp.catalogue import RESTS, Symmetry
+
+_TURNS = {"x": RotationMatrix.MakeXRotation, "y": RotationMatrix.MakeYRotation, "z": RotationMatrix.MakeZRotation}
+
+
+def rest_rotation(name: str) -> RotationMatrix:
+    """R_SO of catalogued object ``name`` lying on a horizontal surface S at yaw 0 (its ``catalogue.Rest``)."""
+    turns = [_TURNS[axis](np.radians(degrees)) for axis, degrees in RESTS[name].turns]
+    return reduce(operator.matmul, turns) if turns else RotationMatrix()
 
 
 def angle_between(a: np.ndarray, b: np.ndarray) -> float:

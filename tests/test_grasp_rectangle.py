@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from pydrake.math import RigidTransform, RollPitchYaw
 
+from drake_grasp.catalogue import SCREWDRIVER_HANDLE_X, TAPE_RADII
 from drake_grasp.grasping.deprojection import DeprojectionError, deproject
 from drake_grasp.grasping.targets import PlanFailure, PlanRequest
 from drake_grasp.perception.camera import CameraModel
@@ -85,10 +86,10 @@ class TruthRectangles:
     def predict(self, rgb, depth):
         R, p = self.X_WO.rotation(), self.X_WO.translation()
         if self.name == "tape_roll":
-            p, closing = p + R.col(0) * 0.0245, R.col(0)
+            p, closing = p + R.col(0) * np.mean(TAPE_RADII), R.col(0)
         else:
             axis = R.col(0) if self.name in ("screwdriver", "marker") else R.col(2)
-            p = p + axis * (-0.054 if self.name == "screwdriver" else 0.0)
+            p = p + axis * (SCREWDRIVER_HANDLE_X if self.name == "screwdriver" else 0.0)
             closing = np.array([-axis[1], axis[0], 0.0])
         p = p + closing * self.offset
         yaw = float(np.arctan2(closing[1], closing[0]))
@@ -155,7 +156,7 @@ def test_a_rectangle_wider_than_the_gripper_is_skipped_and_said(truth_rig):
 
 def test_the_design_is_table_iii_and_the_report_counts_it(tmp_path):
     design = paper_design()
-    assert len(design) == 50 and {s.object for s in design[:5]} == set(gr.OBJECTS)
+    assert len(design) == 50 and {s.object for s in design[:5]} == set(gr.TABLE_III_OBJECTS)
     records = [{"trial": s.trial, "object": s.object, "scenario": s.scenario, "outcome": "success" if s.trial else
                 "dropped", "reason": "", "yaw_deg": s.yaw_deg, "estimate_error_mm": 1.0, "estimate_error_deg": 2.0,
                 "drop_error_mm": 5.0, "perception_s": 0.02, "planning_s": 0.2, "wall_time_s": 10.0}

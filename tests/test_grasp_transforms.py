@@ -14,6 +14,7 @@ from drake_grasp.grasping.transforms import (
     pregrasp_pose,
     rpy_from_matrix,
     taught_relative_grasp,
+    top_down,
 )
 
 EXAMPLES = settings(max_examples=200, deadline=None)
@@ -97,3 +98,13 @@ EYE = np.eye(4)
 def test_from_homogeneous_rejects_what_is_not_a_pose(T, message):
     with pytest.raises(ValueError, match=message):
         from_homogeneous(T)
+
+
+@pytest.mark.parametrize("closing, y_W", [("along", lambda a: [np.cos(a), np.sin(a), 0.0]),
+                                          ("across", lambda a: [-np.sin(a), np.cos(a), 0.0])])
+def test_top_down_approaches_straight_down_and_closes_as_named(closing, y_W):
+    for yaw in np.radians([0.0, 30.0, 125.0, -80.0]):
+        R = top_down(yaw, closing).matrix()
+        np.testing.assert_allclose(R[:, 0], [0, 0, -1], atol=1e-12)
+        np.testing.assert_allclose(R[:, 1], y_W(yaw), atol=1e-12)
+        assert np.linalg.det(R) == pytest.approx(1.0)

@@ -9,7 +9,9 @@ import torch
 from helpers import planning_for
 from pydrake.math import RigidTransform, RotationMatrix
 
+from drake_grasp.catalogue import REST_HEIGHT
 from drake_grasp.grasping.targets import GraspTargets, PlanFailure, PlanRequest
+from drake_grasp.grasping.transforms import top_down
 from drake_grasp.perception.detections import PoseClassDetection, SceneDetection
 from drake_grasp.perception.pose_classifier import bearing_deg, world_yaw
 from drake_grasp.pipelines.pose_class import trial as pc
@@ -31,7 +33,7 @@ def test_a_class_yaw_is_the_world_yaw_at_the_reference_and_turns_with_the_line_o
 
 def test_top_down_closes_across_the_objects_long_axis():
     for yaw in np.radians([0.0, 30.0, 125.0, -80.0]):
-        R = pc.top_down(yaw).matrix()
+        R = top_down(yaw, closing="across").matrix()
         np.testing.assert_allclose(R[:, 0], [0, 0, -1], atol=1e-12)  # approach straight down
         assert abs(R[:, 1] @ [np.cos(yaw), np.sin(yaw), 0.0]) < 1e-12  # closing across the axis
         assert np.linalg.det(R) == pytest.approx(1.0)
@@ -51,7 +53,7 @@ def test_the_grasp_transform_takes_the_tasks_object_at_its_class_yaw_and_puts_it
     X_WT = pc.table_top(station, station.diagram.CreateDefaultContext())
     transform = pc.PoseClassGraspTransform(planning_for(station), X_WT)
     yaw = np.radians(75.0)
-    p_WO = X_WT @ np.array([0.12, 0.05, pc.LYING["screwdriver"][1]])
+    p_WO = X_WT @ np.array([0.12, 0.05, REST_HEIGHT["screwdriver"]])
     pen = PoseClassDetection(True, 0.9, object="pen", pose_class=20, yaw=0.3, p_WO=X_WT @ np.array([0.2, -0.1, 0.006]))
     screwdriver = PoseClassDetection(True, 0.8, object="screwdriver", pose_class=8, yaw=yaw, p_WO=p_WO)
     destination = X_WT @ np.array([*pc.DESTINATION_T, 0.0])
@@ -76,7 +78,8 @@ def test_the_grasp_transform_takes_the_tasks_object_at_its_class_yaw_and_puts_it
             np.testing.assert_allclose(X_WG_place.rotation().matrix(), (R_turn @ target.X_WG.rotation()).matrix())
         assert target.close_width == pytest.approx(pc.GRIP_WIDTH["screwdriver"] - pc.SQUEEZE_DEFAULT)
     # The pen, as perception saw it, is an obstacle in the planning scene; the unseen objects are parked.
-    scene = station.plant_context(targets.scene)
+    scene = station.plant.CreateDefaultContext()
+    station.plant.SetPositions(scene, targets.q_plant)
     body = station.plant.GetBodyByName("body", station.plant.GetModelInstanceByName("pen"))
     np.testing.assert_allclose(body.EvalPoseInWorld(scene).translation()[:2], pen.p_WO[:2], atol=1e-9)
     cup = station.plant.GetBodyByName("body", station.plant.GetModelInstanceByName("cup"))
@@ -132,15 +135,16 @@ def test_a_carry_the_tool_cannot_make_in_a_straight_line_goes_through_joint_spac
                                tool_speed=pc.MOTION.tool_speed)  # as plan_grasp_motion's
     for X_WG_place in target.X_WG_places:  # as the grasp motion tries them
         lines.clear()
-        carry = grasp_motion._carry(station, targets.scene, pc.ROBOT, pc.ARM, lifted.q, X_WG_place, pc.MOTION, motion)
+        carry = grasp_motion._carry(planning_for(station), targets.q_plant, pc.ROBOT, pc.ARM, lifted.q, X_WG_place,
+                                    pc.MOTION, motion)
         if not isinstance(carry, PlanFailure):
             break
     assert not isinstance(carry, PlanFailure), carry
     assert lines == [pc.MOTION.carry_steps, pc.MOTION.steps]  # the line across tried, then the way down
     np.testing.assert_allclose(carry.value(carry.start_time()).ravel(), lifted.q, atol=1e-6)
     np.testing.assert_allclose(carry.EvalDerivative(carry.start_time()).ravel(), 0.0, atol=1e-9)
-    context = station.plant_context(targets.scene)
-    q = station.plant.GetPositions(context)
+    context = station.plant.CreateDefaultContext()
+    q = targets.q_plant.copy()
     q[posture_indices(station, pc.ROBOT)] = carry.value(carry.end_time()).ravel()
     station.plant.SetPositions(context, q)
     X_WG_end = station.plant.GetFrameByName("arm_gripper_tool_frame").CalcPoseInWorld(context)

@@ -3,8 +3,8 @@
 Graspable objects: model name = file stem, one link ``body`` whose frame is the object frame O.
 
 * ``screwdriver``: O midway between the yellow (handle end) and green (tip end) marker centres, which sit at
-  x = -0.11 and +0.11; +x from yellow to green. The tool is symmetric about x, so y and z only complete a
-  right-handed frame (lying on a table, z is taken as up).
+  x = -/+ ``catalogue.MARKER_HALF_SPAN["screwdriver"]``; +x from yellow to green. The tool is symmetric about x,
+  so y and z only complete a right-handed frame (lying on a table, z is taken as up).
 * ``wrench``: O midway between the yellow and green marker centres (x = -0.076 and +0.076, in the two heads);
   +x from yellow to green, +y across the bar, +z normal to the flat face.
 * ``sticker_book``, ``cartoon_book``: O at the centre of the top face, under the cover; +x along the cover
@@ -25,7 +25,7 @@ Graspable objects: model name = file stem, one link ``body`` whose frame is the 
   axis (towards the cap, out of the cap's closed top, or either face of the roll), x and y arbitrary.
 * ``pen``, ``marker``: O at the centre of the barrel's bounding box, +x along the axis from the writing end
   to the cap end; the pen's clip is on its +z side.
-* ``box``: O at the centre, axes along its 0.11 x 0.04 x 0.04 edges; a green carton all round.
+* ``box``: O at the centre, axes along its ``catalogue.BOX_SIZE`` edges; a green carton all round.
 
 Apart from the tool markers, nothing here is yellow or green, so colour segmentation of the markers is safe.
 
@@ -59,10 +59,25 @@ import numpy as np
 from drake_grasp.catalogue import (
     BOOK_MASS,
     BOOK_THICKNESS,
+    BOTTLE_CAP_HALF_HEIGHT,
+    BOX_SIZE,
+    COKE_BOTTLE_HALF_HEIGHT,
+    COKE_BOTTLE_RADIUS,
     COVER_LIFT,
     COVER_SIZES,
+    CUP_HALF_HEIGHT,
+    CUP_RADIUS,
+    GLUE_STICK_CAP_RADIUS,
     MARKER_HALF_SPAN,
+    MARKER_PEN_CAP_RADIUS,
     MARKER_RADIUS,
+    PEN_BARREL_RADIUS,
+    PEN_CAP_RADIUS,
+    PEN_HALF_LENGTH,
+    SCREWDRIVER_HANDLE,
+    SCREWDRIVER_HANDLE_RADIUS,
+    TAPE_RADII,
+    TAPE_WIDTH,
     cover_texture,
 )
 from drake_grasp.errors import UserError
@@ -169,7 +184,7 @@ def _object(name: str, mass: float, shapes: list[Shape], frame: str) -> Model:
 
 def _screwdriver() -> Model:
     shapes = [
-        _x_rod("handle", 0.012, -0.10, -0.008, RED),
+        _x_rod("handle", SCREWDRIVER_HANDLE_RADIUS, *SCREWDRIVER_HANDLE, RED),
         _x_rod("ferrule", 0.011, -0.008, 0.0, BLACK),
         _x_rod("shaft", 0.003, 0.0, 0.10, STEEL),
         *_markers(MARKER_HALF_SPAN["screwdriver"]),
@@ -249,12 +264,13 @@ def _book(book: str) -> Model:
 
 def _cup() -> Model:
     blue: Rgba = (0.2, 0.4, 0.8, 1.0)
+    r, h = CUP_RADIUS, CUP_HALF_HEIGHT
     shapes = [
-        _z_rod("wall", 0.04, -0.05, 0.05, blue),
+        _z_rod("wall", r, -h, h, blue),
         # A glazed white lip and rim band (paint, 0.4 mm proud) and the coffee inside the lip: the opening end
         # reads apart from the blue bottom from any side, as a real mug's white glaze does.
-        _z_rod("rim_band", 0.0404, 0.038, 0.05, WHITE, visual_only=True),
-        _z_rod("lip", 0.0404, 0.05, 0.0505, WHITE, visual_only=True),
+        _z_rod("rim_band", 0.0404, 0.038, h, WHITE, visual_only=True),
+        _z_rod("lip", 0.0404, h, 0.0505, WHITE, visual_only=True),
         _z_rod("coffee", 0.033, 0.0505, 0.051, (0.2, 0.12, 0.08, 1.0), visual_only=True),
         _solid("handle_top", Box((0.026, 0.012, 0.01)), _at(0.051, z=0.03), blue),
         _solid("handle_bottom", Box((0.026, 0.012, 0.01)), _at(0.051, z=-0.03), blue),
@@ -264,9 +280,9 @@ def _cup() -> Model:
 
 
 def _coke_bottle() -> Model:
-    z0 = -0.105
+    z0 = -COKE_BOTTLE_HALF_HEIGHT
     shapes = [
-        _z_rod("body", 0.033, z0, z0 + 0.15, RED),
+        _z_rod("body", COKE_BOTTLE_RADIUS, z0, z0 + 0.15, RED),
         _z_rod("label", 0.0335, z0 + 0.05, z0 + 0.11, WHITE, visual_only=True),
         _z_rod("shoulder", 0.024, z0 + 0.15, z0 + 0.17, RED),
         _z_rod("neck", 0.0135, z0 + 0.17, z0 + 0.198, RED),
@@ -277,9 +293,9 @@ def _coke_bottle() -> Model:
 
 def _pen() -> Model:
     shapes = [
-        _x_rod("tip", 0.0022, -0.07, -0.064, STEEL),
-        _x_rod("barrel", 0.005, -0.064, 0.022, BLUE),
-        _x_rod("cap", 0.006, 0.022, 0.07, BLACK),
+        _x_rod("tip", 0.0022, -PEN_HALF_LENGTH, -0.064, STEEL),
+        _x_rod("barrel", PEN_BARREL_RADIUS, -0.064, 0.022, BLUE),
+        _x_rod("cap", PEN_CAP_RADIUS, 0.022, PEN_HALF_LENGTH, BLACK),
         _solid("clip", Box((0.035, 0.003, 0.002)), _at(0.047, z=0.007)),
     ]
     return _object("pen", 0.012, shapes, "barrel bounding-box centre, +x from the tip to the cap, clip on +z.")
@@ -290,8 +306,7 @@ def _box() -> Model:
     # even at a class centre's yaw, up to 15 deg off its own (4 cos 17 + 11 sin 17 = 7.0 cm). One bright green
     # print all round, as a carton is: no face goes as dark as the brown table under a dim or raking light, so
     # the segmentation finds the whole box and its centroid where the box is.
-    size = (0.11, 0.04, 0.04)
-    shapes = [_solid("carton", Box(size), rgba=(0.25, 0.72, 0.3, 1.0))]
+    shapes = [_solid("carton", Box(BOX_SIZE), rgba=(0.25, 0.72, 0.3, 1.0))]
     frame = "centre, axes along the edges (11 x 4 x 4 cm); a green carton."
     return _object("box", 0.2, shapes, frame)
 
@@ -300,12 +315,9 @@ def _marker() -> Model:
     shapes = [
         _x_rod("barrel", 0.009, -0.065, 0.025, WHITE),
         _x_rod("end_plug", 0.006, -0.0655, -0.065, BLUE, visual_only=True),
-        _x_rod("cap", 0.0095, 0.025, 0.065, BLACK),
+        _x_rod("cap", MARKER_PEN_CAP_RADIUS, 0.025, 0.065, BLACK),
     ]
     return _object("marker", 0.015, shapes, "barrel bounding-box centre, +x from the writing end to the cap.")
-
-
-TAPE_RADII = (0.019, 0.03)  # m: the roll's core hole and its outside
 
 
 def _tape_roll() -> Model:
@@ -314,7 +326,7 @@ def _tape_roll() -> Model:
     inner, outer = TAPE_RADII
     middle, segments = (inner + outer) / 2, 16
     chord = 2 * middle * math.tan(math.pi / segments) * 1.08  # the boxes overlap a little: no gap between them
-    ring = [Shape(f"wall{k}", Box((outer - inner, chord, 0.02)),
+    ring = [Shape(f"wall{k}", Box((outer - inner, chord, TAPE_WIDTH)),
                   (middle * math.cos(a), middle * math.sin(a), 0, 0, 0, a), (0.62, 0.64, 0.68, 1.0))
             for k, a in enumerate(2 * math.pi * np.arange(segments) / segments)]
     return _object("tape_roll", 0.08, ring, "centre of the roll, +z along the roll axis.")
@@ -322,8 +334,8 @@ def _tape_roll() -> Model:
 
 def _bottle_cap() -> Model:
     shapes = [
-        _z_rod("cap", 0.015, -0.006, 0.006, BLUE),
-        _z_rod("logo", 0.011, 0.006, 0.0065, WHITE, visual_only=True),
+        _z_rod("cap", 0.015, -BOTTLE_CAP_HALF_HEIGHT, BOTTLE_CAP_HALF_HEIGHT, BLUE),
+        _z_rod("logo", 0.011, BOTTLE_CAP_HALF_HEIGHT, 0.0065, WHITE, visual_only=True),
     ]
     # 10 g, not a real cap's 2-3 g: SAP's regularised friction holds a 2 g body on a finger pad it barely touches
     # (0.02 N of weight against a near-zero normal force), so an opened gripper would carry it away.
@@ -333,7 +345,7 @@ def _bottle_cap() -> Model:
 def _glue_stick() -> Model:
     shapes = [
         _z_rod("tube", 0.012, -0.045, 0.015, WHITE),
-        _z_rod("cap", 0.0125, 0.015, 0.045, PURPLE),
+        _z_rod("cap", GLUE_STICK_CAP_RADIUS, 0.015, 0.045, PURPLE),
     ]
     return _object("glue_stick", 0.04, shapes, "bounding-box centre, +z along the axis towards the cap.")
 
@@ -440,7 +452,7 @@ def _hand() -> Model:
     return _positioner("hand", Link("base", 1.0), Link("lift", 0.01), (0.3, 1.8), palm, grip, comment)
 
 
-OBJECTS: dict[str, Callable[[], Model]] = {
+MODEL_BUILDERS: dict[str, Callable[[], Model]] = {
     "screwdriver": _screwdriver,
     "wrench": _wrench,
     "sticker_book": lambda: _book("sticker_book"),
@@ -470,7 +482,7 @@ def write_objects(sdf_root: Path) -> list[Path]:
     meshes.mkdir(parents=True, exist_ok=True)
     written = [path for book, (w, h) in COVER_SIZES.items()
                for path in write_cover_mesh(meshes, book, w, h, f"../../textures/{cover_texture(book)}")]
-    for name, build in {**OBJECTS, **FIXTURES}.items():
+    for name, build in {**MODEL_BUILDERS, **FIXTURES}.items():
         path = folder / f"{name}.sdf"
         path.write_text(build().xml())
         written.append(path)

@@ -2,10 +2,12 @@
 
 The paper's ^A T_B (frame B with respect to frame A) is ``X_AB`` here. Frames: B the robot's base (or the
 world W), O the object, G the gripper's tool frame with +x along the approach (palm towards the finger
-tips) and +y the closing direction.
+tips) and +y the closing direction. :func:`top_down` is the top-down grasp orientation the table-top pipelines share.
 """
 
 from __future__ import annotations
+
+from typing import Literal
 
 import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
@@ -64,3 +66,15 @@ def rpy_from_matrix(T: np.ndarray) -> tuple[float, float, float]:
 def pregrasp_pose(X_WG: RigidTransform, distance: float) -> RigidTransform:
     """The gripper backed off by ``distance`` (m) along its own approach axis: X_WG * translation(-distance, 0, 0)."""
     return X_WG @ RigidTransform([-distance, 0.0, 0.0])
+
+
+def top_down(yaw: float, closing: Literal["along", "across"]) -> RotationMatrix:
+    """R_WG approaching straight down (+x_G = -z_W) and closing (+y_G) horizontally: ``"along"`` world yaw
+    ``yaw`` (+y_G = (cos yaw, sin yaw, 0)), or ``"across"`` a horizontal axis at world yaw ``yaw`` (+y_G = (-sin yaw,
+    cos yaw, 0), a quarter turn anticlockwise from it)."""
+    x = np.array([0.0, 0.0, -1.0])
+    if closing == "along":
+        y = np.array([np.cos(yaw), np.sin(yaw), 0.0])
+    else:
+        y = np.array([-np.sin(yaw), np.cos(yaw), 0.0])
+    return RotationMatrix(np.column_stack([x, y, np.cross(x, y)]))

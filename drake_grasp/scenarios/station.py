@@ -59,8 +59,9 @@ PARKING = np.array([-1.2, 1.6, 0.1])  # m in W: on the floor, out of every shipp
 
 
 @dataclass
-class HeldObject:
-    """An object welded at a holder frame by a constraint that the planner may release."""
+class HoldWeld:
+    """A scenario's Hold as built: the object's frame welded at the holder frame by a constraint that the planner may
+    release."""
 
     constraint: MultibodyConstraintId
     holder: Frame
@@ -76,7 +77,7 @@ class Station:
     scenario: Scenario
     robots: dict[str, RobotLayout]
     cameras: dict[str, CameraConfig]
-    holds: list[HeldObject] = field(default_factory=list)
+    holds: list[HoldWeld] = field(default_factory=list)
     meshcat: Meshcat | None = None
     visualizer: MeshcatVisualizer | None = None
 
@@ -350,14 +351,14 @@ def _frame(plant: MultibodyPlant, scoped_name: str, key: str, source: str) -> Fr
     return plant.GetFrameByName(frame, plant.GetModelInstanceByName(model))
 
 
-def _add_hold(plant: MultibodyPlant, i: int, hold: Hold, source: str) -> HeldObject:
+def _add_hold(plant: MultibodyPlant, i: int, hold: Hold, source: str) -> HoldWeld:
     holder = _frame(plant, hold.holder_frame, f"holds[{i}].holder_frame", source)
     obj = _frame(plant, hold.object_frame, f"holds[{i}].object_frame", source)
     X_HO = hold.X_HO.GetDeterministicValue()
     constraint = plant.AddWeldConstraint(
         holder.body(), holder.GetFixedPoseInBodyFrame() @ X_HO, obj.body(), obj.GetFixedPoseInBodyFrame()
     )
-    return HeldObject(constraint, holder, obj, X_HO)
+    return HoldWeld(constraint, holder, obj, X_HO)
 
 
 def _geometries(plant: MultibodyPlant, model: ModelInstanceIndex) -> list:

@@ -78,13 +78,13 @@ from drake_grasp.perception.rectangles import fold_angle
 from drake_grasp.perception.sensing import EXPOSURE_RANGE, camera_colour, kinect_depth
 from drake_grasp.pipelines.grasp_rectangle.trial import (
     CAMERA,
-    OBJECTS,
-    RESTING,
     ROI_MARGIN,
     SCENARIO,
+    TABLE_III_OBJECTS,
     WORKSPACE_B,
     bench_top,
 )
+from drake_grasp.poses import rest_rotation
 from drake_grasp.scenarios.illumination import ILLUMINATIONS, illuminated, with_illuminations
 from drake_grasp.scenarios.scenario import Scenario, load_scenario
 from drake_grasp.scenarios.station import Station, build_station
@@ -120,7 +120,7 @@ class ImageSpec:
 def groups(objects: int) -> list[tuple[int, ...]]:
     """The shape indices of each object id: the generated shapes four by four, then the paper's five."""
     generated = [tuple(range(k, min(k + GROUP, objects))) for k in range(0, objects, GROUP)]
-    return generated + [tuple(range(objects, objects + len(OBJECTS)))]
+    return generated + [tuple(range(objects, objects + len(TABLE_III_OBJECTS)))]
 
 
 def batches(objects: int) -> list[tuple[int, ...]]:
@@ -157,7 +157,7 @@ def design(seed: int, objects: int = DEFAULT_COUNT, images: int | None = None,
 @cache
 def _shapes(seed: int, objects: int) -> list[ShapeSpec]:
     """The dataset's shapes: ``objects`` generated ones, then the paper's five."""
-    return dataset_shapes(seed, objects, OBJECTS)
+    return dataset_shapes(seed, objects, TABLE_III_OBJECTS)
 
 
 @cache
@@ -207,7 +207,7 @@ def _resting(station: Station, context: Context, shapes: tuple[ShapeSpec, ...]) 
     for shape in shapes:
         body = plant.GetBodyByName("body", plant.GetModelInstanceByName(shape.name))
         solids = body_solids(plant, inspector, body)
-        R = RESTING[shape.name][0] if shape.file else RotationMatrix()
+        R = rest_rotation(shape.name) if shape.file else RotationMatrix()
         height = rest_height(solids, RigidTransform(R))
         out[shape.name] = Resting(R, height, footprint(solids, RigidTransform(R)),
                                   height + support(solids, RigidTransform(R), np.array([0.0, 0.0, 1.0])),

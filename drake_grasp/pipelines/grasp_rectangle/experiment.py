@@ -24,8 +24,8 @@ from drake_grasp.campaigns.report import estimate_error_fields, markdown_table, 
 from drake_grasp.io import write_json
 from drake_grasp.pipelines.grasp_rectangle.trial import (
     MODELS,
-    OBJECTS,
     SIMULATED,
+    TABLE_III_OBJECTS,
     RectangleTrialResult,
     RectangleTrialSpec,
     grasp_rectangle_rig,
@@ -48,8 +48,8 @@ DEMO_TRIALS = [RectangleTrialSpec(0, "screwdriver", 30.0), RectangleTrialSpec(1,
 def paper_design() -> list[RectangleTrialSpec]:
     """The 50 picks, interleaved so that any prefix samples every object; an object's n-th pick at 36 n deg (the
     trial adds up to 36 deg more)."""
-    return [RectangleTrialSpec(k * len(OBJECTS) + i, name, 36.0 * k) for k in range(PICKS)
-            for i, name in enumerate(OBJECTS)]
+    return [RectangleTrialSpec(k * len(TABLE_III_OBJECTS) + i, name, 36.0 * k) for k in range(PICKS)
+            for i, name in enumerate(TABLE_III_OBJECTS)]
 
 
 class GraspRectangleExperiment(TrialExperiment):
@@ -111,7 +111,7 @@ def table_ii(dataset: Path, out: Path) -> list[dict[str, Any]]:
 def summarise(records: list[dict[str, Any]], out: Path) -> tuple[dict[str, Any], str]:
     """Table III (and Table II when the run made one) from the records alone."""
     rows = []
-    for name in OBJECTS:
+    for name in TABLE_III_OBJECTS:
         own = [r for r in records if r["object"] == name]
         if own:
             rows.append({"object": name, "grasp": "top", "scenario": own[0]["scenario"], "arm": "arm",

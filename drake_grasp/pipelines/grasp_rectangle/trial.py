@@ -32,12 +32,12 @@ from pydrake.geometry import Meshcat
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import Context
 
-from drake_grasp.assets.objects import TAPE_RADII
 from drake_grasp.assets.robots import ARM5_GRIPPER
+from drake_grasp.catalogue import REST_HEIGHT, SCREWDRIVER_HANDLE_X, TAPE_RADII
 from drake_grasp.control.serial_link import SerialLink, SerialStreamer, SimulatedMicrocontroller, arm5_servo_limits
 from drake_grasp.grasping.deprojection import DeprojectionError, TopDownGrasp, deproject
 from drake_grasp.grasping.targets import GraspTarget, GraspTargets, PlanFailure, PlanRequest
-from drake_grasp.grasping.transforms import pregrasp_pose
+from drake_grasp.grasping.transforms import pregrasp_pose, top_down
 from drake_grasp.paths import models_root
 from drake_grasp.perception.camera import CameraModel, plane_region_mask
 from drake_grasp.perception.detections import RectangleDetection
@@ -45,6 +45,7 @@ from drake_grasp.perception.grasp_rectangles import RectangleGraspDetector, Rect
 from drake_grasp.planning.grasp_motion import GraspMotionOptions, gripper_opening
 from drake_grasp.planning.ik import plant_positions
 from drake_grasp.planning.scene import PlanningScene
+from drake_grasp.poses import rest_rotation
 from drake_grasp.scenarios.scenario import load_scenario, with_objects
 from drake_grasp.scenarios.station import Station, build_station
 from drake_grasp.trials.rig import TrialRig, build_trial_rig
@@ -58,18 +59,10 @@ MODELS = models_root() / "grasp_rectangle"  # the shipped network and calibrated
 WORKSPACE_B = ((0.06, 0.10), (-0.08, 0.08))
 # m along O's x: the part of an object the experimenter puts in the presentation area (the screwdriver by its handle,
 # whose centre is 5.4 cm from O: with O there, the handle may lie out of reach); the others by O.
-PRESENTED_PART_X = {"screwdriver": -0.054}
+PRESENTED_PART_X = {"screwdriver": SCREWDRIVER_HANDLE_X}
 ROI_MARGIN = 0.05  # m around WORKSPACE_B in which perception looks for grasps (an object's end may lie there)
-OBJECTS = ("screwdriver", "marker", "tape_roll", "bottle_cap", "glue_stick")  # Table III, the paper's five
-# How each object rests on the bench: its orientation at yaw 0 and its frame's height above the top (the
-# screwdriver on its two marker spheres, the marker on its cap, the glue stick on its side, the others flat).
-RESTING: dict[str, tuple[RotationMatrix, float]] = {
-    "screwdriver": (RotationMatrix(), 0.014),
-    "marker": (RotationMatrix(), 0.0095),
-    "tape_roll": (RotationMatrix(), 0.01),
-    "bottle_cap": (RotationMatrix(), 0.006),
-    "glue_stick": (RotationMatrix.MakeYRotation(np.pi / 2), 0.0125),
-}
+TABLE_III_OBJECTS = ("screwdriver", "marker", "tape_roll", "bottle_cap", "glue_stick")  # the paper's five
+# Each rests on the bench as the catalogue says (rest_rotation at yaw 0, REST_HEIGHT above the top).
 DROP_B = np.array([-0.02, 0.17])  # m in bench::top: the fixed drop place, beside the workspace, in reach
 DROP_HEIGHT = 0.02  # m above the pick height at which the gripper opens over the drop place
 DROP_TOLERANCE = 0.04  # m: the object's nearest point rests this close to the drop place (a dropped cylinder rolls)
@@ -92,7 +85,7 @@ def grasp_rectangle_station(sensing: str = "realistic", meshcat: Meshcat | None 
     """The 5-DOF arm's bench with the paper's five objects (model instances named as the objects)."""
     scenario = load_scenario(SCENARIO)
     scenario.sensing = sensing
-    return build_station(with_objects(scenario, OBJECTS), meshcat=meshcat,
+    return build_station(with_objects(scenario, TABLE_III_OBJECTS), meshcat=meshcat,
                          source=f"{SCENARIO} with the grasp-rectangle objects")
 
 
@@ -103,23 +96,16 @@ def bench_top(station: Station, context: Context) -> RigidTransform:
 
 def resting_pose(X_WB: RigidTransform, name: str, yaw: float, xy: np.ndarray) -> RigidTransform:
     """X_WO of object ``name`` resting on the bench at bench point ``xy`` turned ``yaw`` (rad) about the vertical."""
-    R, height = RESTING[name]
-    return X_WB @ RigidTransform(RotationMatrix.MakeZRotation(yaw) @ R, [xy[0], xy[1], height])
+    return X_WB @ RigidTransform(RotationMatrix.MakeZRotation(yaw) @ rest_rotation(name),
+                                 [xy[0], xy[1], REST_HEIGHT[name]])
 
 
 def set_objects(station: Station, context: Context, poses: dict[str, RigidTransform]) -> None:
     """Each object of ``poses`` there, the others parked, at rest."""
-    station.place_objects(context, OBJECTS, poses)
+    station.place_objects(context, TABLE_III_OBJECTS, poses)
 
 
 # ------------------------------------------------------------------------------------------- grasping
-def top_down(yaw: float) -> RotationMatrix:
-    """The tool's orientation approaching straight down (x = -z_W), closing (y) along world yaw ``yaw``."""
-    x = np.array([0.0, 0.0, -1.0])
-    y = np.array([np.cos(yaw), np.sin(yaw), 0.0])
-    return RotationMatrix(np.column_stack([x, y, np.cross(x, y)]))
-
-
 def tool_height(grasp: TopDownGrasp) -> float:
     """z_W of the tool frame for ``grasp``: the fingertips FINGERTIP_CLEARANCE above the surface beside the object,
     or PAD_DEPTH below a taller object's top."""
@@ -169,8 +155,8 @@ class RectangleGraspTransform:
             open_width = min(self._widest, grasp.opening + OPENING_MARGIN)
             close_width = 0.0 if grasp.width is None else max(0.0, grasp.width - SQUEEZE)
             for turn in (0.0, np.pi):
-                X_WG = RigidTransform(top_down(grasp.yaw + turn), [grasp.p_W[0], grasp.p_W[1], z])
-                places = tuple(RigidTransform(top_down(grasp.yaw + turn + np.radians(d)),
+                X_WG = RigidTransform(top_down(grasp.yaw + turn, closing="along"), [grasp.p_W[0], grasp.p_W[1], z])
+                places = tuple(RigidTransform(top_down(grasp.yaw + turn + np.radians(d), closing="along"),
                                               [task.drop_W[0], task.drop_W[1], z + DROP_HEIGHT])
                                for d in DROP_TURNS_DEG)
                 alternatives.append({ARM: GraspTarget(
@@ -229,7 +215,7 @@ def make_rig(predictor: RectanglePredictor, camera: CameraModel, sensing: str = 
                                   STREAM_PERIOD)
     planning = PlanningScene(station)
     rig = build_trial_rig(planning, robot=ROBOT, camera=CAMERA, estimators=[detector],
-                          transform=RectangleGraspTransform(planning), targets=OBJECTS, motion=MOTION,
+                          transform=RectangleGraspTransform(planning), targets=TABLE_III_OBJECTS, motion=MOTION,
                           annotators=[annotate], look_timeout=1.0, calibration=camera, streamer=streamer)
     return GraspRectangleRig(rig, detector, X_WB, streamer, microcontroller)
 

@@ -27,9 +27,21 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import Context
 from shapely.geometry import LineString
 
-from drake_grasp.catalogue import POSE_CLASS_OBJECTS
+from drake_grasp.catalogue import (
+    BOX_SIZE,
+    COKE_BOTTLE_HALF_HEIGHT,
+    COKE_BOTTLE_RADIUS,
+    CUP_RADIUS,
+    PEN_BARREL_RADIUS,
+    PEN_HALF_LENGTH,
+    POSE_CLASS_OBJECTS,
+    REST_HEIGHT,
+    SCREWDRIVER_HANDLE_RADIUS,
+    SCREWDRIVER_HANDLE_X,
+    STANDING_HEIGHT,
+)
 from drake_grasp.grasping.targets import GraspTarget, GraspTargets, PlanFailure, PlanRequest
-from drake_grasp.grasping.transforms import pregrasp_pose
+from drake_grasp.grasping.transforms import pregrasp_pose, top_down
 from drake_grasp.paths import models_root
 from drake_grasp.perception.camera import CameraModel, plane_region_mask
 from drake_grasp.perception.detections import PoseClassDetection, SceneDetection
@@ -39,6 +51,7 @@ from drake_grasp.perception.segmentation import ColourDictionary
 from drake_grasp.planning.grasp_motion import GraspMotionOptions
 from drake_grasp.planning.ik import plant_positions
 from drake_grasp.planning.scene import PlanningScene
+from drake_grasp.poses import rest_rotation
 from drake_grasp.scenarios.illumination import under_illumination
 from drake_grasp.scenarios.scenario import load_scenario, with_objects
 from drake_grasp.scenarios.station import Station, build_station
@@ -63,19 +76,12 @@ GRASP_HEIGHT_MIN = 0.0315  # m above the table for the tool frame: the fingertip
 # below a pen's equator (6 mm up), where closing holds it rather than pushes it down and rides over it
 SEPARATION = 0.02  # m between two objects' footprints (circles of half their length) in a scene
 MAX_TIME = 30.0  # s of simulated time a trial may take (the LWA 4D's joints turn at 0.42-1.26 rad/s)
-# Lying on the table: the object's long axis along the world's +x at yaw 0, and its centre's height above the top.
-LYING: dict[str, tuple[RotationMatrix, float]] = {
-    "box": (RotationMatrix(), 0.02),
-    "screwdriver": (RotationMatrix(), 0.014),
-    # Rolled 127 deg about its axis: the clip's edge on the table (with the clip on top a pen rolls off it).
-    "pen": (RotationMatrix.MakeXRotation(np.radians(127.0)), 0.006),
-    "cup": (RotationMatrix.MakeYRotation(np.pi / 2) @ RotationMatrix.MakeZRotation(np.pi), 0.04),  # handle up
-    "coke_bottle": (RotationMatrix.MakeYRotation(np.pi / 2), 0.033),
-}
-STANDING_HEIGHT = {"cup": 0.05, "coke_bottle": 0.105}
+# Lying on the table (the catalogue's rests: rest_rotation, REST_HEIGHT) the objects' long axes are along the
+# world's +x at yaw 0; the cup and the coke bottle may also stand upright (STANDING_HEIGHT).
 # m: how wide each object is where the gripper closes across it lying down (the screwdriver at its handle); the
 # gripper closes to SQUEEZE less, so a thin pen is held, not squeezed out of soft pads.
-GRIP_WIDTH = {"box": 0.04, "screwdriver": 0.024, "pen": 0.010, "cup": 0.08, "coke_bottle": 0.066}
+GRIP_WIDTH = {"box": BOX_SIZE[1], "screwdriver": 2 * SCREWDRIVER_HANDLE_RADIUS, "pen": 2 * PEN_BARREL_RADIUS,
+              "cup": 2 * CUP_RADIUS, "coke_bottle": 2 * COKE_BOTTLE_RADIUS}
 # m the gripper closes past an object's width (its fingers' position gains make that about 2 kN/m of grip): a
 # pen is held gently, not squeezed out of the pads; the box (0.2 kg) is held by 10 N a finger, else it pivots
 # about the fingers' line when taken off its centre (seed 2027 trials 60 and 156: 2 cm off, 2 mm squeezed).
@@ -83,9 +89,9 @@ SQUEEZE = {"box": 0.010}
 SQUEEZE_DEFAULT = 0.002
 PLACE_CLEARANCE = 0.01  # m between the put-down object's footprint and any other object's, as perception sees them
 # What the robot knows of each object's looks (perception.pose_class.ObjectModel): the screwdriver is found by
-# its red handle, whose centre is 5.4 cm from O towards the handle's end (its segment's centroid wanders 2-3 cm
-# with what a light lets the segmentation find: the shaft, the far marker); the box by its segment.
-HANDLE_X = -0.054  # m: the screwdriver handle's centre on O's x (-0.10 to -0.008)
+# its red handle, whose centre is 5.4 cm from O towards the handle's end (SCREWDRIVER_HANDLE_X; its segment's
+# centroid wanders 2-3 cm with what a light lets the segmentation find: the shaft, the far marker); the box by its
+# segment.
 # The pen by its blue barrel (-6.4 to 2.2 cm on O's x; its centroid as seen about -1.2 cm) and, its classes
 # spanning 180 deg, which end is which by the barrel's side of the segment's centroid (about +0.6 cm: the
 # black cap is the wider end): 16 renders a light (ideal sensing) put the barrel's centroid 1.0-1.6 cm and the
@@ -93,8 +99,10 @@ HANDLE_X = -0.054  # m: the screwdriver handle's centre on O's x (-0.10 to -0.00
 PEN_BARREL_X, PEN_SEGMENT_X = -0.012, 0.006
 # m on O's x where the gripper takes an object, in the order to try (default: its centre): the screwdriver at its
 # handle's middle, else nearer its front.
-GRASP_X = {"screwdriver": (HANDLE_X, -0.025)}
-HALF_LENGTH = {"box": 0.06, "screwdriver": 0.115, "pen": 0.07, "cup": 0.07, "coke_bottle": 0.105}  # m, footprint
+GRASP_X = {"screwdriver": (SCREWDRIVER_HANDLE_X, -0.025)}
+# m: the footprints' half-lengths, the pen's and the coke bottle's their own (the others' a little longer)
+HALF_LENGTH = {"box": 0.06, "screwdriver": 0.115, "pen": PEN_HALF_LENGTH, "cup": 0.07,
+               "coke_bottle": COKE_BOTTLE_HALF_HEIGHT}
 TABLE_II_OBJECTS = ("box", "screwdriver", "pen")
 
 
@@ -119,7 +127,7 @@ def table_top(station: Station, context: Context) -> RigidTransform:
 
 def object_pose(X_WT: RigidTransform, name: str, upright: bool, yaw: float, xy: np.ndarray) -> RigidTransform:
     """X_WO of object ``name`` resting on the table at table point ``xy`` with world yaw ``yaw`` (rad)."""
-    R, height = (RotationMatrix(), STANDING_HEIGHT[name]) if upright else LYING[name]
+    R, height = (RotationMatrix(), STANDING_HEIGHT[name]) if upright else (rest_rotation(name), REST_HEIGHT[name])
     X_TO = RigidTransform(RotationMatrix.MakeZRotation(yaw) @ R, [xy[0], xy[1], height])
     return X_WT @ X_TO
 
@@ -150,9 +158,9 @@ def make_classifier(camera: CameraModel, X_WT: RigidTransform, dictionary: Colou
     """The pose-class estimator for a calibrated ``camera`` over the table at X_WT."""
     from drake_grasp.learning.models.pose_predictor import load_model
 
-    models = {name: ObjectModel(LYING[name][1], STANDING_HEIGHT.get(name)) for name in POSE_CLASS_OBJECTS}
-    models["screwdriver"] = ObjectModel(LYING["screwdriver"][1], part_x=HANDLE_X, part_channel=0)
-    models["pen"] = ObjectModel(LYING["pen"][1], segment_x=PEN_SEGMENT_X, part_x=PEN_BARREL_X, part_channel=2,
+    models = {name: ObjectModel(REST_HEIGHT[name], STANDING_HEIGHT.get(name)) for name in POSE_CLASS_OBJECTS}
+    models["screwdriver"] = ObjectModel(REST_HEIGHT["screwdriver"], part_x=SCREWDRIVER_HANDLE_X, part_channel=0)
+    models["pen"] = ObjectModel(REST_HEIGHT["pen"], segment_x=PEN_SEGMENT_X, part_x=PEN_BARREL_X, part_channel=2,
                                 part_share=0.45, orient_by_part=True)
     return PoseClassifier(dictionary, load_model(checkpoint), camera, float(X_WT.translation()[2]),
                           yaw_reference(X_WT), models, free_area_roi(camera, X_WT))
@@ -165,14 +173,6 @@ class PoseClassTask:
 
     object: str
     destination_W: np.ndarray
-
-
-def top_down(yaw: float) -> RotationMatrix:
-    """The tool's orientation approaching straight down (x = -z_W), closing (y) across an object whose long axis
-    has world yaw ``yaw``."""
-    x = np.array([0.0, 0.0, -1.0])
-    y = np.array([-np.sin(yaw), np.cos(yaw), 0.0])
-    return RotationMatrix(np.column_stack([x, y, np.cross(x, y)]))
 
 
 def grasp_points(detection: PoseClassDetection) -> list[np.ndarray]:
@@ -230,7 +230,7 @@ class PoseClassGraspTransform:
         poses = {name: object_pose(self._X_WT, name, o.upright, o.yaw, (self._X_WT.inverse() @ o.p_WO)[:2])
                  for name in POSE_CLASS_OBJECTS if (o := seen.of(name)) is not None}
         set_objects(self._station, self._belief, poses)
-        height = self._table_height + max(LYING[task.object][1], GRASP_HEIGHT_MIN)
+        height = self._table_height + max(REST_HEIGHT[task.object], GRASP_HEIGHT_MIN)
         # The gripper takes the object at its grasp point and puts its centre on the destination, turned about
         # the vertical by whichever of PLACE_TURNS the arm reaches first (at any yaw it rests there as well).
         # Put down only where the object's footprint keeps clear of every other segment's, as perception sees
@@ -246,7 +246,7 @@ class PoseClassGraspTransform:
         alternatives = []
         for p_grasp, turn in itertools.product(grasp_points(found), (0.0, np.pi)):
             offset = np.append(p_grasp[:2] - found.p_WO[:2], 0.0)
-            R = top_down(found.yaw + turn)
+            R = top_down(found.yaw + turn, closing="across")
             X_WG = RigidTransform(R, [p_grasp[0], p_grasp[1], height])
             places = []
             for place_turn in clear_turns:
@@ -421,7 +421,7 @@ def score_place(station: Station, context: Context, name: str, destination_W: np
     distance = float(np.linalg.norm(p_WO[:2] - destination_W[:2]))
     if contact is not None:
         return "collision", str(contact), distance * 1000.0
-    resting = abs(p_WO[2] - destination_W[2] - LYING[name][1]) <= 0.01
+    resting = abs(p_WO[2] - destination_W[2] - REST_HEIGHT[name]) <= 0.01
     if not resting:
         return "dropped", f"the {name} ended {100 * (p_WO[2] - destination_W[2]):.1f} cm above the table", \
             distance * 1000.0

@@ -46,10 +46,10 @@ DEMONSTRATIONS: dict[tuple[str, str], RigidTransform] = {
 }
 
 # Where a holder's grip frame H sits on the object (X_OH), per holder: the end away from the demonstrated
-# grasp, clear of the markers.
+# grasp, clear of the markers (a book: 3 cm in from its -x edge, at mid-thickness).
 _ENDS: dict[str, RigidTransform] = {
-    "sticker_book": RigidTransform([-COVER_SIZES["sticker_book"][0] / 2 + 0.03, 0.0, -0.006]),
-    "cartoon_book": RigidTransform([-COVER_SIZES["cartoon_book"][0] / 2 + 0.03, 0.0, -0.01]),
+    book: RigidTransform([-COVER_SIZES[book][0] / 2 + 0.03, 0.0, -BOOK_THICKNESS[book] / 2])
+    for book in ("sticker_book", "cartoon_book")
 }
 HOLD_POINTS: dict[str, dict[str, RigidTransform]] = {
     # The tripod's clamp under the bar between the grasps and the green marker, clear of both.
