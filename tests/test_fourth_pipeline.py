@@ -26,7 +26,7 @@ from drake_grasp.campaigns.report import experiment_fields, report_tail, write_r
 from drake_grasp.commands.demo import run_demo
 from drake_grasp.errors import UserError
 from drake_grasp.grasping.targets import GraspTarget, GraspTargets, PlanFailure, PlanRequest
-from drake_grasp.grasping.transforms import pregrasp_pose
+from drake_grasp.grasping.transforms import pregrasp_pose, top_down
 from drake_grasp.perception.camera import CameraModel
 from drake_grasp.perception.detections import PoseEstimate
 from drake_grasp.perception.drawing import draw_frame, draw_text
@@ -85,12 +85,6 @@ def annotate(rgb: np.ndarray, detection: PoseEstimate, camera: CameraModel, *, r
     return draw_text(image, f"toy: top {detection.details['width'] * 100:.1f} cm wide, yaw {yaw:.0f} deg", row)
 
 
-def top_down(closing_yaw: float) -> RotationMatrix:
-    """R_WG approaching straight down (x = -z_W), closing (y) along world yaw ``closing_yaw``."""
-    x, y = np.array([0.0, 0.0, -1.0]), np.array([np.cos(closing_yaw), np.sin(closing_yaw), 0.0])
-    return RotationMatrix(np.column_stack([x, y, np.cross(x, y)]))
-
-
 class TopDownTransform:
     """The estimate -> a top-down grasp across its short axis, fingertips GRASP_DEPTH below its top (either way
     round). The belief holds the robot as measured and no object: the planners leave the objects be."""
@@ -109,7 +103,7 @@ class TopDownTransform:
         close = max(0.0, estimate.details["width"] - SQUEEZE)
         alternatives = []
         for turn in (0.0, np.pi):
-            X_WG = RigidTransform(top_down(yaw + np.pi / 2 + turn), p_WG)
+            X_WG = RigidTransform(top_down(yaw + turn, closing="across"), p_WG)  # across the long axis
             alternatives.append({ARM: GraspTarget(ARM, X_WG, pregrasp_pose(X_WG, MOTION.pregrasp_distance), OBJECT,
                                                   close_width=close)})
         return GraspTargets(plant_positions(station, self._belief), [alternatives], preferred=ARM)

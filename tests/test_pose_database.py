@@ -80,6 +80,6 @@ def test_a_crop_sees_the_table_from_above_so_a_yaw_is_a_plain_rotation():
         angles.append(np.arctan2(d[1], d[0]))
     assert np.allclose(lengths, CROP * 0.10 / WINDOW_M, rtol=1e-3)
     steps = np.degrees(np.angle(np.exp(1j * np.diff(np.unwrap(angles)))))
-    # +15 deg in (column, row): the sense in which training's yaw turn (learning.training.pose_classes._yaw_warps, identity jacobians
+    # +15 deg in (column, row): the sense in which training's yaw turn (learning.training.mpcnn._yaw_warps, identity jacobians
     # for these crops) turns a crop
     assert np.allclose(steps, 15.0, atol=1e-3)

@@ -8,7 +8,7 @@ import torch
 from drake_grasp.cli.main import main
 from drake_grasp.errors import UserError
 from drake_grasp.learning.models.pose_predictor import load_checkpoint
-from drake_grasp.learning.training.pose_classes import train
+from drake_grasp.learning.training.mpcnn import train
 
 
 @pytest.fixture(scope="module")

@@ -1,7 +1,7 @@
 """Grasp-rectangle perception (paper 002): a network predicts 5-D grasp rectangles on the camera's colour and depth
 frame; the best ones, within the region the robot can reach, are its detection.
 
-The network is any :class:`RectanglePredictor` (:func:`drake_grasp.learning.training.rectangles.load_predictor`
+The network is any :class:`RectanglePredictor` (:func:`drake_grasp.learning.training.rectangle_nets.load_predictor`
 loads a trained one): colour and depth in, scored rectangles in full-image pixels out. Nothing here reads the
 simulator; the region of interest is the robot's reachable bench as the calibrated camera sees it.
 """

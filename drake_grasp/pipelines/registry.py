@@ -77,13 +77,13 @@ PIPELINES: dict[str, Pipeline] = {p.name: p for p in (
     Pipeline("pose-class", "Yu et al.: K-means segmentation and an MPCNN over 44 pose classes", "lwa4d",
              ("lwa4d_table",), experiment="drake_grasp.pipelines.pose_class.experiment:EXPERIMENT",
              dataset="drake_grasp.pipelines.pose_class.database:run_dataset",
-             training="drake_grasp.learning.training.pose_classes",
-             evaluation="drake_grasp.learning.evaluation.pose_classes"),
+             training="drake_grasp.learning.training.mpcnn",
+             evaluation="drake_grasp.learning.evaluation.mpcnn"),
     Pipeline("grasp-rectangle", "a CNN's 5-D grasp rectangles on RG-D images, a low-cost 5-DOF arm", "arm5",
              ("arm5_bench",), experiment="drake_grasp.pipelines.grasp_rectangle.experiment:EXPERIMENT",
              dataset="drake_grasp.pipelines.grasp_rectangle.dataset:run_dataset",
-             training="drake_grasp.learning.training.rectangles",
-             evaluation="drake_grasp.learning.evaluation.rectangles"),
+             training="drake_grasp.learning.training.rectangle_nets",
+             evaluation="drake_grasp.learning.evaluation.rectangle_nets"),
 )}
 
 

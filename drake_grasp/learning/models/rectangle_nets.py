@@ -12,7 +12,7 @@
   maps out), the baseline ``drake-grasp bench`` times the compact model against.
 
 Every model takes an (N, C, S, S) input and works in the input's pixels; the predictor
-(:mod:`drake_grasp.learning.training.rectangles`) maps rectangles between the input and the camera image.
+(:mod:`drake_grasp.learning.training.rectangle_nets`) maps rectangles between the input and the camera image.
 """
 
 from __future__ import annotations

@@ -94,7 +94,7 @@ def table_ii(dataset: Path, out: Path) -> list[dict[str, Any]]:
     """Every shipped model (``models/grasp_rectangle/models.json``: what each was trained on, with what compute,
     its accuracy on its own training images) scored on ``dataset``: its object-wise test side, and all of it (a
     dataset from a fresh seed: every shape unseen bar the paper's five objects)."""
-    from drake_grasp.learning.evaluation.rectangles import evaluate
+    from drake_grasp.learning.evaluation.rectangle_nets import evaluate
 
     rows = []
     for entry in json.loads(MANIFEST.read_text())["models"]:

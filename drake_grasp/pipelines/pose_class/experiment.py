@@ -78,7 +78,7 @@ class PoseClassExperiment(TrialExperiment):
         error rates on it."""
         if options.trials is not None:
             return
-        from drake_grasp.learning.evaluation.pose_classes import evaluate
+        from drake_grasp.learning.evaluation.mpcnn import evaluate
         from drake_grasp.learning.models.pose_predictor import SHIPPED
         from drake_grasp.pipelines.pose_class.database import run_dataset
 
