@@ -35,16 +35,25 @@ def draw_polygon(rgb: np.ndarray, corners_uv: np.ndarray, colour=(255, 255, 0), 
 CAPTION_SCALE, CAPTION_ROW_PX = 0.5, 20  # font scale and row pitch of the captions on a frame
 
 
-def draw_text(rgb: np.ndarray, text: str, row: int = 0, colour=(255, 255, 255)) -> np.ndarray:
-    """A caption on row ``row`` of ``rgb`` (in place): the text over a dark band of its own, so that captions
-    on different rows never overlap and read on any background."""
-    (width, height), baseline = cv2.getTextSize(text, cv2.FONT_HERSHEY_SIMPLEX, CAPTION_SCALE, 1)
-    top = 2 + CAPTION_ROW_PX * row
-    y = top + height + 3
-    band = rgb[top:min(rgb.shape[0], top + CAPTION_ROW_PX - 2), 2:min(rgb.shape[1], width + 12)]
+def draw_label(rgb: np.ndarray, text: str, origin: tuple[int, int], colour=(255, 255, 255),
+               scale: float = CAPTION_SCALE) -> np.ndarray:
+    """``text`` with its baseline's left end at pixel ``origin``, over a dark band of its own (in place), so that
+    it reads on any background and never smears into a neighbour's outline."""
+    (width, height), baseline = cv2.getTextSize(text, cv2.FONT_HERSHEY_SIMPLEX, scale, 1)
+    x, y = origin
+    top, bottom = max(0, y - height - 3), min(rgb.shape[0], y + baseline)
+    left, right = max(0, x - 3), min(rgb.shape[1], x + width + 3)
+    band = rgb[top:bottom, left:right]
     band[...] = (0.35 * band).astype(rgb.dtype)
-    cv2.putText(rgb, text, (6, y), cv2.FONT_HERSHEY_SIMPLEX, CAPTION_SCALE, colour, 1, cv2.LINE_AA)
+    cv2.putText(rgb, text, (x, y), cv2.FONT_HERSHEY_SIMPLEX, scale, colour, 1, cv2.LINE_AA)
     return rgb
+
+
+def draw_text(rgb: np.ndarray, text: str, row: int = 0, colour=(255, 255, 255)) -> np.ndarray:
+    """A caption on row ``row`` of ``rgb`` (in place), at the top left: captions on different rows never
+    overlap."""
+    height = cv2.getTextSize(text, cv2.FONT_HERSHEY_SIMPLEX, CAPTION_SCALE, 1)[0][1]
+    return draw_label(rgb, text, (6, 5 + height + CAPTION_ROW_PX * row), colour)
 
 
 JAW_COLOUR, OPENING_COLOUR = (255, 40, 40), (60, 120, 255)  # RGB: where the fingers go, the way they close

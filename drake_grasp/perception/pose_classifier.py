@@ -21,6 +21,7 @@ import torch
 
 from drake_grasp.perception.camera import CameraModel
 from drake_grasp.perception.detections import PoseClassDetection, SceneDetection
+from drake_grasp.perception.drawing import draw_label
 from drake_grasp.perception.pose_classes import pose_classes
 from drake_grasp.perception.segmentation import ColourDictionary, Segment, grey_world, segment
 
@@ -187,6 +188,5 @@ def annotate(rgb: np.ndarray, detection: SceneDetection, camera: CameraModel, *,
         cv2.rectangle(out, (x, y), (x + w, y + h), (255, 255, 0), 1)
         yaw = "upright" if o.upright else f"{np.degrees(o.yaw):.0f} deg"
         label = f"{o.object} c{o.pose_class} {yaw} p={o.quality:.2f}"
-        cv2.putText(out, label, (x, max(12, y - 4)), cv2.FONT_HERSHEY_SIMPLEX, 0.4, (0, 0, 0), 3, cv2.LINE_AA)
-        cv2.putText(out, label, (x, max(12, y - 4)), cv2.FONT_HERSHEY_SIMPLEX, 0.4, (255, 255, 0), 1, cv2.LINE_AA)
+        draw_label(out, label, (x, max(12, y - 4)), (255, 255, 0), scale=0.4)
     return out
