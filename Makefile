@@ -14,8 +14,10 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	$(BIN)/drake-grasp demo
 
+# The suite on both cores (pytest-xdist), each test file on one worker so its module fixtures build once.
+TEST_WORKERS ?= 2
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist loadfile
 
 grasps: $(STAMP)
 	for spec in "wrench top" "wrench side" "screwdriver top" "sticker_book side" "cartoon_book side"; do \
