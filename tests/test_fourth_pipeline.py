@@ -34,10 +34,11 @@ from drake_grasp.pipelines.registry import PIPELINES, Pipeline, register
 from drake_grasp.planning.grasp_motion import GraspMotionOptions
 from drake_grasp.planning.ik import plant_positions
 from drake_grasp.planning.scene import PlanningScene
+from drake_grasp.profiling import PARTS
 from drake_grasp.scenarios.scenario import load_scenario, with_objects
 from drake_grasp.scenarios.station import build_station
 from drake_grasp.trials.rig import TrialRig, build_trial_rig
-from drake_grasp.trials.runner import TrialRun, conclude
+from drake_grasp.trials.runner import TrialRun, conclude, timing_record
 from drake_grasp.trials.skeleton import TrialExperiment
 
 NAME, SCENARIO, ROBOT, ARM, CAMERA, OBJECT = "toy-top-down", "lwa4d_table", "lwa4d", "arm", "workspace", "box"
@@ -146,13 +147,15 @@ class ToyResult:
     planning_s: float | None = None
     perception_s: float | None = None
     wall_time_s: float = 0.0
+    sim_time_s: float | None = None
+    profile_s: dict[str, float] | None = None  # where the wall time went (drake_grasp.profiling.PARTS)
     frames: dict[str, np.ndarray] = field(default_factory=dict)
 
     def record(self) -> dict[str, Any]:
         own = ("seed", "sensing", "outcome", "reason", "lift_mm", "estimate_error_mm", "estimate_error_deg",
                "perception_s", "planning_s")
         return {"trial": self.spec.trial, "object": self.spec.object, "grasp": "top", "scenario": self.spec.scenario,
-                "arm": ARM, **{k: getattr(self, k) for k in own}, "wall_time_s": round(self.wall_time_s, 3)}
+                "arm": ARM, **{k: getattr(self, k) for k in own}, **timing_record(self)}
 
 
 def run_toy_trial(spec: ToySpec, seed: int, sensing: str, keep_frames: bool, meshcat: Meshcat | None) -> ToyResult:
@@ -245,6 +248,11 @@ def test_fourth_pipeline_runs_a_trial(toy_pipeline: Pipeline, tmp_path: Path) ->
     assert (tmp_path / "frames" / "trial0_box_perceived.png").is_file()
     assert (tmp_path / "recording.html").is_file() and report["trials"] == 1
     assert records[0]["outcome"] == "success", records[0]
+    # Where the trial's wall time went: six parts summing to it, the camera's render and the planning among them.
+    profile_s = records[0]["profile_s"]
+    assert tuple(profile_s) == PARTS and sum(profile_s.values()) == pytest.approx(records[0]["wall_time_s"], abs=0.01)
+    assert profile_s["render"] > 0 and profile_s["perception"] > 0 and profile_s["planning"] > 0
+    assert records[0]["sim_time_s"] > 1.0 and set(report["profile_s"]) == set(PARTS)
 
 
 def test_registering_a_known_name_fails() -> None:

@@ -9,7 +9,6 @@ import torch
 
 from drake_grasp.cli.main import main
 from drake_grasp.errors import UserError
-from drake_grasp.learning.training import mpcnn as mpcnn_training
 from drake_grasp.learning.data.cornell import PointCloud, write_cornell_image
 from drake_grasp.learning.evaluation.rectangle_nets import evaluate
 from drake_grasp.learning.models.rectangle_nets import (
@@ -24,6 +23,7 @@ from drake_grasp.learning.models.rectangle_nets import (
     parameter_count,
 )
 from drake_grasp.learning.models.rectangle_predictor import InputGeometry, load_checkpoint, load_predictor
+from drake_grasp.learning.training import mpcnn as mpcnn_training
 from drake_grasp.learning.training.rectangle_nets import train
 from drake_grasp.perception.rectangles import GraspRectangle, angle_to_bin, bin_to_angle, matches
 

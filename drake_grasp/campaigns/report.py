@@ -11,6 +11,7 @@ import numpy as np
 
 from drake_grasp import __version__
 from drake_grasp.io import atomic_write_text, write_json
+from drake_grasp.profiling import PARTS
 
 
 def write_report(out: Path, command: str, seed: int | None, started: float, fields: dict[str, Any],
@@ -48,10 +49,11 @@ def percentile(values: list[float | None], q: float) -> float | None:
 
 
 def timing_fields(records: list[dict[str, Any]]) -> dict[str, float | None]:
-    """A grasp campaign's ``timing_s``: the trials' perception, planning and wall-time medians (s)."""
+    """A grasp campaign's ``timing_s``: the trials' perception, planning, wall-time and simulated-time medians (s)."""
     return {"perception_median": median([r["perception_s"] for r in records]),
             "planning_median": median([r["planning_s"] for r in records]),
-            "trial_wall_median": median([r["wall_time_s"] for r in records])}
+            "trial_wall_median": median([r["wall_time_s"] for r in records]),
+            "sim_time_median": median([r.get("sim_time_s") for r in records])}
 
 
 def estimate_error_fields(records: list[dict[str, Any]]) -> dict[str, Any]:
@@ -74,8 +76,14 @@ def experiment_fields(pipeline: str, records: list[dict[str, Any]], rows: list[d
         "trials": len(records), "successes": sum(r["outcome"] == "success" for r in records), "rows": rows,
         "outcomes": dict(Counter(r["outcome"] for r in records)),
         "timing_s": timing_fields(records),
+        "profile_s": profile_fields(records),
         "estimate_error": estimate_error_fields(records),
     }
+
+
+def profile_fields(records: list[dict[str, Any]]) -> dict[str, float | None]:
+    """The median over the trials of each part of their records' ``profile_s`` (where the wall time went)."""
+    return {part: median([r["profile_s"][part] for r in records if r.get("profile_s")]) for part in PARTS}
 
 
 def timing_sentence(timing: dict[str, Any]) -> str:

@@ -413,11 +413,11 @@ def build_parser() -> argparse.ArgumentParser:
     p = command("bench", cmd_bench, "performance benchmarks: real-time factor of each station (cameras on vs off), "
                 "campaign trials a minute against worker count, pose-class's perception, grasp-rectangle's compact "
                 "model against a GR-ConvNet-sized network")
-    p.add_argument("--suite", choices=["all", "stations", "campaign", "pose-class", "grasp-rectangle"], default="all",
+    p.add_argument("--suite", choices=["all", "stations", "trials", "campaign", "pose-class", "grasp-rectangle"], default="all",
                    help="which (default all)")
     p.add_argument("--duration", type=float, default=2.0, help="simulated seconds per station (default 2)")
     p.add_argument("--campaign-trials", type=int, default=4,
-                   help="trials of `reproduce trained-grasp` per worker count (default 4)")
+                   help="trials per pipeline (trials suite) and of `reproduce trained-grasp` per worker count (campaign suite); default 4")
     p.add_argument("--campaign-workers", type=int, nargs="+", default=[1, 2], metavar="K",
                    help="worker counts to compare, the first the baseline (default 1 2)")
     return parser

@@ -16,10 +16,11 @@ from typing import Any
 import numpy as np
 
 from drake_grasp.campaigns.campaign import RECORDS, load_records
-from drake_grasp.campaigns.report import markdown_table
+from drake_grasp.campaigns.report import markdown_table, median, profile_fields
 from drake_grasp.commands.reproduce import TIMING_FIELDS, run_reproduce
 from drake_grasp.errors import UserError
 from drake_grasp.pipelines.registry import names, pipeline
+from drake_grasp.profiling import PARTS
 from drake_grasp.progress import progress
 from drake_grasp.scenarios.scenario import Scenario, load_scenario, shipped_scenarios
 from drake_grasp.scenarios.station import build_station
@@ -73,6 +74,26 @@ def campaign_rows(trials: int, workers: list[int], out: Path) -> list[dict[str, 
         rows.append({"workers": k, "trials": trials, "wall_s": round(wall, 2),
                      "trials_per_minute": round(60.0 * trials / wall, 2), "speedup": round(baseline[0] / wall, 3),
                      "records_match": records == baseline[1]})
+    return rows
+
+
+def trial_rows(trials: int, out: Path) -> list[dict[str, Any]]:
+    """Each pipeline's first ``trials`` trials (``reproduce P --trials N``, one worker, realistic sensing): the
+    medians of where each trial's wall time went (``profile_s``), its simulated time, and the wall time against
+    its physics alone."""
+    if trials < 1:
+        raise UserError(f"--trials must be at least 1 (got {trials})")
+    rows = []
+    for name in progress(names(with_experiment=True), desc="pipelines", unit="pipeline"):
+        folder = out / f"trials_{name}"
+        run_reproduce(name, folder, trials=trials, seed=0)
+        records = [r for r in load_records(folder / RECORDS, pipeline(name).load_or_fail("bench").design(
+            DesignOptions(trials=trials))).values() if r.get("profile_s")]
+        parts = profile_fields(records)
+        wall, physics = median([r["wall_time_s"] for r in records]), parts["physics"]
+        rows.append({"pipeline": name, "trials": len(records), "wall_s": wall,
+                     "sim_s": median([r["sim_time_s"] for r in records]), "profile_s": parts,
+                     "wall_over_physics": round(wall / physics, 2) if physics else None})
     return rows
 
 
@@ -158,8 +179,8 @@ def _median_ms(run, repeats: int) -> float:
 
 def run_bench(suite: str = "all", *, duration: float = 2.0, campaign_trials: int = 4,
               campaign_workers: list[int] | None = None, out: Path = Path("out/bench")) -> tuple[dict[str, Any], str]:
-    """The benchmarks of ``suite`` (all, stations, campaign, pose-class, grasp-rectangle); returns report fields
-    and markdown."""
+    """The benchmarks of ``suite`` (all, stations, trials, campaign, pose-class, grasp-rectangle); returns report
+    fields and markdown."""
     fields: dict[str, Any] = {}
     body = ""
     if suite in ("all", "stations"):
@@ -188,6 +209,14 @@ def run_bench(suite: str = "all", *, duration: float = 2.0, campaign_trials: int
                                   [[row["compact_ms"], row["grconvnet_sized_ms"], row["ratio"],
                                     row["compact_parameters"], row["grconvnet_sized_parameters"],
                                     row["prepare_ms"]]]))
+    if suite in ("all", "trials"):
+        rows = trial_rows(campaign_trials, out)
+        fields["trials"] = rows
+        body += (("\n" if body else "") + f"Where a trial's wall time goes (median seconds over each pipeline's first "
+                 f"{campaign_trials} trials, one worker, realistic sensing; `profile_s` of the records):\n\n"
+                 + markdown_table(["pipeline", "wall", "simulated", *PARTS, "wall / physics"],
+                                  [[r["pipeline"], r["wall_s"], r["sim_s"], *(r["profile_s"][p] for p in PARTS),
+                                    r["wall_over_physics"]] for r in rows]))
     if suite in ("all", "campaign"):
         rows = campaign_rows(campaign_trials, campaign_workers or [1, 2], out)
         fields["campaign"] = rows

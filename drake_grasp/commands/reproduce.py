@@ -21,7 +21,7 @@ from drake_grasp.trials.experiment import SENSING, DesignOptions, TrialOptions
 from drake_grasp.visualization.stills import robot_stills
 
 # The record fields that measure the computer, not the trial: they differ between runs of the same trial.
-TIMING_FIELDS = ("wall_time_s", "perception_s", "planning_s")
+TIMING_FIELDS = ("wall_time_s", "perception_s", "planning_s", "planning_scene_s", "profile_s")
 
 
 def run_reproduce(name: str, out: Path, *, trials: int | None = None, seed: int = 0, resume: bool = False,

@@ -12,6 +12,7 @@ from pydrake.systems.sensors import ImageDepth32F, ImageRgba8U
 from drake_grasp.perception.camera import CameraModel, depth_with_gaps
 from drake_grasp.perception.detections import PoseEstimate
 from drake_grasp.perception.methods import PoseEstimator
+from drake_grasp.profiling import Stopwatch
 
 
 class PoseEstimatorSystem(LeafSystem):
@@ -23,8 +24,9 @@ class PoseEstimatorSystem(LeafSystem):
     estimator took.
     """
 
-    def __init__(self, estimator: PoseEstimator, camera: CameraModel):
+    def __init__(self, estimator: PoseEstimator, camera: CameraModel, stopwatch: Stopwatch | None = None):
         super().__init__()
+        self._stopwatch = stopwatch or Stopwatch()  # its seconds: "perception" (the renders its inputs pull apart)
         self._estimator = estimator
         self._camera = camera
         self._color = self.DeclareAbstractInputPort("color_image", Value(ImageRgba8U(camera.width, camera.height)))
@@ -43,6 +45,10 @@ class PoseEstimatorSystem(LeafSystem):
         return self._cache.Eval(context)
 
     def _calc_estimate(self, context: Context, value: AbstractValue) -> None:
+        with self._stopwatch.measure("perception"):
+            self._run(context, value)
+
+    def _run(self, context: Context, value: AbstractValue) -> None:
         rgb = self._color.Eval(context).data[:, :, :3]
         depth = self._depth.Eval(context).data[:, :, 0]
         camera = self._camera.with_pose(self._X_WC.Eval(context))

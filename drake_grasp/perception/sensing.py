@@ -31,6 +31,8 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Body, Joint
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
+from drake_grasp.profiling import Stopwatch
+
 SENSING_MODES = ("ideal", "realistic")
 ENCODER_SIGMA = {"revolute": np.radians(0.2), "prismatic": 0.0005}  # rad, m: per joint, per trial
 MOUNT_SIGMA = 0.002 / np.sqrt(3)  # m per axis (2 mm in all): the camera's mounting calibration, per trial
@@ -105,13 +107,19 @@ class NoisyImage(_SeededSystem):
     """A camera image (``image`` in) as the realistic sensor gives it (``image`` out): ``kind`` "rgb" or
     "depth". Placed before the camera's frame hold, so it runs once per frame; ``fps`` numbers the frames."""
 
-    def __init__(self, kind: str, model: AbstractValue, fps: float, offset: float = 0.0):
+    def __init__(self, kind: str, model: AbstractValue, fps: float, offset: float = 0.0,
+                 stopwatch: Stopwatch | None = None):
         super().__init__()
         self._kind, self._fps, self._offset = kind, fps, offset
+        self._stopwatch = stopwatch or Stopwatch()
         self._image = self.DeclareAbstractInputPort("image", model)
         self.DeclareAbstractOutputPort("image", lambda: model.Clone(), self._calc)
 
     def _calc(self, context: Context, output: AbstractValue) -> None:
+        with self._stopwatch.measure("sensing"):  # less the render its input pulls, measured there
+            self._noisy(context, output)
+
+    def _noisy(self, context: Context, output: AbstractValue) -> None:
         image = self._image.Eval(context)
         frame = int(round((context.get_time() - self._offset) * self._fps))
         seed = self.seed(context)

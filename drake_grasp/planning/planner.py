@@ -38,6 +38,7 @@ from pydrake.trajectories import PiecewisePolynomial, Trajectory
 from drake_grasp.grasping.targets import PlanFailure, PlanRequest
 from drake_grasp.perception.camera import CameraModel, depth_with_gaps
 from drake_grasp.perception.detections import Detection
+from drake_grasp.profiling import Stopwatch
 
 _MERGE_SAMPLES = 30  # knots of a merged phase, at least
 _MERGE_RATE = 40.0  # knots a second
@@ -131,7 +132,7 @@ class GraspPlanner(LeafSystem):
     def __init__(self, q_home: np.ndarray, grippers: dict[str, float], *, num_robot_positions: int,
                  camera: CameraModel | None = None, period: float = 0.01, home_time: float = 0.2,
                  timeout: float = 10.0, objects: int = 1, fingers: dict[str, tuple[int, int]] | None = None,
-                 still_speed: float = STILL_SPEED):
+                 still_speed: float = STILL_SPEED, stopwatch: Stopwatch | None = None):
         """``grippers``: name -> opening commanded outside a grasp (open); ``camera``: the intrinsics of the
         camera whose frames the detections come from (the ``depth_image`` and ``X_WC`` inputs); ``fingers``:
         gripper -> where its left and right finger joints sit in ``robot_state`` (for a plan's hold check). Looks
@@ -139,6 +140,7 @@ class GraspPlanner(LeafSystem):
         than ``still_speed``): a frame taken while the head turns is not the frame the plan's scene is seen
         from."""
         super().__init__()
+        self._stopwatch = stopwatch or Stopwatch()  # its planning seconds
         self._fingers = dict(fingers or {})
         self._q_home = np.asarray(q_home, float)
         self._grippers = dict(grippers)
@@ -232,7 +234,8 @@ class GraspPlanner(LeafSystem):
             missing = [e for e in estimates if not e.valid]
             if not missing:
                 start = time.perf_counter()
-                result = self._plan.Eval(context)  # request -> transform -> IK -> trajectories, now
+                with self._stopwatch.measure("planning"):
+                    result = self._plan.Eval(context)  # request -> transform -> IK -> trajectories, now
                 status = replace(status, estimate=estimates[0], pose_time=t,
                                  planning_wall_s=time.perf_counter() - start)
                 if isinstance(result, GraspPlan):

@@ -53,6 +53,7 @@ from drake_grasp.control.joint_pd import (
 from drake_grasp.errors import UserError
 from drake_grasp.perception.camera import CameraModel
 from drake_grasp.perception.sensing import KinematicCameraPose, NoisyImage, set_sensing_seed
+from drake_grasp.profiling import Stopwatch
 from drake_grasp.scenarios.scenario import Hold, Scenario, package_map
 
 PARKING = np.array([-1.2, 1.6, 0.1])  # m in W: on the floor, out of every shipped camera's view and robot's reach
@@ -80,6 +81,7 @@ class Station:
     holds: list[HoldWeld] = field(default_factory=list)
     meshcat: Meshcat | None = None
     visualizer: MeshcatVisualizer | None = None
+    stopwatch: Stopwatch = field(default_factory=Stopwatch)  # its cameras' and sensor models' seconds
 
     # Every method takes the station diagram's own context: the root context when the station is simulated
     # alone, ``station.diagram.GetMyMutableContextFromRoot(root)`` when it is part of a larger diagram.
@@ -184,8 +186,9 @@ class _Shutter(LeafSystem):
     """A camera's image through to its frame hold while ``enabled`` (default: unconnected), a blank image
     otherwise, without rendering: a trial that has seen what it needs stops paying for frames."""
 
-    def __init__(self, model: AbstractValue):
+    def __init__(self, model: AbstractValue, stopwatch: Stopwatch):
         super().__init__()
+        self._stopwatch = stopwatch
         self._blank = model.Clone()
         self._image = self.DeclareAbstractInputPort("image", model)
         self._enabled = self.DeclareVectorInputPort("enabled", 1)
@@ -193,7 +196,11 @@ class _Shutter(LeafSystem):
 
     def _calc(self, context: Context, output: AbstractValue) -> None:
         open_ = not self._enabled.HasValue(context) or self._enabled.Eval(context)[0] > 0.5
-        output.SetFrom(self._image.EvalAbstract(context) if open_ else self._blank)
+        if not open_:
+            output.SetFrom(self._blank)
+            return
+        with self._stopwatch.measure("render"):  # the camera renders when its image is pulled
+            output.SetFrom(self._image.EvalAbstract(context))
 
 
 def build_station(scenario: Scenario, *, meshcat: Meshcat | None = None, source: str = "scenario") -> Station:
@@ -242,9 +249,10 @@ def build_station(scenario: Scenario, *, meshcat: Meshcat | None = None, source:
         builder.ExportOutput(plant.get_state_output_port(layout.model), f"{name}.state")
 
     cameras: dict[str, CameraConfig] = {}
+    stopwatch = Stopwatch()
     for name, config in scenario.cameras.items():
         config.name = name
-        _add_camera(builder, plant, scene_graph, name, config, source, scenario.sensing == "realistic")
+        _add_camera(builder, plant, scene_graph, name, config, source, scenario.sensing == "realistic", stopwatch)
         cameras[name] = config
 
     builder.ExportOutput(plant.get_body_poses_output_port(), "body_poses")
@@ -257,11 +265,11 @@ def build_station(scenario: Scenario, *, meshcat: Meshcat | None = None, source:
         )
     diagram = builder.Build()
     diagram.set_name("station")
-    return Station(diagram, plant, scene_graph, scenario, robots, cameras, holds, meshcat, visualizer)
+    return Station(diagram, plant, scene_graph, scenario, robots, cameras, holds, meshcat, visualizer, stopwatch)
 
 
 def _add_camera(builder: DiagramBuilder, plant: MultibodyPlant, scene_graph: SceneGraph, name: str,
-                config: CameraConfig, source: str, realistic: bool = False) -> None:
+                config: CameraConfig, source: str, realistic: bool, stopwatch: Stopwatch) -> None:
     """An RgbdSensor for ``config`` (rendered by RenderEngineVtk) whose images are sampled and held at
     ``config.fps``, as a real camera's frames are (ApplyCameraConfig would also publish them over LCM);
     exported as ``<name>.rgb_image`` / ``.depth_image`` / ``.label_image``, its pose as ``<name>.X_WC`` (live)
@@ -297,7 +305,7 @@ def _add_camera(builder: DiagramBuilder, plant: MultibodyPlant, scene_graph: Sce
     shutters = 0
     for kind, (enabled, port) in ports.items():
         if enabled:
-            shutter = builder.AddNamedSystem(f"{name}_{kind}_shutter", _Shutter(port.Allocate()))
+            shutter = builder.AddNamedSystem(f"{name}_{kind}_shutter", _Shutter(port.Allocate(), stopwatch))
             builder.Connect(port, shutter.GetInputPort("image"))
             if shutters == 0:
                 builder.ExportInput(shutter.GetInputPort("enabled"), f"{name}.enabled")
@@ -307,7 +315,7 @@ def _add_camera(builder: DiagramBuilder, plant: MultibodyPlant, scene_graph: Sce
             frame_source = shutter.get_output_port()
             if realistic and kind != "label_image":
                 noise = builder.AddNamedSystem(f"{name}_{kind}_sensor", NoisyImage(
-                    kind.split("_")[0], port.Allocate(), config.fps, config.capture_offset))
+                    kind.split("_")[0], port.Allocate(), config.fps, config.capture_offset, stopwatch))
                 builder.Connect(frame_source, noise.get_input_port())
                 frame_source = noise.get_output_port()
             hold = builder.AddNamedSystem(f"{name}_{kind}_hold", ZeroOrderHold(

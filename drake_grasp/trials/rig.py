@@ -39,6 +39,7 @@ from drake_grasp.planning.scene import PlanningScene
 from drake_grasp.scenarios.station import Station
 from drake_grasp.trials.contacts import ContactMonitor
 
+
 class Annotate(Protocol):
     """Draws a detection on a copy of a frame, its caption on caption row ``row`` (one row per object)."""
 
@@ -108,7 +109,7 @@ def build_trial_rig(planning: PlanningScene, *, robot: str, camera: str, estimat
         layout.home, {g: gripper_opening(station, robot, g) for g in layout.grippers},
         num_robot_positions=plant.num_positions(layout.model), camera=camera_model, timeout=look_timeout,
         objects=len(estimators), fingers={g: tuple(int(layout.position_slices[i]) for i in ends)
-                                          for g, ends in layout.grippers.items()}))
+                                          for g, ends in layout.grippers.items()}, stopwatch=station.stopwatch))
     port = station.diagram.GetOutputPort
     believed = port(f"{camera}.X_WC_measured")  # the camera pose the robot believes
     if calibration is not None:
@@ -122,7 +123,8 @@ def build_trial_rig(planning: PlanningScene, *, robot: str, camera: str, estimat
         believed = refinement.GetOutputPort("X_WC")
     systems = []
     for i, estimator in enumerate(estimators):
-        system = builder.AddNamedSystem(f"perception_{i}", PoseEstimatorSystem(estimator, camera_model))
+        system = builder.AddNamedSystem(f"perception_{i}", PoseEstimatorSystem(estimator, camera_model,
+                                                                                station.stopwatch))
         for output, name in ((port(f"{camera}.rgb_image"), "color_image"), (port(f"{camera}.depth_image"), "depth_image"),
                              (believed, "X_WC")):
             builder.Connect(output, system.GetInputPort(name))

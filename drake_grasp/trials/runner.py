@@ -16,6 +16,7 @@ from pydrake.systems.framework import Context
 
 from drake_grasp.campaigns.campaign import Output
 from drake_grasp.planning.planner import CLOSED_MODES, Mode, PlannerStatus
+from drake_grasp.profiling import profile
 from drake_grasp.trials.contacts import Contact
 from drake_grasp.trials.holders import HandOver
 from drake_grasp.trials.rig import TrialRig
@@ -36,6 +37,9 @@ class TrialOutcome:
     contact: Contact | None
     frames: dict[str, np.ndarray]
     hand_overs: list[HandOver] = field(default_factory=list)
+    sim_time_s: float = 0.0  # simulated seconds
+    simulated_s: float = 0.0  # wall seconds the simulator ran (AdvanceTo)
+    measured_s: dict[str, float] = field(default_factory=dict)  # of those, the station stopwatch's parts
 
     def unfinished(self) -> tuple[str, str] | None:
         """(outcome, reason) of a trial the planner did not finish: its failure, a ``collision`` where a robot
@@ -88,6 +92,8 @@ class TrialRun:
         ``looks`` in turn while an object was not found: the holders hand their objects over
         (:meth:`_hand_over`); the contact monitor watches every step."""
         rig, station, context = self.rig, self.rig.station, self.context
+        station.stopwatch.reset()
+        simulated = 0.0
         station.initialize(context)
         planner_context = rig.diagram.GetMutableSubsystemContext(rig.planner, self.root)
         rig.planner.reset(planner_context, q_home, looks)
@@ -98,7 +104,9 @@ class TrialRun:
         hand_overs = [HandOver() for _ in station.holds]
         monitor_context = rig.diagram.GetSubsystemContext(rig.contact_monitor, self.root)
         while self.root.get_time() < max_time:
+            started = time.perf_counter()
             self.simulator.AdvanceTo(self.root.get_time() + CHUNK)
+            simulated += time.perf_counter() - started
             status = rig.planner.status(planner_context)
             if status.plan is not None and not drawn:
                 # Planned: nothing reads the camera's frames any more, so it stops rendering them.
@@ -121,7 +129,8 @@ class TrialRun:
             station.visualizer.PublishRecording()
         if keep_frames:
             frames["final"] = station.render(rig.camera, context)["rgb"]
-        return TrialOutcome(status, rig.contact_monitor.first_contact(monitor_context), frames, hand_overs)
+        return TrialOutcome(status, rig.contact_monitor.first_contact(monitor_context), frames, hand_overs,
+                            self.root.get_time(), simulated, dict(station.stopwatch.seconds))
 
     def _hand_over(self, status: PlannerStatus, hand_overs: list[HandOver], monitor_context: Context) -> None:
         """Play the holders: each lets go once a closed gripper holds its object (a person feels the pull); a
@@ -160,7 +169,8 @@ def conclude(result: R, outcome: TrialOutcome, score: Callable[[], dict[str, Any
     """The end of every pipeline's trial: where the planner did not finish, its failure (a collision, the time
     running out: :meth:`TrialOutcome.unfinished`); else the fields ``score`` gives (the pipeline's scoring of
     the final state: ``outcome``, ``reason`` and its own figures) set on ``result``; the frames kept with
-    ``keep_frames``; the wall time since ``started`` (``time.perf_counter()``)."""
+    ``keep_frames``; the wall time since ``started`` (``time.perf_counter()``), the simulated time and where the
+    wall time went (``profile_s``)."""
     if (failure := outcome.unfinished()) is not None:
         result.outcome, result.reason = failure
     else:
@@ -169,4 +179,13 @@ def conclude(result: R, outcome: TrialOutcome, score: Callable[[], dict[str, Any
     if keep_frames:
         result.frames = outcome.frames
     result.wall_time_s = time.perf_counter() - started
+    result.sim_time_s = round(outcome.sim_time_s, 3)
+    result.profile_s = profile(outcome.measured_s, outcome.simulated_s, result.wall_time_s)
     return result
+
+
+def timing_record(result: Any) -> dict[str, Any]:
+    """A trial record's timing fields: ``wall_time_s``, ``sim_time_s`` and ``profile_s`` (where the wall time
+    went, :data:`drake_grasp.profiling.PARTS`; None for a trial that did not simulate)."""
+    return {"wall_time_s": round(result.wall_time_s, 3), "sim_time_s": result.sim_time_s,
+            "profile_s": result.profile_s}

@@ -49,7 +49,7 @@ from drake_grasp.poses import rest_rotation
 from drake_grasp.scenarios.scenario import load_scenario, with_objects
 from drake_grasp.scenarios.station import Station, build_station
 from drake_grasp.trials.rig import TrialRig, build_trial_rig
-from drake_grasp.trials.runner import TrialRun, conclude
+from drake_grasp.trials.runner import TrialRun, conclude, timing_record
 
 SCENARIO, CAMERA, ROBOT, ARM = "arm5_bench", "overhead", "arm5", "arm"
 MODELS = models_root() / "grasp_rectangle"  # the shipped network and calibrated camera
@@ -261,6 +261,8 @@ class RectangleTrialResult:
     perception_s: float | None = None
     planning_s: float | None = None
     wall_time_s: float = 0.0
+    sim_time_s: float | None = None
+    profile_s: dict[str, float] | None = None  # where the wall time went (drake_grasp.profiling.PARTS)
     modes: list[str] = field(default_factory=list)  # the planner's modes after HOME, in order (the task flow)
     frames: dict[str, np.ndarray] = field(default_factory=dict)
 
@@ -273,7 +275,7 @@ class RectangleTrialResult:
                 "estimate_error_mm": r(self.estimate_error_mm), "estimate_error_deg": r(self.estimate_error_deg),
                 "open_width_mm": r(self.open_width_mm), "serial_frames": self.serial_frames,
                 "serial_failures": self.serial_failures, "perception_s": r(self.perception_s),
-                "planning_s": r(self.planning_s), "modes": self.modes, "wall_time_s": round(self.wall_time_s, 3)}
+                "planning_s": r(self.planning_s), "modes": self.modes, **timing_record(self)}
 
 
 def _round(value: float | None, digits: int = 4) -> float | None:

@@ -56,7 +56,7 @@ from drake_grasp.scenarios.illumination import under_illumination
 from drake_grasp.scenarios.scenario import load_scenario, with_objects
 from drake_grasp.scenarios.station import Station, build_station
 from drake_grasp.trials.rig import TrialRig, build_trial_rig
-from drake_grasp.trials.runner import TrialRun, conclude
+from drake_grasp.trials.runner import TrialRun, conclude, timing_record
 
 SCENARIO, CAMERA, ROBOT, ARM = "lwa4d_table", "workspace", "lwa4d", "arm"
 MODELS = models_root() / "pose_class"  # the shipped MPCNN, colour dictionary and calibrated camera
@@ -325,6 +325,8 @@ class PoseTrialResult:
     perception_s: float | None = None
     planning_s: float | None = None
     wall_time_s: float = 0.0
+    sim_time_s: float | None = None
+    profile_s: dict[str, float] | None = None  # where the wall time went (drake_grasp.profiling.PARTS)
     frames: dict[str, np.ndarray] = field(default_factory=dict)
 
     def record(self) -> dict[str, Any]:
@@ -337,7 +339,7 @@ class PoseTrialResult:
                 "predicted_class": self.predicted_class, "yaw_deg": r(self.yaw_deg),
                 "place_error_mm": r(self.place_error_mm), "estimate_error_mm": r(self.estimate_error_mm),
                 "estimate_error_deg": r(self.estimate_error_deg), "perception_s": r(self.perception_s),
-                "planning_s": r(self.planning_s), "wall_time_s": round(self.wall_time_s, 3)}
+                "planning_s": r(self.planning_s), **timing_record(self)}
 
 
 def _round(value: float | None, digits: int = 4) -> float | None:

@@ -23,7 +23,14 @@ from typing import Any
 from pydrake.geometry import Meshcat
 from pydrake.systems.framework import Diagram
 
-from drake_grasp.campaigns.report import estimate_error_fields, failures_section, markdown_table, median, timing_fields
+from drake_grasp.campaigns.report import (
+    estimate_error_fields,
+    failures_section,
+    markdown_table,
+    median,
+    profile_fields,
+    timing_fields,
+)
 from drake_grasp.grasping.taught import TaughtGrasp, load_taught_grasps
 from drake_grasp.paths import models_root
 from drake_grasp.pipelines.trained_grasp.dual_arm import HOLDERS, DualTrialResult, dual_design, run_dual_trial
@@ -137,6 +144,7 @@ def summarise(records: list[dict[str, Any]], out: Path) -> tuple[dict[str, Any],
         "timing_s": {**timing_fields(records),
                      "grasp_done_after_pose_median": median([r["grasp_done_after_pose_s"] for r in records]),
                      "planning_scene_median": median([r.get("planning_scene_s") for r in records])},
+        "profile_s": profile_fields(records),
         "obstacles_median": median([r.get("obstacles") for r in records]),
         "looks": dict(sorted(Counter(r.get("looks") for r in records if r.get("looks") is not None).items())),
         "estimate_error": estimate_error_fields(records),

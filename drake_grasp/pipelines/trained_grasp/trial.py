@@ -47,7 +47,7 @@ from drake_grasp.poses import pose_error
 from drake_grasp.scenarios.scenario import load_scenario
 from drake_grasp.scenarios.station import Station, build_station
 from drake_grasp.trials.rig import TrialRig, build_trial_rig
-from drake_grasp.trials.runner import TrialOutcome, TrialRun, conclude
+from drake_grasp.trials.runner import TrialOutcome, TrialRun, conclude, timing_record
 
 ROBOT = "pr2"
 CAMERA = "head"
@@ -122,6 +122,8 @@ class TrialResult:
     X_WO: RigidTransform | None = None  # the presented pose (ground truth), recorded for wide presentations
     approach_W: np.ndarray | None = None  # the taught grasp's approach axis there (see presented_approach)
     wall_time_s: float = 0.0
+    sim_time_s: float | None = None
+    profile_s: dict[str, float] | None = None  # where the wall time went (drake_grasp.profiling.PARTS)
     frames: dict[str, np.ndarray] = field(default_factory=dict)
 
     def record(self) -> dict[str, Any]:
@@ -142,7 +144,7 @@ class TrialResult:
                 "estimate_error_mm": _round(self.estimate_error_mm),
                 "estimate_error_deg": _round(self.estimate_error_deg), "looks": self.looks,
                 "planning_scene": "depth", "planning_scene_s": _round(self.planning_scene_s),
-                "obstacles": self.obstacles, "wall_time_s": round(self.wall_time_s, 3)}
+                "obstacles": self.obstacles, **timing_record(self)}
 
 
 def side_of(p_W: np.ndarray) -> str:
