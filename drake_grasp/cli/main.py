@@ -14,6 +14,7 @@ from typing import Callable, NoReturn, Sequence
 from drake_grasp import __version__
 from drake_grasp.catalogue import ARMS, OBJECTS, RECTANGLE_METHOD, perception_methods
 from drake_grasp.errors import UserError
+from drake_grasp.learning.devices import DEVICES
 from drake_grasp.pipelines.registry import names as pipeline_names
 from drake_grasp.trials.experiment import SENSING
 
@@ -158,11 +159,12 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
             raise UserError("reproduce all: --dual-arm and --presentations are trained-grasp's; run it alone")
         fields, body = run_reproduce_all(out, trials=args.trials, seed=args.seed, resume=args.resume,
                                          workers=args.workers, backend=args.backend, report_only=args.report_only,
-                                         sensing=args.sensing)
+                                         sensing=args.sensing, device=args.device)
     else:
         fields, body = run_reproduce(args.pipeline, out, trials=args.trials, seed=args.seed, resume=args.resume,
                                      workers=args.workers, backend=args.backend, report_only=args.report_only,
-                                     dual_arm=args.dual_arm, sensing=args.sensing, presentations=args.presentations)
+                                     dual_arm=args.dual_arm, sensing=args.sensing, presentations=args.presentations,
+                                     device=args.device)
     write_report(out, "reproduce", args.seed, started, fields, body)
     print(body)
     return 0
@@ -207,7 +209,7 @@ def cmd_train(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else Path("out") / f"train-{args.pipeline}" / "model.pt"
     options = _given_options(learning.train, f"train {args.pipeline}", epochs=args.epochs, optimizer=args.optimizer,
                              lr=args.lr, batch=args.batch, arch=args.arch, split=args.split, threads=args.threads,
-                             backbone=Path(args.backbone) if args.backbone else None)
+                             backbone=Path(args.backbone) if args.backbone else None, device=args.device)
     fields = learning.train([Path(d) for d in args.data], out, seed=args.seed, resume=args.resume, **options)
     write_report(out.parent, "train", args.seed, started, fields,
                  f"Trained on {', '.join(f'`{d}`' for d in args.data)}: {fields}\n\nCurves: `{out.with_suffix('.curves.png').name}`.\n")
@@ -223,7 +225,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     out = _out(args, f"evaluate-{args.pipeline}")
     checkpoint = Path(args.checkpoint) if args.checkpoint else learning.SHIPPED
-    options = _given_options(learning.evaluate, f"evaluate {args.pipeline}", split=args.split)
+    options = _given_options(learning.evaluate, f"evaluate {args.pipeline}", split=args.split, device=args.device)
     fields = learning.evaluate(Path(args.data), checkpoint, plots=out / learning.PLOTS, **options)
     body = learning.summary(fields, checkpoint, Path(args.data))
     write_report(out, "evaluate", None, started, {"checkpoint": str(checkpoint), **fields}, body)
@@ -294,6 +296,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--meshcat", action="store_true", help="also serve live Meshcat and print its URL")
     campaign_options(p)
 
+    def device_option(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--device", choices=DEVICES, default="cpu",
+                       help="where the learned models run: cpu (the default), cuda (mixed precision), or auto (a "
+                            "GPU when torch sees one)")
+
     def pose_method_options(p: argparse.ArgumentParser, *extra_methods: str) -> None:
         p.add_argument("--method", required=True, choices=[*perception_methods(), *extra_methods])
         p.add_argument("--object", help=f"shipped object ({', '.join(o for o in OBJECTS if OBJECTS[o].method)})")
@@ -341,6 +348,7 @@ def build_parser() -> argparse.ArgumentParser:
     campaign_options(p)
     p.add_argument("--report-only", action="store_true",
                    help="run nothing: rebuild the report from the records in OUT/trials.jsonl")
+    device_option(p)
 
     p = command("calibrate", cmd_calibrate, "Zhang calibration of a scenario's camera from rendered checkerboard "
                 "views; writes camera.yaml (the perceive --camera format) and a report against the truth")
@@ -386,6 +394,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="grasp-rectangle vgg16/resnet50: a torchvision-style pretrained state_dict for the backbone")
     p.add_argument("--threads", type=int, help="grasp-rectangle: torch threads (default torch's; on a machine "
                                                "busy with other work 1 is several times faster)")
+    device_option(p)
     p.set_defaults(out=None)
 
     p = command("evaluate", cmd_evaluate, "score a model on a dataset's test splits (pose-class: Table I)")
@@ -395,6 +404,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--split", choices=["image", "object", "all"],
                    help="grasp-rectangle: score the test side of the image-wise or object-wise split, or all the "
                         "images (a folder none of the model's training came from); default: each")
+    device_option(p)
 
     p = command("stream", cmd_stream, "replay a planned 5-DOF joint trajectory to the arm's microcontroller over the "
                 "serial link (framed, checksummed, acknowledged), or to a simulated one")

@@ -26,7 +26,8 @@ TIMING_FIELDS = ("wall_time_s", "perception_s", "planning_s", "planning_scene_s"
 
 def run_reproduce(name: str, out: Path, *, trials: int | None = None, seed: int = 0, resume: bool = False,
                   workers: int = 1, backend: str = "local", report_only: bool = False, dual_arm: int | None = None,
-                  sensing: str = "realistic", presentations: str = "paper") -> tuple[dict[str, Any], str]:
+                  sensing: str = "realistic", presentations: str = "paper", device: str = "cpu"
+                  ) -> tuple[dict[str, Any], str]:
     """Run the design's missing trials (all of them without ``resume``; none with ``report_only``), then
     build the report from the records. ``dual_arm``: extra dual-arm trials (default: the pipeline's, with the
     whole paper design; none with ``trials`` or wide ``presentations``)."""
@@ -52,7 +53,7 @@ def run_reproduce(name: str, out: Path, *, trials: int | None = None, seed: int 
         records = [done[spec.trial] for spec in design if spec.trial in done]
     else:
         if hasattr(experiment, "prepare"):  # a PreparedExperiment
-            experiment.prepare(out, seed, options, workers=workers, backend=backend, resume=resume)
+            experiment.prepare(out, seed, options, workers=workers, backend=backend, resume=resume, device=device)
         records = run_campaign(partial(experiment.trial, options=TrialOptions(seed=seed, sensing=sensing)), design,
                                out, partial(experiment.failed, seed=seed, sensing=sensing), workers=workers, backend=backend,
                                resume=resume, expect=expect)
@@ -65,8 +66,8 @@ PAPER_SUCCESSES = {"trained-grasp": "72/75", "pose-class": "175/180", "grasp-rec
 
 
 def run_reproduce_all(out: Path, *, trials: int | None = None, seed: int = 0, resume: bool = False, workers: int = 1,
-                      backend: str = "local", report_only: bool = False, sensing: str = "realistic"
-                      ) -> tuple[dict[str, Any], str]:
+                      backend: str = "local", report_only: bool = False, sensing: str = "realistic",
+                      device: str = "cpu") -> tuple[dict[str, Any], str]:
     """Every pipeline's experiment in turn, each into ``out/<pipeline>`` with its own report (as ``reproduce
     <pipeline>`` writes it), then one table of their headline figures beside the papers' and a still of each
     robot (``out/robots.png``)."""
@@ -74,7 +75,8 @@ def run_reproduce_all(out: Path, *, trials: int | None = None, seed: int = 0, re
     for name in names(with_experiment=True):
         started = time.perf_counter()
         fields, body = run_reproduce(name, out / name, trials=trials, seed=seed, resume=resume, workers=workers,
-                                     backend=backend, report_only=report_only, dual_arm=None, sensing=sensing)
+                                     backend=backend, report_only=report_only, dual_arm=None, sensing=sensing,
+                                     device=device)
         results[name] = write_report(out / name, "reproduce", seed, started, fields, body)
     rows = []
     for name, report in results.items():

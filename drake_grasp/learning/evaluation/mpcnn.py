@@ -16,6 +16,7 @@ from matplotlib.figure import Figure
 
 from drake_grasp.catalogue import POSE_CLASS_OBJECTS
 from drake_grasp.learning.data.pose_database import load_split
+from drake_grasp.learning.devices import resolve_device
 from drake_grasp.learning.models.mpcnn import CLASSES
 from drake_grasp.learning.models.pose_predictor import (
     SHIPPED,  # the default checkpoint, for the registry
@@ -27,16 +28,19 @@ from drake_grasp.visualization.plots import save_figure
 PLOTS = "confusion.png"  # evaluate's figure, in the report's folder
 
 
-def evaluate(data: Path, checkpoint: Path, *, plots: Path | None = None) -> dict[str, Any]:
-    """Table I on ``data``'s test splits: error rates of test I and II, overall and per object."""
-    net = load_model(checkpoint)
+def evaluate(data: Path, checkpoint: Path, *, plots: Path | None = None, device: str = "cpu") -> dict[str, Any]:
+    """Table I on ``data``'s test splits: error rates of test I and II, overall and per object (the MPCNN on
+    ``device``: cpu, cuda or auto)."""
+    where = resolve_device(device)
+    net = load_model(checkpoint).to(where)
     fields: dict[str, Any] = {"classes": CLASSES}
     per_object: dict[str, dict[str, Any]] = {o: {"object": o} for o in POSE_CLASS_OBJECTS}
     confusion = np.zeros((CLASSES, CLASSES), np.int64)
     for name, central in (("test1", False), ("test2", True)):
         split = load_split(data, "test1", central_only=central)
         with torch.no_grad():
-            predicted = net(split.images).argmax(1).numpy() if len(split.labels) else np.zeros(0, int)
+            predicted = (net(split.images.to(where)).argmax(1).cpu().numpy() if len(split.labels)
+                         else np.zeros(0, int))
         labels = split.labels.numpy()
         objects = [r["object"] for r in split.records if r.get("crop") is not None]
         wrong = Counter(o for o, p, t in zip(objects, predicted, labels) if p != t)

@@ -23,6 +23,7 @@ from drake_grasp.learning.data.cornell import (
     read_rgb,
 )
 from drake_grasp.learning.data.splits import EVALUATION_SPLITS, split_images
+from drake_grasp.learning.devices import resolve_device
 from drake_grasp.learning.models.rectangle_nets import (
     Prediction,
 )
@@ -76,14 +77,16 @@ def _score(predictor: RectanglePredictor, image: CornellImage) -> tuple[_Scored,
 
 
 def evaluate(data: Path, checkpoint: Path, *, plots: Path | None = None, split: str | None = None,
-             samples: int = 8) -> dict[str, Any]:
+             samples: int = 8, device: str = "cpu") -> dict[str, Any]:
     """The rectangle metric (top-1) and mean Jaccard index of ``checkpoint`` on the test side of ``data``'s
     image-wise and object-wise splits (``split``: only that one), with the forward pass plus decoding's latency
     per image. The top-level ``images``, ``accuracy``, ``mean_iou`` and ``latency_ms`` are the object-wise split's
     (the image-wise one's when the folder has no object ids, or ``split``'s). ``plots``: accuracy against the
-    Jaccard threshold, and ``samples`` annotated test images of each split in ``predictions/`` beside it."""
+    Jaccard threshold, and ``samples`` annotated test images of each split in ``predictions/`` beside it.
+    ``device``: where the model runs (cpu, cuda, auto)."""
     state = load_checkpoint(checkpoint)
-    predictor = RectanglePredictor(model_from_state(state), InputGeometry.from_dict(state["geometry"]), top_k=1)
+    predictor = RectanglePredictor(model_from_state(state), InputGeometry.from_dict(state["geometry"]), top_k=1,
+                                   device=resolve_device(device))
     data = Path(data)
     wanted = [split] if split else list(EVALUATION_SPLITS)
     scored: dict[tuple[str, int], _Scored] = {}

@@ -181,8 +181,9 @@ class RectanglePredictor:
     each other, 13 ms a frame on one against 30 ms median, 180 ms p90, on two; 7 ms on two when idle)."""
 
     def __init__(self, net: nn.Module, geometry: InputGeometry, *, top_k: int = 5, min_score: float = 0.0,
-                 threads: int | None = 1):
-        self.net = net.eval()
+                 threads: int | None = 1, device: torch.device = torch.device("cpu")):
+        self.device = device
+        self.net = net.eval().to(device)
         self.geometry = geometry
         self.top_k = top_k
         self.min_score = min_score
@@ -202,7 +203,7 @@ class RectanglePredictor:
     def infer(self, x: torch.Tensor, top_k: int | None = None) -> list[Prediction]:
         """Forward pass and decoding of one prepared input: rectangles in the input's pixels, best first."""
         with torch.inference_mode(), torch_threads(self.threads):
-            output = self.net(x)[0]
+            output = self.net(x.to(self.device))[0].float().cpu()
         return self.net.decode(output, top_k=top_k or self.top_k, min_score=self.min_score)
 
     def predict(self, rgb: np.ndarray, depth: np.ndarray, *, top_k: int | None = None) -> list[Prediction]:

@@ -21,6 +21,7 @@ from drake_grasp.catalogue import POSE_CLASS_OBJECTS
 from drake_grasp.errors import UserError
 from drake_grasp.learning import checkpoints
 from drake_grasp.learning.data.pose_database import TABLE, Split, load_split, read_table_height
+from drake_grasp.learning.devices import autocast, resolve_device
 from drake_grasp.learning.models.mpcnn import CLASSES, MPCNN
 from drake_grasp.learning.models.pose_predictor import CHECKPOINT_FORMAT, load_checkpoint
 from drake_grasp.perception.pose_classes import CLASS_SPAN_DEG, pose_classes
@@ -158,7 +159,7 @@ def _pooled_train_split(folders: list[Path], *, colour: bool) -> tuple[Split, to
 def train(data: Path | Sequence[Path], out: Path, *, epochs: int = 150, optimizer: str = "adam", lr: float = 0.001,
           momentum: float = 0.9, batch: int = 32, seed: int = 0, resume: bool = False, augment: bool = True,
           turn_deg: float = 3.0, shift_px: float = 2.0, tint_spread: float = 0.35, weight_decay: float = 1e-4,
-          label_smoothing: float = 0.05, arch: str = "mpcnn") -> dict[str, Any]:
+          label_smoothing: float = 0.05, arch: str = "mpcnn", device: str = "cpu") -> dict[str, Any]:
     """Train the MPCNN on the train split of ``data`` (a database, or several made from different seeds: their
 train splits pooled); ``out`` is the checkpoint (curves beside it).
 
@@ -169,7 +170,9 @@ train splits pooled); ``out`` is the checkpoint (curves beside it).
     warp of the table plane, :func:`yaw_jacobians`) and relabelled with the class of its turned yaw (the
     manifest records each training image's yaw): the train split's views 5 deg apart then show the classes'
     edges, which otherwise fall half-way between a class's last view (25 deg into it) and the next class's
-    first (30 deg), so test I's views 27 and 29 deg into a class would go to the next one."""
+    first (30 deg), so test I's views 27 and 29 deg into a class would go to the next one. ``device``: cpu, cuda
+    or auto (the augmentation stays on the CPU; each batch goes to the device)."""
+    where = resolve_device(device)
     if arch != "mpcnn":
         raise UserError(f"--arch: pose-class trains the MPCNN only (--arch mpcnn), not '{arch}'")
     if epochs < 1:
@@ -183,7 +186,7 @@ train splits pooled); ``out`` is the checkpoint (curves beside it).
     cropped = [r for r in split.records if r.get("crop") is not None]
     yaws = YawLabels.of(cropped)
     torch.manual_seed(seed)
-    net = MPCNN()
+    net = MPCNN().to(where)
     step = (torch.optim.SGD(net.parameters(), lr=lr, momentum=momentum, weight_decay=weight_decay)
             if optimizer == "sgd" else torch.optim.AdamW(net.parameters(), lr=lr, weight_decay=weight_decay))
     batches = -(-len(split.labels) // batch)
@@ -217,7 +220,9 @@ train splits pooled); ``out`` is the checkpoint (curves beside it).
                 images = jitter(grey, generator, shift_px=shift_px, turn=_yaw_warps(jacobians[index], delta))
             else:
                 images = split.images[index]
-            logits = net(images)
+            images, labels = images.to(where), labels.to(where)
+            with autocast(where):
+                logits = net(images).float()
             loss = loss_fn(logits, labels)
             step.zero_grad()
             loss.backward()

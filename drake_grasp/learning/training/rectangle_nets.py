@@ -30,6 +30,7 @@ from drake_grasp.learning.data.cornell import (
     read_rgb,
 )
 from drake_grasp.learning.data.splits import SPLIT_SEED, SPLITS, TEST_FRACTION, split_images
+from drake_grasp.learning.devices import autocast, resolve_device
 from drake_grasp.learning.models.rectangle_nets import (
     ARCHS,
     build,
@@ -148,13 +149,14 @@ def _collate(targets: list[dict[str, np.ndarray]]) -> dict[str, torch.Tensor]:
 def train(data: Path | Sequence[Path], out: Path, *, arch: str = "compact", epochs: int | None = None,
           optimizer: str | None = None, lr: float | None = None, momentum: float = 0.9, batch: int | None = None,
           seed: int = 0, resume: bool = False, split: str = "object", backbone: Path | None = None,
-          weight_decay: float = 1e-4, threads: int | None = None) -> dict[str, Any]:
+          weight_decay: float = 1e-4, threads: int | None = None, device: str = "cpu") -> dict[str, Any]:
     """Train ``arch`` (:data:`~drake_grasp.learning.models.rectangle_nets.ARCHS`) on the train side of ``split`` of
     each folder of ``data`` (pooled); ``out`` is the checkpoint (its curves beside it). Options left None take
     the arch's :data:`RECIPES`. ``backbone``: a torchvision-style state_dict for a paper arch's backbone
     (:func:`~drake_grasp.learning.models.rectangle_nets.load_backbone_state_dict`). ``threads``: torch's threads
     while training (None: torch's default; on a machine whose cores are busy with other work, 1 is several times
-    faster than more)."""
+    faster than more). ``device``: cpu, cuda or auto (mixed precision on a GPU)."""
+    where = resolve_device(device)
     if arch not in ARCHS:
         raise UserError(f"--arch: unknown grasp-rectangle model '{arch}' (known: {', '.join(ARCHS)})")
     if split not in SPLITS:
@@ -177,7 +179,7 @@ def train(data: Path | Sequence[Path], out: Path, *, arch: str = "compact", epoc
         raise UserError("--data: no folder given")
     geometry = recipe.geometry
     torch.manual_seed(seed)
-    net = build(arch, {"in_channels": geometry.in_channels, **recipe.config})
+    net = build(arch, {"in_channels": geometry.in_channels, **recipe.config}).to(where)
     if backbone is not None:
         if net.kind != "two_head":
             raise UserError(f"--backbone loads a VGG-16 or ResNet-50 state_dict: not for --arch {arch}")
@@ -222,16 +224,17 @@ def train(data: Path | Sequence[Path], out: Path, *, arch: str = "compact", epoc
 
     with torch_threads(threads):
         _epochs(net, step, schedule, windows, geometry, recipe, history, first=first, epochs=epochs, batch=batch,
-                seed=seed, save=save)
+                seed=seed, save=save, device=where)
     _curves(out.with_suffix(".curves.png"), history)
     return {"checkpoint": str(out), "arch": arch, "parameters": parameter_count(net), "epochs": epochs,
             "split": split, "train_images": len(windows), "final_loss": round(history["loss"][-1], 5),
-            "optimizer": optimizer, "lr": lr, "batch": batch, "geometry": geometry.as_dict()}
+            "optimizer": optimizer, "lr": lr, "batch": batch, "geometry": geometry.as_dict(), "device": where.type}
 
 
 def _epochs(net: nn.Module, step: torch.optim.Optimizer, schedule: torch.optim.lr_scheduler.LRScheduler,
             windows: list[_Window], geometry: InputGeometry, recipe: Recipe, history: dict[str, list[float]], *,
-            first: int, epochs: int, batch: int, seed: int, save: Callable[[int], None]) -> None:
+            first: int, epochs: int, batch: int, seed: int, save: Callable[[int], None],
+            device: torch.device = torch.device("cpu")) -> None:
     """Epochs ``first`` .. ``epochs`` - 1 of training, each on every image once, augmented (the last incomplete
     batch dropped), its mean losses appended to ``history`` and ``save(epoch)`` called after it."""
     batches = len(windows) // batch
@@ -247,7 +250,9 @@ def _epochs(net: nn.Module, step: torch.optim.Optimizer, schedule: torch.optim.l
                 x, rectangles, negatives = _augmented(windows[i], geometry, recipe, rng)
                 inputs.append(x)
                 targets.append(net.encode(rectangles, x.shape[-1], rng, negatives))
-            loss, parts = net.loss(net(torch.from_numpy(np.stack(inputs))), _collate(targets))
+            with autocast(device):
+                output = net(torch.from_numpy(np.stack(inputs)).to(device))
+            loss, parts = net.loss(output.float(), {k: v.to(device) for k, v in _collate(targets).items()})
             step.zero_grad()
             loss.backward()
             step.step()

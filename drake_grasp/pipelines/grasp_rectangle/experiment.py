@@ -60,8 +60,8 @@ class GraspRectangleExperiment(TrialExperiment):
     def paper_design(self) -> list[RectangleTrialSpec]:
         return paper_design()
 
-    def prepare(self, out: Path, seed: int, options: DesignOptions, *, workers: int, backend: str, resume: bool
-                ) -> None:
+    def prepare(self, out: Path, seed: int, options: DesignOptions, *, workers: int, backend: str, resume: bool,
+                device: str = "cpu") -> None:
         """Table II for a whole run (not for ``--trials N``): the dataset from ``seed`` and every shipped model's
         rectangle-metric accuracy on it."""
         if options.trials is not None:
@@ -70,7 +70,7 @@ class GraspRectangleExperiment(TrialExperiment):
 
         dataset = out / "dataset"
         run_dataset(dataset, seed, workers=workers, backend=backend, resume=resume)
-        write_json(out / TABLE_II, {"seed": seed, "dataset": str(dataset), "models": table_ii(dataset, out)})
+        write_json(out / TABLE_II, {"seed": seed, "dataset": str(dataset), "models": table_ii(dataset, out, device)})
 
     def run_trial(self, spec: RectangleTrialSpec, *, seed: int, sensing: str, keep_frames: bool = False,
                   meshcat: Meshcat | None = None) -> RectangleTrialResult:
@@ -90,7 +90,7 @@ class GraspRectangleExperiment(TrialExperiment):
 EXPERIMENT = GraspRectangleExperiment()
 
 
-def table_ii(dataset: Path, out: Path) -> list[dict[str, Any]]:
+def table_ii(dataset: Path, out: Path, device: str = "cpu") -> list[dict[str, Any]]:
     """Every shipped model (``models/grasp_rectangle/models.json``: what each was trained on, with what compute,
     its accuracy on its own training images) scored on ``dataset``: its object-wise test side, and all of it (a
     dataset from a fresh seed: every shape unseen bar the paper's five objects)."""
@@ -99,7 +99,8 @@ def table_ii(dataset: Path, out: Path) -> list[dict[str, Any]]:
     rows = []
     for entry in json.loads(MANIFEST.read_text())["models"]:
         checkpoint = MANIFEST.parent / entry["checkpoint"]
-        fields = evaluate(dataset, checkpoint, plots=out / f"table2_{checkpoint.stem}.png", split="object")
+        fields = evaluate(dataset, checkpoint, plots=out / f"table2_{checkpoint.stem}.png", split="object",
+                          device=device)
         rows.append({**{k: entry[k] for k in ("arch", "parameters", "trained_on", "compute", "train_accuracy",
                                               "train_mean_iou")},
                      "checkpoint": entry["checkpoint"], "images": fields["images"], "accuracy": fields["accuracy"],

@@ -72,8 +72,8 @@ class PoseClassExperiment(TrialExperiment):
     def paper_design(self) -> list[PoseTrialSpec]:
         return paper_design()
 
-    def prepare(self, out: Path, seed: int, options: DesignOptions, *, workers: int, backend: str, resume: bool
-                ) -> None:
+    def prepare(self, out: Path, seed: int, options: DesignOptions, *, workers: int, backend: str, resume: bool,
+                device: str = "cpu") -> None:
         """Table I for a whole run (not for ``--trials N``): the database from ``seed`` and the shipped MPCNN's
         error rates on it."""
         if options.trials is not None:
@@ -84,7 +84,7 @@ class PoseClassExperiment(TrialExperiment):
 
         database = out / "database"
         run_dataset(database, seed, workers=workers, backend=backend, resume=resume)
-        fields = evaluate(database, SHIPPED, plots=out / "confusion.png")
+        fields = evaluate(database, SHIPPED, plots=out / "confusion.png", device=device)
         write_json(out / TABLE_I, {"seed": seed, "checkpoint": str(SHIPPED), **fields})
 
     def run_trial(self, spec: PoseTrialSpec, *, seed: int, sensing: str, keep_frames: bool = False,
