@@ -216,7 +216,7 @@ def test_reproduce_all_runs_every_pipeline_and_tables_their_figures(tmp_path, mo
 
     calls = []
 
-    def fake_reproduce(name, out, *, trials, seed, resume, workers, backend, report_only, dual_arm, sensing):
+    def fake_reproduce(name, out, *, trials, seed, resume, workers, backend, report_only, dual_arm, sensing, device):
         calls.append((name, out.name, trials, seed, sensing))
         out.mkdir(parents=True, exist_ok=True)
         fields = {"trials": 4, "successes": 3, "outcomes": {"success": 3, "dropped": 1}, "sensing": sensing}
