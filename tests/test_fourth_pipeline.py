@@ -11,7 +11,7 @@ from __future__ import annotations
 import json
 import time
 from collections.abc import Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
 from typing import Any
@@ -38,7 +38,7 @@ from drake_grasp.profiling import PARTS
 from drake_grasp.scenarios.scenario import load_scenario, with_objects
 from drake_grasp.scenarios.station import build_station
 from drake_grasp.trials.rig import TrialRig, build_trial_rig
-from drake_grasp.trials.runner import TrialRun, conclude, timing_record
+from drake_grasp.trials.runner import TrialFigures, TrialRun, conclude, timing_record
 from drake_grasp.trials.skeleton import TrialExperiment
 
 NAME, SCENARIO, ROBOT, ARM, CAMERA, OBJECT = "toy-top-down", "lwa4d_table", "lwa4d", "arm", "workspace", "box"
@@ -133,7 +133,7 @@ class ToySpec:
 
 
 @dataclass
-class ToyResult:
+class ToyResult(TrialFigures):
     """One trial's outcome and figures (conclude sets outcome, reason, lift_mm, frames, wall_time_s)."""
 
     spec: ToySpec
@@ -144,12 +144,6 @@ class ToyResult:
     lift_mm: float | None = None
     estimate_error_mm: float | None = None  # the top centre's distance from the truth
     estimate_error_deg: float | None = None  # the yaw's error, modulo the box's half turn
-    planning_s: float | None = None
-    perception_s: float | None = None
-    wall_time_s: float = 0.0
-    sim_time_s: float | None = None
-    profile_s: dict[str, float] | None = None  # where the wall time went (drake_grasp.profiling.PARTS)
-    frames: dict[str, np.ndarray] = field(default_factory=dict)
 
     def record(self) -> dict[str, Any]:
         own = ("seed", "sensing", "outcome", "reason", "lift_mm", "estimate_error_mm", "estimate_error_deg",

@@ -184,7 +184,20 @@ def conclude(result: R, outcome: TrialOutcome, score: Callable[[], dict[str, Any
     return result
 
 
-def timing_record(result: Any) -> dict[str, Any]:
+@dataclass(kw_only=True)
+class TrialFigures:
+    """What every pipeline's trial result carries beside its own fields: the perception and planning times, the
+    wall and simulated times, where the wall time went, and with ``keep_frames`` the annotated frames."""
+
+    perception_s: float | None = None
+    planning_s: float | None = None
+    wall_time_s: float = 0.0
+    sim_time_s: float | None = None
+    profile_s: dict[str, float] | None = None  # where the wall time went (drake_grasp.profiling.PARTS)
+    frames: dict[str, np.ndarray] = field(default_factory=dict)
+
+
+def timing_record(result: TrialFigures) -> dict[str, Any]:
     """A trial record's timing fields: ``wall_time_s``, ``sim_time_s`` and ``profile_s`` (where the wall time
     went, :data:`drake_grasp.profiling.PARTS`; None for a trial that did not simulate)."""
     return {"wall_time_s": round(result.wall_time_s, 3), "sim_time_s": result.sim_time_s,

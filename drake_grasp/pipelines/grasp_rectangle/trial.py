@@ -49,7 +49,7 @@ from drake_grasp.poses import rest_rotation
 from drake_grasp.scenarios.scenario import load_scenario, with_objects
 from drake_grasp.scenarios.station import Station, build_station
 from drake_grasp.trials.rig import TrialRig, build_trial_rig
-from drake_grasp.trials.runner import TrialRun, conclude, timing_record
+from drake_grasp.trials.runner import TrialFigures, TrialRun, conclude, timing_record
 
 SCENARIO, CAMERA, ROBOT, ARM = "arm5_bench", "overhead", "arm5", "arm"
 MODELS = models_root() / "grasp_rectangle"  # the shipped network and calibrated camera
@@ -246,7 +246,7 @@ class RectangleTrialSpec:
 
 
 @dataclass
-class RectangleTrialResult:
+class RectangleTrialResult(TrialFigures):
     spec: RectangleTrialSpec
     seed: int
     outcome: str
@@ -258,13 +258,7 @@ class RectangleTrialResult:
     open_width_mm: float | None = None  # how wide the gripper opened at PRE-PICK (the rectangle's opening + margin)
     serial_frames: int | None = None  # joint-angle frames the microcontroller acknowledged (None: no link)
     serial_failures: int | None = None  # sends that failed (each reported, the next period sends again)
-    perception_s: float | None = None
-    planning_s: float | None = None
-    wall_time_s: float = 0.0
-    sim_time_s: float | None = None
-    profile_s: dict[str, float] | None = None  # where the wall time went (drake_grasp.profiling.PARTS)
     modes: list[str] = field(default_factory=list)  # the planner's modes after HOME, in order (the task flow)
-    frames: dict[str, np.ndarray] = field(default_factory=dict)
 
     def record(self) -> dict[str, Any]:
         r = _round

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import itertools
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
 from typing import Any
@@ -56,7 +56,7 @@ from drake_grasp.scenarios.illumination import under_illumination
 from drake_grasp.scenarios.scenario import load_scenario, with_objects
 from drake_grasp.scenarios.station import Station, build_station
 from drake_grasp.trials.rig import TrialRig, build_trial_rig
-from drake_grasp.trials.runner import TrialRun, conclude, timing_record
+from drake_grasp.trials.runner import TrialFigures, TrialRun, conclude, timing_record
 
 SCENARIO, CAMERA, ROBOT, ARM = "lwa4d_table", "workspace", "lwa4d", "arm"
 MODELS = models_root() / "pose_class"  # the shipped MPCNN, colour dictionary and calibrated camera
@@ -309,7 +309,7 @@ class PoseTrialSpec:
 
 
 @dataclass
-class PoseTrialResult:
+class PoseTrialResult(TrialFigures):
     spec: PoseTrialSpec
     seed: int
     outcome: str
@@ -322,12 +322,6 @@ class PoseTrialResult:
     place_error_mm: float | None = None  # the object's final distance from the destination
     estimate_error_mm: float | None = None  # the perceived position vs the truth (the target's)
     estimate_error_deg: float | None = None  # the class centre's yaw vs the truth (modulo the object's period)
-    perception_s: float | None = None
-    planning_s: float | None = None
-    wall_time_s: float = 0.0
-    sim_time_s: float | None = None
-    profile_s: dict[str, float] | None = None  # where the wall time went (drake_grasp.profiling.PARTS)
-    frames: dict[str, np.ndarray] = field(default_factory=dict)
 
     def record(self) -> dict[str, Any]:
         r = _round

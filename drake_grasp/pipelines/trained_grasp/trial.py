@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from functools import cache, partial
 from typing import Any, Literal
 
@@ -47,7 +47,7 @@ from drake_grasp.poses import pose_error
 from drake_grasp.scenarios.scenario import load_scenario
 from drake_grasp.scenarios.station import Station, build_station
 from drake_grasp.trials.rig import TrialRig, build_trial_rig
-from drake_grasp.trials.runner import TrialOutcome, TrialRun, conclude, timing_record
+from drake_grasp.trials.runner import TrialFigures, TrialOutcome, TrialRun, conclude, timing_record
 
 ROBOT = "pr2"
 CAMERA = "head"
@@ -102,15 +102,13 @@ class TrialSpec:
 
 
 @dataclass
-class TrialResult:
+class TrialResult(TrialFigures):
     spec: TrialSpec
     seed: int
     outcome: str
     sensing: str = "realistic"
     arm: str | None = None
     reason: str = ""
-    perception_s: float | None = None
-    planning_s: float | None = None
     grasp_done_after_pose_s: float | None = None  # simulated time from the pose estimate to the end of the lift
     translation_error_mm: float | None = None  # achieved vs taught X_OG
     rotation_error_deg: float | None = None
@@ -121,10 +119,6 @@ class TrialResult:
     obstacles: int | None = None  # boxes in it
     X_WO: RigidTransform | None = None  # the presented pose (ground truth), recorded for wide presentations
     approach_W: np.ndarray | None = None  # the taught grasp's approach axis there (see presented_approach)
-    wall_time_s: float = 0.0
-    sim_time_s: float | None = None
-    profile_s: dict[str, float] | None = None  # where the wall time went (drake_grasp.profiling.PARTS)
-    frames: dict[str, np.ndarray] = field(default_factory=dict)
 
     def record(self) -> dict[str, Any]:
         side = self.spec.side
