@@ -39,9 +39,6 @@ class Stopwatch:
             inner = sum(self.seconds.values()) - before
             self.seconds[part] += time.perf_counter() - start - inner
 
-    def add(self, part: str, seconds: float) -> None:
-        self.seconds[part] += seconds
-
 
 def profile(measured: dict[str, float], simulated_s: float, wall_s: float) -> dict[str, float]:
     """The six parts of a trial's ``wall_s`` from the ``measured`` parts and the wall time spent simulating
