@@ -196,6 +196,10 @@ class TrialFigures:
     profile_s: dict[str, float] | None = None  # where the wall time went (drake_grasp.profiling.PARTS)
     frames: dict[str, np.ndarray] = field(default_factory=dict)
 
+    def record(self) -> dict[str, Any]:
+        """The trial's record (``trials.jsonl``): each pipeline's result gives its own."""
+        raise NotImplementedError
+
 
 def timing_record(result: TrialFigures) -> dict[str, Any]:
     """A trial record's timing fields: ``wall_time_s``, ``sim_time_s`` and ``profile_s`` (where the wall time

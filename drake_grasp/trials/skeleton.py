@@ -12,27 +12,19 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any
 
 from pydrake.geometry import Meshcat
 from pydrake.systems.framework import Diagram
 
 from drake_grasp.campaigns.campaign import Output, Spec
 from drake_grasp.trials.experiment import DesignOptions, TrialOptions
-from drake_grasp.trials.runner import recorded_output
+from drake_grasp.trials.runner import TrialFigures, recorded_output
 from drake_grasp.visualization.meshcat import new_meshcat
 
 # How deep diagram.dot draws the trial diagram: 2 opens the station, so the plant, the scene graph, the cameras
 # and the drivers show beside the perception, grasp-transform, IK, trajectory and planner blocks.
 DIAGRAM_DEPTH = 2
-
-
-class TrialResult(Protocol):
-    """What a pipeline's trial leaves: its record, and with ``keep_frames`` the annotated frames."""
-
-    frames: dict
-
-    def record(self) -> dict[str, Any]: ...
 
 
 class TrialExperiment:
@@ -45,11 +37,11 @@ class TrialExperiment:
         raise NotImplementedError
 
     def run_trial(self, spec: Spec, *, seed: int, sensing: str, keep_frames: bool = False,
-                  meshcat: Meshcat | None = None) -> TrialResult:
+                  meshcat: Meshcat | None = None) -> TrialFigures:
         """One trial end to end; with ``keep_frames`` the annotated frames too, drawn in ``meshcat``."""
         raise NotImplementedError
 
-    def error_result(self, spec: Spec, *, seed: int, sensing: str, reason: str) -> TrialResult:
+    def error_result(self, spec: Spec, *, seed: int, sensing: str, reason: str) -> TrialFigures:
         """The result of a trial that raised ``reason``."""
         raise NotImplementedError
 
