@@ -32,7 +32,6 @@ from drake_grasp.perception.detections import PoseEstimate
 from drake_grasp.perception.drawing import draw_frame, draw_text
 from drake_grasp.pipelines.registry import PIPELINES, Pipeline, register
 from drake_grasp.planning.grasp_motion import GraspMotionOptions
-from drake_grasp.planning.ik import plant_positions
 from drake_grasp.planning.scene import PlanningScene
 from drake_grasp.profiling import PARTS
 from drake_grasp.scenarios.scenario import load_scenario, with_objects
@@ -91,13 +90,12 @@ class TopDownTransform:
     round). The belief holds the robot as measured and no object: the planners leave the objects be."""
 
     def __init__(self, planning: PlanningScene):
-        self._station, self._belief = planning.station, planning.belief
-        self._station.place_objects(self._belief, (OBJECT,), {})
+        self._planning = planning
+        planning.station.place_objects(planning.belief, (OBJECT,), {})
 
     def targets(self, request: PlanRequest, task: object) -> GraspTargets | PlanFailure:
         estimate: PoseEstimate = request.detections[0]  # the toy has no task: always the box
-        station = self._station
-        station.plant.SetPositions(station.plant_context(self._belief), station.robots[ROBOT].model, request.q_robot)
+        self._planning.believe_robot(ROBOT, request.q_robot)
         X_WO = estimate.X_WO
         yaw = RollPitchYaw(X_WO.rotation()).yaw_angle()
         p_WG = X_WO.translation() + [0.0, 0.0, FINGERTIP - GRASP_DEPTH]
@@ -107,7 +105,7 @@ class TopDownTransform:
             X_WG = RigidTransform(top_down(yaw + turn, closing="across"), p_WG)  # across the long axis
             alternatives.append({ARM: GraspTarget(ARM, X_WG, pregrasp_pose(X_WG, MOTION.pregrasp_distance), OBJECT,
                                                   close_width=close)})
-        return GraspTargets(plant_positions(station, self._belief), [alternatives], preferred=ARM)
+        return GraspTargets(self._planning.believed_positions(), [alternatives], preferred=ARM)
 
 
 @cache

@@ -20,8 +20,8 @@ def run_perceive(method: str, *, rgb: Path, depth: Path, camera: Path, object_na
     result as ``perceive`` prints it (the method's JSON plus ``latency_ms``); the detection drawn into
     ``annotate_to`` when given."""
     model = CameraModel.from_yaml(camera)
-    images = {"--rgb": (rgb, read_rgb(rgb)), "--depth": (depth, read_depth(depth))}
-    for path, image in images.values():
+    colour, depth_m = read_rgb(rgb), read_depth(depth)
+    for path, image in ((rgb, colour), (depth, depth_m)):
         if image.shape[:2] != (model.height, model.width):
             raise UserError(f"{path}: image is {image.shape[1]}x{image.shape[0]}, "
                             f"the camera {camera} is {model.width}x{model.height}")
@@ -41,8 +41,8 @@ def run_perceive(method: str, *, rgb: Path, depth: Path, camera: Path, object_na
         def to_json(estimate):
             return estimate.to_json()
     start = time.perf_counter()
-    detection = estimator.estimate(images["--rgb"][1], images["--depth"][1], model)
+    detection = estimator.estimate(colour, depth_m, model)
     result = to_json(detection) | {"latency_ms": round((time.perf_counter() - start) * 1000, 3), **extra}
     if annotate_to is not None:
-        write_png(annotate_to, annotate(images["--rgb"][1], detection, model))
+        write_png(annotate_to, annotate(colour, detection, model))
     return result

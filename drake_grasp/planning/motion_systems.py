@@ -183,12 +183,13 @@ class TrajectoryOptimizationSystem(LeafSystem):
         """Object ``index``'s first candidate whose whole motion plans from ``q_now`` in the scene ``q_plant``
         (at most MAX_CANDIDATES tried)."""
         failures: list[PlanFailure] = []
+        several = len(solutions.targets.objects) > 1  # the arms planned before stand elsewhere than IK saw them
         for candidate in solutions.candidates[index]:
             if candidate.target is None:
                 failures.append(PlanFailure("unreachable", candidate.ik.reason))
                 continue
             q_pregrasp = candidate.ik.q
-            if len(solutions.targets.objects) > 1:  # the arms planned before stand elsewhere than IK saw them
+            if several:
                 q_pregrasp = q_now.copy()
                 rows = self._planning.arm(self._robot, candidate.ik.arm).arm_in_posture
                 q_pregrasp[rows] = candidate.ik.q[rows]

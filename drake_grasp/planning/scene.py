@@ -22,7 +22,7 @@ from pydrake.multibody.tree import BodyIndex
 from pydrake.systems.framework import Context
 
 from drake_grasp.perception.obstacles import PerceivedWorld
-from drake_grasp.planning.ik import ArmScene
+from drake_grasp.planning.ik import ArmScene, plant_positions
 from drake_grasp.planning.world import surface_points, unknown_models
 from drake_grasp.scenarios.station import Station
 
@@ -91,6 +91,15 @@ class PlanningScene:
         if body.index() not in self._surface_points:
             self._surface_points[body.index()] = surface_points(self.station, body)
         return self._surface_points[body.index()]
+
+    def believe_robot(self, robot: str, q_robot: np.ndarray) -> None:
+        """``robot``'s measured positions (its model's q) into the belief context."""
+        self.station.plant.SetPositions(self.station.plant_context(self.belief), self.station.robots[robot].model,
+                                        q_robot)
+
+    def believed_positions(self) -> np.ndarray:
+        """The plant's positions in the belief context: what :class:`GraspTargets` carries to the planners."""
+        return plant_positions(self.station, self.belief)
 
     def set_positions(self, q_plant: np.ndarray) -> None:
         """The plant's positions ``q_plant`` into the planning context."""

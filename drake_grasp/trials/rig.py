@@ -51,7 +51,6 @@ class TrialRig:
     """A station with its perception, grasp transform, IK, trajectory optimisation, trajectory source and
     planner wired in one diagram, built once and reused across trials."""
 
-    station: Station
     planning: PlanningScene
     diagram: Diagram
     robot: str
@@ -66,6 +65,10 @@ class TrialRig:
     camera_pose: CameraPoseRefinement | None = None  # the plane refinement of the believed camera pose
     annotators: list[Annotate] = field(default_factory=list)
     calibration: CameraModel | None = None  # the calibrated camera perception and planning use, if any
+
+    @property
+    def station(self) -> Station:
+        return self.planning.station
 
     def believed_camera(self, root: Context) -> CameraModel:
         """The camera perception and planning use (intrinsics and the pose the robot believes), in ``root``."""
@@ -161,5 +164,5 @@ def build_trial_rig(planning: PlanningScene, *, robot: str, camera: str, estimat
     builder.Connect(planner.GetOutputPort("mode"), monitor.GetInputPort("mode"))
     diagram = builder.Build()
     diagram.set_name("trial")
-    return TrialRig(station, planning, diagram, robot, camera, systems, planner, grasp_transform, ik, trajopt, source, monitor,
+    return TrialRig(planning, diagram, robot, camera, systems, planner, grasp_transform, ik, trajopt, source, monitor,
                     refinement, list(annotators), calibration)

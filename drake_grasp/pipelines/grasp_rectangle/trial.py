@@ -43,7 +43,6 @@ from drake_grasp.perception.camera import CameraModel, plane_region_mask
 from drake_grasp.perception.detections import RectangleDetection
 from drake_grasp.perception.grasp_rectangles import RectangleGraspDetector, RectanglePredictor, annotate
 from drake_grasp.planning.grasp_motion import GraspMotionOptions, gripper_opening
-from drake_grasp.planning.ik import plant_positions
 from drake_grasp.planning.scene import PlanningScene
 from drake_grasp.poses import rest_rotation
 from drake_grasp.scenarios.scenario import load_scenario, with_objects
@@ -128,18 +127,15 @@ class RectangleGraspTransform:
     at PRE-PICK, dropped over the drop place. Rectangles wider than the gripper opens are skipped, and said."""
 
     def __init__(self, planning: PlanningScene):
-        self._station = station = planning.station
-        self._belief = planning.belief  # the robot as measured; no object (the planners leave the objects be)
-        set_objects(station, self._belief, {})
-        self._widest = gripper_opening(station, ROBOT, "gripper")
+        self._planning = planning  # its belief: the robot as measured; no object (the planners leave them be)
+        set_objects(planning.station, planning.belief, {})
+        self._widest = gripper_opening(planning.station, ROBOT, "gripper")
 
     def targets(self, request: PlanRequest, task: RectangleTask) -> GraspTargets | PlanFailure:
         if task is None:
             return PlanFailure("planning_failed", "no task: set one with TrialRun.set_task")
         detection: RectangleDetection = request.detections[0]
-        plant = self._station.plant
-        plant.SetPositions(self._station.plant_context(self._belief), self._station.robots[ROBOT].model,
-                           request.q_robot)
+        self._planning.believe_robot(ROBOT, request.q_robot)
         alternatives, skipped = [], []
         for k, rectangle in enumerate(detection.rectangles):
             try:
@@ -165,7 +161,7 @@ class RectangleGraspTransform:
                     close_width=close_width, open_width=open_width)})
         if not alternatives:
             return PlanFailure("unreachable", "no rectangle to grasp: " + "; ".join(skipped))
-        return GraspTargets(plant_positions(self._station, self._belief), [alternatives], preferred=ARM,
+        return GraspTargets(self._planning.believed_positions(), [alternatives], preferred=ARM,
                             info={"skipped": skipped})
 
 

@@ -49,7 +49,6 @@ from drake_grasp.perception.pose_classes import pose_class, yaw_error_deg
 from drake_grasp.perception.pose_classifier import ObjectModel, PoseClassifier, annotate, bearing_deg
 from drake_grasp.perception.segmentation import ColourDictionary
 from drake_grasp.planning.grasp_motion import GraspMotionOptions
-from drake_grasp.planning.ik import plant_positions
 from drake_grasp.planning.scene import PlanningScene
 from drake_grasp.poses import rest_rotation
 from drake_grasp.scenarios.illumination import under_illumination
@@ -209,10 +208,9 @@ class PoseClassGraspTransform:
     every classified object where perception puts it (the others parked away, unseen)."""
 
     def __init__(self, planning: PlanningScene, X_WT: RigidTransform):
-        self._station = planning.station
+        self._planning = planning  # its belief: the robot as measured, the classified objects where perception puts them
         self._table_height = float(X_WT.translation()[2])
         self._X_WT = X_WT
-        self._belief = planning.belief  # the robot as measured, the classified objects where perception puts them
 
     def targets(self, request: PlanRequest, task: PoseClassTask) -> GraspTargets | PlanFailure:
         if task is None:
@@ -224,12 +222,10 @@ class PoseClassGraspTransform:
             return PlanFailure("not_recognised", f"no segment classified as a {task.object} (seen: {named})")
         if found.upright:
             return PlanFailure("unreachable", f"the {task.object} stands upright: no top-down grasp across it")
-        plant = self._station.plant
-        plant.SetPositions(self._station.plant_context(self._belief), self._station.robots[ROBOT].model,
-                           request.q_robot)
+        self._planning.believe_robot(ROBOT, request.q_robot)
         poses = {name: object_pose(self._X_WT, name, o.upright, o.yaw, (self._X_WT.inverse() @ o.p_WO)[:2])
                  for name in POSE_CLASS_OBJECTS if (o := seen.of(name)) is not None}
-        set_objects(self._station, self._belief, poses)
+        set_objects(self._planning.station, self._planning.belief, poses)
         height = self._table_height + max(REST_HEIGHT[task.object], GRASP_HEIGHT_MIN)
         # The gripper takes the object at its grasp point and puts its centre on the destination, turned about
         # the vertical by whichever of PLACE_TURNS the arm reaches first (at any yaw it rests there as well).
@@ -255,7 +251,7 @@ class PoseClassGraspTransform:
                 places.append(RigidTransform(R_turn @ R, [p[0], p[1], height + PLACE_DROP]))
             alternatives.append({ARM: GraspTarget(ARM, X_WG, pregrasp_pose(X_WG, MOTION.pregrasp_distance),
                                                   task.object, X_WG_places=tuple(places), close_width=close_width)})
-        return GraspTargets(plant_positions(self._station, self._belief), [alternatives], preferred=ARM,
+        return GraspTargets(self._planning.believed_positions(), [alternatives], preferred=ARM,
                             info={"pose_class": found.pose_class, "p_WO": found.p_WO})
 
 

@@ -39,7 +39,6 @@ from drake_grasp.perception.methods import PoseMethod, make_method
 from drake_grasp.perception.obstacles import ObstacleBox, OccupancyOptions, PerceivedWorld, obstacle_boxes
 from drake_grasp.pipelines.trained_grasp.demonstrations import DEMONSTRATIONS, HOLD_POINTS
 from drake_grasp.planning.grasp_motion import GraspMotionOptions
-from drake_grasp.planning.ik import plant_positions
 from drake_grasp.planning.planner import Mode
 from drake_grasp.planning.scene import PlanningScene
 from drake_grasp.planning.world import leave_out_of_renders, unknown_models
@@ -564,14 +563,14 @@ class TaughtGraspTransform:
     approach; the arm on the side the object was seen is tried first."""
 
     def __init__(self, planning: PlanningScene):
-        self._station = planning.station
-        self._belief = planning.belief  # the world as believed, rebuilt for each request
-        leave_unknown_out_of_renders(planning.station, self._belief)
+        self._planning = planning  # its belief: the world as believed, rebuilt for each request
+        leave_unknown_out_of_renders(planning.station, planning.belief)
 
     def targets(self, request: PlanRequest, task: TaughtTask) -> GraspTargets | PlanFailure:
         if task is None:
             return PlanFailure("planning_failed", "no task: set one with TrialRun.set_task")
-        poses, world = planning_scene(self._station, self._belief, request, task.symmetries, task.instances)
+        poses, world = planning_scene(self._planning.station, self._planning.belief, request, task.symmetries,
+                                      task.instances)
         objects = []
         for X_WO, grasps, symmetry, instance in zip(poses, task.grasps, task.symmetries, task.instances):
             withdraw_W = withdrawal(X_WO.translation(), world.boxes)
@@ -588,7 +587,7 @@ class TaughtGraspTransform:
                 alternatives.append(alternative)
             objects.append(alternatives)
         seen_on = side_of(poses[0].translation())
-        return GraspTargets(plant_positions(self._station, self._belief), objects, preferred=seen_on,
+        return GraspTargets(self._planning.believed_positions(), objects, preferred=seen_on,
                             info={"X_WO": poses, "planning_scene_s": world.build_s, "obstacles": len(world.boxes)},
                             world=world)
 
