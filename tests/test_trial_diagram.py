@@ -136,7 +136,7 @@ def test_the_blocks_plan_in_turn_from_a_request():
 
     solutions = ik.solutions(transform.targets(request, TaughtTask([grasps], [rig.method.symmetry],
                                                                    [rig.instances[0]])), request)
-    assert isinstance(solutions, IkSolutions) and solutions.candidates[0]  # solved before the motion is planned
+    assert isinstance(solutions, IkSolutions) and solutions.candidates[0]  # the first candidate solved when read
     plan = motion.plan(solutions, request)
     assert isinstance(plan, GraspPlan) and plan.info["arm"] in ("right", "left") and plan.release_hold
     assert plan.to_pregrasp.end_time() > 0 and plan.approach.end_time() > 0 and plan.lift.end_time() > 0

@@ -30,6 +30,7 @@ from pydrake.math import RigidTransform
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Body, Joint
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
+from pydrake.systems.sensors import ImageDepth32F, ImageRgba8U
 
 from drake_grasp.profiling import Stopwatch
 
@@ -116,11 +117,12 @@ class NoisyImage(_SeededSystem):
         self.DeclareAbstractOutputPort("image", lambda: model.Clone(), self._calc)
 
     def _calc(self, context: Context, output: AbstractValue) -> None:
-        with self._stopwatch.measure("sensing"):  # less the render its input pulls, measured there
-            self._noisy(context, output)
+        with self._stopwatch.measure("sensing"):  # less the render its input pulls, measured apart
+            with self._stopwatch.measure("render"):
+                image = self._image.Eval(context)
+            self._noisy(context, image, output)
 
-    def _noisy(self, context: Context, output: AbstractValue) -> None:
-        image = self._image.Eval(context)
+    def _noisy(self, context: Context, image: ImageRgba8U | ImageDepth32F, output: AbstractValue) -> None:
         frame = int(round((context.get_time() - self._offset) * self._fps))
         seed = self.seed(context)
         rng = _trial_rng(seed, 1 if self._kind == "rgb" else 2, frame)

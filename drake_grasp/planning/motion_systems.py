@@ -7,8 +7,8 @@ In a trial's diagram they sit between the grasp transform and the robot::
 
 * :class:`IkSystem`: ``targets`` (:class:`GraspTargets`) and the ``request`` -> ``solutions``
   (:class:`IkSolutions`): Drake InverseKinematics of each alternative's pre-grasp, in order, the arm chosen by
-  reach (the preferred arm first) with a fall-back to the other, solved in the block's own calc: per object the
-  first MAX_CANDIDATES candidates, as many as the next block may try.
+  reach (the preferred arm first) with a fall-back to the other: per object the first MAX_CANDIDATES
+  candidates, as many as the next block may try, each solved when that block first reads it.
 * :class:`TrajectoryOptimizationSystem`: ``solutions`` -> ``plan`` (``GraspPlan | PlanFailure``): the shared
   grasp motion (:mod:`drake_grasp.planning.grasp_motion`) for each solution until one plans end to end; with
   several objects, each object's arm in turn (the arm planned first standing at its grasp), both orders,
@@ -78,12 +78,44 @@ def _nearer_pregrasp(target: GraspTarget) -> RigidTransform:
     return RigidTransform(target.X_WG_pregrasp.rotation(), p_WG + NEARER_PREGRASP * (p_WP - p_WG))
 
 
+class Candidates:
+    """One object's IK candidates (at most MAX_CANDIDATES of ``found``), each solved when it is first read and
+    kept: the trajectory optimisation stops at the first that plans, so the rest are never solved (the same
+    answers, in the same order, as solving them all up front). Read again (another arm order), it solves
+    nothing twice. A value: copying it shares what is solved and what is not yet."""
+
+    def __init__(self, found: Iterator[IkCandidate]):
+        self._found = itertools.islice(found, MAX_CANDIDATES)
+        self._solved: list[IkCandidate] = []
+
+    def __iter__(self) -> Iterator[IkCandidate]:
+        k = 0
+        while k < len(self._solved) or self._solve_next():
+            yield self._solved[k]
+            k += 1
+
+    def _solve_next(self) -> bool:
+        candidate = next(self._found, None)
+        if candidate is not None:
+            self._solved.append(candidate)
+        return candidate is not None
+
+    def __len__(self) -> int:
+        return sum(1 for _ in self)
+
+    def __bool__(self) -> bool:
+        return bool(self._solved) or self._solve_next()
+
+    def __deepcopy__(self, memo: dict) -> Candidates:
+        return self
+
+
 @dataclass
 class IkSolutions:
     """The IK block's answers for a set of grasp targets: per object, its candidates in the order to try them."""
 
     targets: GraspTargets
-    candidates: list[list[IkCandidate]]
+    candidates: list[Candidates]
 
 
 def ik_candidates(planning: PlanningScene, robot: str, targets: GraspTargets, index: int, q_seed: np.ndarray,
@@ -121,7 +153,8 @@ def ik_candidates(planning: PlanningScene, robot: str, targets: GraspTargets, in
 class IkSystem(LeafSystem):
     """``targets`` and ``request`` -> ``solutions`` (:class:`IkSolutions`, or the transform's ``PlanFailure``
     passed on, or None with no request): each object's first MAX_CANDIDATES candidates (:func:`ik_candidates`),
-    seeded from the measured posture; with several objects, each by the arms of its targets."""
+    seeded from the measured posture, each solved as the next block reads it (:class:`Candidates`); with several
+    objects, each by the arms of its targets."""
 
     def __init__(self, planning: PlanningScene, robot: str, options: IkOptions | None = None):
         super().__init__()
@@ -140,7 +173,7 @@ class IkSystem(LeafSystem):
         for index, alternatives in enumerate(targets.objects):
             arms = tuple(next(iter(alternatives)).keys()) if several and alternatives else None
             found = ik_candidates(self._planning, self._robot, targets, index, request.q_posture, self._options, arms)
-            candidates.append(list(itertools.islice(found, MAX_CANDIDATES)))
+            candidates.append(Candidates(found))
         return IkSolutions(targets, candidates)
 
     def _calc(self, context: Context, output: AbstractValue) -> None:

@@ -86,8 +86,11 @@ class GraspPlan:
     to_home: Trajectory | None = None  # after OPEN, back to the posture the plan started from
 
 
-@dataclass
+@dataclass(frozen=True)
 class PlannerStatus:
+    """The planner's state. A value: every change makes a new one (``dataclasses.replace``), so a copy of the
+    state (Drake makes one at every update) may share it instead of copying its plan and frames."""
+
     mode: Mode = Mode.HOME
     mode_start: float = 0.0
     plan: GraspPlan | None = None
@@ -100,6 +103,9 @@ class PlannerStatus:
     looks: list[np.ndarray] = field(default_factory=list)  # postures still to look from
     views: list[tuple[np.ndarray, CameraModel]] = field(default_factory=list)  # the frames of the looks done
     history: list[tuple[str, float]] = field(default_factory=list)
+
+    def __deepcopy__(self, memo: dict) -> PlannerStatus:
+        return self
 
 
 def playing(status: PlannerStatus) -> Trajectory | None:

@@ -183,8 +183,9 @@ class _CameraPose(LeafSystem):
 
 
 class _Shutter(LeafSystem):
-    """A camera's image through to its frame hold while ``enabled`` (default: unconnected), a blank image
-    otherwise, without rendering: a trial that has seen what it needs stops paying for frames."""
+    """A camera's image (rendered, through its sensor model if any) to its frame hold while ``enabled``
+    (default: unconnected), a blank image otherwise, without rendering or sensing: a trial that has seen what
+    it needs stops paying for frames."""
 
     def __init__(self, model: AbstractValue, stopwatch: Stopwatch):
         super().__init__()
@@ -199,7 +200,7 @@ class _Shutter(LeafSystem):
         if not open_:
             output.SetFrom(self._blank)
             return
-        with self._stopwatch.measure("render"):  # the camera renders when its image is pulled
+        with self._stopwatch.measure("render"):  # the camera renders when its image is pulled (less a sensor model's own)
             output.SetFrom(self._image.EvalAbstract(context))
 
 
@@ -305,19 +306,21 @@ def _add_camera(builder: DiagramBuilder, plant: MultibodyPlant, scene_graph: Sce
     shutters = 0
     for kind, (enabled, port) in ports.items():
         if enabled:
+            frame_source = port
+            if realistic and kind != "label_image":
+                noise = builder.AddNamedSystem(f"{name}_{kind}_sensor", NoisyImage(
+                    kind.split("_")[0], port.Allocate(), config.fps, config.capture_offset, stopwatch))
+                builder.Connect(frame_source, noise.get_input_port())
+                frame_source = noise.get_output_port()
+            # Last before the hold: a closed shutter neither renders nor runs the sensor model.
             shutter = builder.AddNamedSystem(f"{name}_{kind}_shutter", _Shutter(port.Allocate(), stopwatch))
-            builder.Connect(port, shutter.GetInputPort("image"))
+            builder.Connect(frame_source, shutter.GetInputPort("image"))
             if shutters == 0:
                 builder.ExportInput(shutter.GetInputPort("enabled"), f"{name}.enabled")
             else:
                 builder.ConnectInput(f"{name}.enabled", shutter.GetInputPort("enabled"))
             shutters += 1
             frame_source = shutter.get_output_port()
-            if realistic and kind != "label_image":
-                noise = builder.AddNamedSystem(f"{name}_{kind}_sensor", NoisyImage(
-                    kind.split("_")[0], port.Allocate(), config.fps, config.capture_offset, stopwatch))
-                builder.Connect(frame_source, noise.get_input_port())
-                frame_source = noise.get_output_port()
             hold = builder.AddNamedSystem(f"{name}_{kind}_hold", ZeroOrderHold(
                 period_sec=1.0 / config.fps, abstract_model_value=port.Allocate(), offset_sec=config.capture_offset))
             builder.Connect(frame_source, hold.get_input_port())

@@ -30,6 +30,14 @@ class Contact:
         return f"{self.robot_body} touched {self.other_body} at {self.time:.3f} s ({self.mode})"
 
 
+class _Pushes(dict):
+    """The largest push on each target body, (N, time). A value: the monitor makes a new one for each change, so
+    the copy of its state Drake makes at every step may share it."""
+
+    def __deepcopy__(self, memo: dict) -> _Pushes:
+        return self
+
+
 class ContactMonitor(LeafSystem):
     """Watches the plant's contact results at every simulation step and keeps the first forbidden contact: any
     robot link touching anything (a holder, a hand, the table, another object, the robot's other arm), except
@@ -57,7 +65,7 @@ class ContactMonitor(LeafSystem):
         self._contacts = self.DeclareAbstractInputPort("contact_results", AbstractValue.Make(ContactResults()))
         self._mode = self.DeclareAbstractInputPort("mode", AbstractValue.Make(PlannerStatus()))
         self._first = self.DeclareAbstractState(AbstractValue.Make(None))
-        self._pushes = self.DeclareAbstractState(AbstractValue.Make({}))  # target body -> (N, time) at most
+        self._pushes = self.DeclareAbstractState(AbstractValue.Make(_Pushes()))  # target body -> (N, time) at most
         self.DeclarePerStepUnrestrictedUpdateEvent(self._check)
 
     def _bodies(self, instances: Sequence[str]) -> frozenset[int]:
@@ -125,7 +133,7 @@ class ContactMonitor(LeafSystem):
                 net[a] = net.get(a, 0.0) + f_A_W
         if not net:
             return
-        pushes = dict(context.get_abstract_state(self._pushes).get_value())
+        pushes = _Pushes(context.get_abstract_state(self._pushes).get_value())
         for body, force in net.items():
             magnitude = float(np.linalg.norm(force))
             if magnitude > pushes.get(body, (0.0, 0.0))[0]:
