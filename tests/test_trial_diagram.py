@@ -5,6 +5,8 @@ import pytest
 from pydrake.math import RigidTransform
 
 from drake_grasp.pipelines.trained_grasp.trial import pose_holder, trial_rig
+
+PR2_TIME_STEP = 0.004  # s: the shipped PR2 scenarios' plant step
 from drake_grasp.trials.runner import TrialRun
 
 
@@ -63,6 +65,7 @@ def _stage(holder: str, object_name: str, robot_link: str, p_L: list[float], hol
     simulated for 20 ms: the monitor's first contact."""
     rig = trial_rig(holder, object_name, sensing="ideal")
     station, plant = rig.station, rig.station.plant
+    assert plant.time_step() == PR2_TIME_STEP
     trial = TrialRun(rig.trial)
     plant_context = station.plant_context(trial.context)
     p = plant.GetBodyByName(robot_link).EvalPoseInWorld(plant_context) @ np.array(p_L)
@@ -89,7 +92,7 @@ def test_a_robot_link_touching_the_holder_is_caught_at_once(holder, object_name,
                                                            robot_part, holder_part):
     contact = _stage(holder, object_name, robot_link, p_L, holder_body, lift)
     assert contact is not None and robot_part in contact.robot_body and holder_part in contact.other_body
-    assert contact.time <= 0.002  # at the first steps, not at a sampler's 50 ms
+    assert contact.time <= 2 * PR2_TIME_STEP  # at the first steps, not at a sampler's 50 ms
     assert "touched" in str(contact) and contact.mode == "home"
 
 

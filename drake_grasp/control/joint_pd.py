@@ -1,8 +1,9 @@
 """Joint-level PD control through the MultibodyPlant's own PD actuators (implicit in SAP, effort-limited).
 
 Each robot takes a position command for its posture joints and an opening command for each gripper;
-:class:`JointCommandMux` turns them into the plant's desired-state input for that model instance.
-An unconnected command input holds the robot's home posture (its default joint positions).
+:func:`add_robot_drivers` turns them into the plant's desired-state input for that model instance, and a
+commanded acceleration into inverse-dynamics torques, with Drake's own systems. A command input nothing drives
+holds the robot's home posture (:func:`command_defaults`, fixed by the station's ``initialize``).
 """
 
 from __future__ import annotations
@@ -11,8 +12,10 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import ModelInstanceIndex, MultibodyForces, PdControllerGains
-from pydrake.systems.framework import BasicVector, Context, LeafSystem
+from pydrake.multibody.tree import ModelInstanceIndex, PdControllerGains
+from pydrake.systems.controllers import InverseDynamics
+from pydrake.systems.framework import BasicVector, Context, DiagramBuilder, InputPort, LeafSystem
+from pydrake.systems.primitives import MatrixGain, Multiplexer
 
 from drake_grasp.control.drivers import RobotDriver
 from drake_grasp.errors import UserError
@@ -78,40 +81,72 @@ def configure_robot(plant: MultibodyPlant, name: str, driver: RobotDriver, sourc
     )
 
 
-class JointCommandMux(LeafSystem):
-    """Posture command (``position``) and gripper openings (``<gripper>_opening``) -> desired state.
+@dataclass(frozen=True)
+class RobotCommandPorts:
+    """The input ports of one robot's command path (:func:`add_robot_drivers`), for the station to export."""
 
-    The desired state is ordered as the plant's actuators of the model instance, positions then velocities:
-    the posture's from the optional ``velocity`` input (a trajectory's derivative, so that the PD does not lag
-    behind a moving command), zero when it is not connected and for the fingers; a finger pair at opening w
-    is commanded to q0 = -w/2, q1 = +w/2.
+    position: InputPort
+    velocity: InputPort
+    openings: dict[str, InputPort]
+    acceleration: InputPort
+
+
+def desired_state_gain(layout: RobotLayout) -> np.ndarray:
+    """The matrix D with desired state = D [posture q; posture v; one opening w per gripper]: the plant's
+    actuators of the model instance, positions then velocities; a finger pair at opening w commanded to
+    q0 = -w/2, q1 = +w/2, the fingers' velocities zero."""
+    posture = layout.posture_actuator_indices()
+    n, n_act = len(posture), len(layout.actuated_joints)
+    D = np.zeros((2 * n_act, 2 * n + len(layout.grippers)))
+    for i, actuator in enumerate(posture):
+        D[actuator, i] = D[n_act + actuator, n + i] = 1.0
+    for k, (left, right) in enumerate(layout.grippers.values()):
+        D[left, 2 * n + k], D[right, 2 * n + k] = -0.5, 0.5
+    return D
+
+
+def add_robot_drivers(builder: DiagramBuilder, plant: MultibodyPlant, layout: RobotLayout) -> RobotCommandPorts:
+    """One robot's command path, from Drake's own systems (nothing in Python at every step):
+
+    * the posture command (``position``, ``velocity``: a trajectory's value and derivative, so that the PD does not
+      lag behind a moving command) and the gripper openings -> a Multiplexer -> :func:`desired_state_gain` -> the
+      plant's desired state for the model instance (its PD actuators, implicit in SAP);
+    * the posture's commanded ``acceleration`` -> Drake's ``InverseDynamics`` of the plant, tau = M(q) vd + C(q, v) v
+      (the robot's links feel no gravity) -> its actuators' rows -> the plant's actuation input, added to the PD's
+      output by the plant, so that the PD corrects only what the model misses and the arm keeps to its path while
+      it brakes.
     """
+    name, posture = layout.name, layout.posture_actuator_indices()
+    n = len(posture)
+    mux = builder.AddNamedSystem(f"{name}_command", Multiplexer([n, n] + [1] * len(layout.grippers)))
+    desired = builder.AddNamedSystem(f"{name}_desired_state", MatrixGain(desired_state_gain(layout)))
+    builder.Connect(mux.get_output_port(), desired.get_input_port())
+    builder.Connect(desired.get_output_port(), plant.get_desired_state_input_port(layout.model))
+    actuators = [plant.get_joint_actuator(i) for i in plant.GetJointActuatorIndices(layout.model)]
+    velocity_of = [a.joint().velocity_start() for a in actuators]  # in the plant's v
+    to_plant = np.zeros((plant.num_velocities(), n))
+    for i, actuator in enumerate(posture):
+        to_plant[velocity_of[actuator], i] = 1.0
+    acceleration = builder.AddNamedSystem(f"{name}_acceleration", MatrixGain(to_plant))
+    inverse_dynamics = builder.AddNamedSystem(f"{name}_inverse_dynamics", InverseDynamics(plant))
+    builder.Connect(plant.get_state_output_port(), inverse_dynamics.get_input_port_estimated_state())
+    builder.Connect(acceleration.get_output_port(), inverse_dynamics.get_input_port_desired_acceleration())
+    on_actuators = np.zeros((len(actuators), plant.num_velocities()))
+    on_actuators[np.arange(len(actuators)), velocity_of] = 1.0
+    feedforward = builder.AddNamedSystem(f"{name}_feedforward", MatrixGain(on_actuators))
+    builder.Connect(inverse_dynamics.get_output_port_generalized_force(), feedforward.get_input_port())
+    builder.Connect(feedforward.get_output_port(), plant.get_actuation_input_port(layout.model))
+    return RobotCommandPorts(mux.get_input_port(0), mux.get_input_port(1),
+                             {g: mux.get_input_port(2 + k) for k, g in enumerate(layout.grippers)},
+                             acceleration.get_input_port())
 
-    def __init__(self, layout: RobotLayout):
-        super().__init__()
-        self._layout = layout
-        self._posture = layout.posture_actuator_indices()
-        n = len(layout.actuated_joints)
-        self._position = self.DeclareVectorInputPort("position", len(self._posture))
-        self._velocity = self.DeclareVectorInputPort("velocity", len(self._posture))
-        self._openings = {
-            g: self.DeclareVectorInputPort(f"{g}_opening", 1) for g in layout.grippers
-        }
-        self.DeclareVectorOutputPort("desired_state", 2 * n, self._calc_desired_state)
 
-    def _calc_desired_state(self, context: Context, output: BasicVector) -> None:
-        layout = self._layout
-        q = np.zeros(len(layout.actuated_joints))
-        position = self._position.Eval(context) if self._position.HasValue(context) else layout.home
-        q[self._posture] = position
-        for gripper, (left, right) in layout.grippers.items():
-            port = self._openings[gripper]
-            width = port.Eval(context)[0] if port.HasValue(context) else layout.home_openings[gripper]
-            q[left], q[right] = -width / 2, width / 2
-        v = np.zeros_like(q)
-        if self._velocity.HasValue(context):
-            v[self._posture] = self._velocity.Eval(context)
-        output.SetFromVector(np.concatenate([q, v]))
+def command_defaults(layout: RobotLayout) -> dict[str, np.ndarray]:
+    """What a robot's command inputs hold when nothing drives them (its station port name's suffix -> value): its
+    home posture at rest, its grippers at their home openings."""
+    n = len(layout.posture_joints)
+    return {"position_command": layout.home, "velocity_command": np.zeros(n), "acceleration_command": np.zeros(n),
+            **{f"{g}_opening_command": np.array([w]) for g, w in layout.home_openings.items()}}
 
 
 class RobotStateDemux(LeafSystem):
@@ -140,38 +175,3 @@ class RobotStateDemux(LeafSystem):
 
     def _calc_velocity(self, context: Context, output: BasicVector) -> None:
         output.SetFromVector(self._state.Eval(context)[self._nq + self._v_index])
-
-
-class InverseDynamicsFeedforward(LeafSystem):
-    """The torques that make a robot follow a commanded acceleration: tau = M(q) qdd + C(q, v) v (inverse
-    dynamics of the robot's own links; it is gravity-compensated), on its actuators, added to the joint PD's
-    output by the plant, so that the PD corrects only what the model misses and the arm keeps to its path while
-    it brakes. Inputs ``state`` (the model instance's q and v) and ``acceleration`` (the posture joints'
-    commanded accelerations; optional, zero torques when not connected); output ``actuation``."""
-
-    def __init__(self, plant: MultibodyPlant, layout: RobotLayout):
-        super().__init__()
-        self._plant, self._layout = plant, layout
-        self._context = plant.CreateDefaultContext()
-        self._forces = MultibodyForces(plant)
-        actuators = [plant.get_joint_actuator(i) for i in plant.GetJointActuatorIndices(layout.model)]
-        self._actuator_velocity = np.array([a.joint().velocity_start() for a in actuators])
-        self._posture = layout.posture_actuator_indices()
-        nq, nv = plant.num_positions(layout.model), plant.num_velocities(layout.model)
-        self._nq = nq
-        self._state = self.DeclareVectorInputPort("state", nq + nv)
-        self._acceleration = self.DeclareVectorInputPort("acceleration", len(self._posture))
-        self.DeclareVectorOutputPort("actuation", len(actuators), self._calc)
-
-    def _calc(self, context: Context, output: BasicVector) -> None:
-        if not self._acceleration.HasValue(context):
-            output.SetFromVector(np.zeros(len(self._actuator_velocity)))
-            return
-        state = self._state.Eval(context)
-        plant, model = self._plant, self._layout.model
-        plant.SetPositions(self._context, model, state[:self._nq])
-        plant.SetVelocities(self._context, model, state[self._nq:])
-        vdot = np.zeros(plant.num_velocities())
-        vdot[self._actuator_velocity[self._posture]] = self._acceleration.Eval(context)
-        tau = plant.CalcInverseDynamics(self._context, vdot, self._forces)
-        output.SetFromVector(tau[self._actuator_velocity])

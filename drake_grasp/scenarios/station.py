@@ -9,9 +9,10 @@ Exported ports (``name`` is a robot, gripper or camera name from the scenario):
   frames were taken: the truth, for scoring), ``<camera>.X_WC_measured`` (where the robot believes they were
   taken: from its encoders under realistic sensing, the truth under ideal);
   ``<camera>.enabled`` (in, optional: 0 stops the camera rendering; its frames go blank)
-* ``<robot>.position_command`` (in), ``<robot>.velocity_command`` (in, optional feedforward),
-  ``<robot>.acceleration_command`` (in, optional: inverse-dynamics torques added to the PD's),
-  ``<robot>.<gripper>_opening_command`` (in, metres),
+* ``<robot>.position_command`` (in), ``<robot>.velocity_command`` (in, feedforward),
+  ``<robot>.acceleration_command`` (in: inverse-dynamics torques added to the PD's),
+  ``<robot>.<gripper>_opening_command`` (in, metres); :meth:`Station.initialize` holds home on those nothing
+  drives,
   ``<robot>.position_measured``, ``<robot>.velocity_estimated``, ``<robot>.<gripper>_opening_measured``,
   ``<robot>.state``
 * ``body_poses``, ``query_object``, ``contact_results``
@@ -44,10 +45,10 @@ from pydrake.systems.primitives import ZeroOrderHold
 from pydrake.systems.sensors import CameraConfig, RgbdSensor
 
 from drake_grasp.control.joint_pd import (
-    InverseDynamicsFeedforward,
-    JointCommandMux,
     RobotLayout,
     RobotStateDemux,
+    add_robot_drivers,
+    command_defaults,
     configure_robot,
 )
 from drake_grasp.errors import UserError
@@ -90,7 +91,13 @@ class Station:
         return self.diagram.GetMutableSubsystemContext(self.plant, context)
 
     def initialize(self, context: Context) -> None:
-        """Lock each holder's joints where they stand and put each held object at its holder frame."""
+        """Lock each holder's joints where they stand, put each held object at its holder frame, and hold each
+        robot's home posture on the command inputs nothing drives (:func:`command_defaults`)."""
+        for name, layout in self.robots.items():
+            for suffix, value in command_defaults(layout).items():
+                port = self.diagram.GetInputPort(f"{name}.{suffix}")
+                if not port.HasValue(context):
+                    port.FixValue(context, value)
         plant_context = self.plant_context(context)
         for hold in self.holds:
             holder_model = hold.holder.model_instance()
@@ -228,16 +235,12 @@ def build_station(scenario: Scenario, *, meshcat: Meshcat | None = None, source:
     for name, driver in scenario.robots.items():
         layout = configure_robot(plant, name, driver, source)
         robots[name] = layout
-        mux = builder.AddNamedSystem(f"{name}_command", JointCommandMux(layout))
-        builder.Connect(mux.get_output_port(), plant.get_desired_state_input_port(layout.model))
-        builder.ExportInput(mux.GetInputPort("position"), f"{name}.position_command")
-        builder.ExportInput(mux.GetInputPort("velocity"), f"{name}.velocity_command")
-        for gripper in layout.grippers:
-            builder.ExportInput(mux.GetInputPort(f"{gripper}_opening"), f"{name}.{gripper}_opening_command")
-        feedforward = builder.AddNamedSystem(f"{name}_feedforward", InverseDynamicsFeedforward(plant, layout))
-        builder.Connect(plant.get_state_output_port(layout.model), feedforward.GetInputPort("state"))
-        builder.ExportInput(feedforward.GetInputPort("acceleration"), f"{name}.acceleration_command")
-        builder.Connect(feedforward.get_output_port(), plant.get_actuation_input_port(layout.model))
+        commands = add_robot_drivers(builder, plant, layout)
+        builder.ExportInput(commands.position, f"{name}.position_command")
+        builder.ExportInput(commands.velocity, f"{name}.velocity_command")
+        for gripper, port in commands.openings.items():
+            builder.ExportInput(port, f"{name}.{gripper}_opening_command")
+        builder.ExportInput(commands.acceleration, f"{name}.acceleration_command")
         demux = builder.AddNamedSystem(
             f"{name}_state",
             RobotStateDemux(layout, plant.num_positions(layout.model), plant.num_velocities(layout.model)),

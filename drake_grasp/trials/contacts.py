@@ -76,23 +76,29 @@ class ContactMonitor(LeafSystem):
         """This trial's grasp targets (model instance names): the fingers may touch these only."""
         context.get_mutable_abstract_parameter(int(self._targets)).set_value(self._bodies(instances))
 
-    def allowed(self, context: Context, robot_body: int, other: int) -> bool:
+    def _allowed(self, robot_body: int, other: int, targets: frozenset[int]) -> bool:
         """Whether robot body ``robot_body`` may touch body ``other``: a finger, a grasp target."""
-        return robot_body in self._fingers and other in context.get_abstract_parameter(int(self._targets)).get_value()
+        return robot_body in self._fingers and other in targets
 
     def _forces(self, contacts: ContactResults) -> list[tuple[int, int, np.ndarray]]:
-        """Each contact above CONTACT_FORCE: (body A, body B, the force f_A_W on A)."""
-        forces = []
+        """Each contact of a robot body above CONTACT_FORCE: (body A, body B, the force f_A_W on A). Contacts
+        between other bodies (objects resting on the table) are passed over before their forces are read."""
+        robot, forces = self._robot_bodies, []
         for i in range(contacts.num_point_pair_contacts()):
             info = contacts.point_pair_contact_info(i)
-            if np.linalg.norm(info.contact_force()) >= CONTACT_FORCE:  # contact_force() acts on body B
-                forces.append((int(info.bodyA_index()), int(info.bodyB_index()), -info.contact_force()))
+            a, b = int(info.bodyA_index()), int(info.bodyB_index())
+            if a in robot or b in robot:
+                f_B_W = info.contact_force()  # contact_force() acts on body B
+                if f_B_W @ f_B_W >= CONTACT_FORCE ** 2:
+                    forces.append((a, b, -f_B_W))
         for i in range(contacts.num_hydroelastic_contacts()):
             info = contacts.hydroelastic_contact_info(i)
-            f_A_W = info.F_Ac_W().translational()  # on the body of geometry M
-            if np.linalg.norm(f_A_W) >= CONTACT_FORCE:
-                surface = info.contact_surface()
-                forces.append((self._body_of_geometry[surface.id_M()], self._body_of_geometry[surface.id_N()], f_A_W))
+            surface = info.contact_surface()
+            a, b = self._body_of_geometry[surface.id_M()], self._body_of_geometry[surface.id_N()]
+            if a in robot or b in robot:
+                f_A_W = info.F_Ac_W().translational()  # on the body of geometry M
+                if f_A_W @ f_A_W >= CONTACT_FORCE ** 2:
+                    forces.append((a, b, f_A_W))
         return forces
 
     def gripping(self, context: Context, body: int, force: float = 1.0) -> bool:
@@ -110,15 +116,20 @@ class ContactMonitor(LeafSystem):
         return context.get_abstract_state(self._pushes).get_value().get(body)
 
     def _check(self, context: Context, state: State) -> None:
-        forces = self._forces(self._contacts.Eval(context))
         mode = self._mode.Eval(context).mode
-        if mode in (Mode.PRE_GRASP, Mode.GRASP):
-            self._record_pushes(context, state, forces)
-        if context.get_abstract_state(self._first).get_value() is not None:
+        pushing = mode in (Mode.PRE_GRASP, Mode.GRASP)
+        found = context.get_abstract_state(self._first).get_value() is not None
+        if found and not pushing:
             return
+        forces = self._forces(self._contacts.Eval(context))
+        if pushing:
+            self._record_pushes(context, state, forces)
+        if found:
+            return
+        targets = context.get_abstract_parameter(int(self._targets)).get_value()
         for a, b, _ in forces:
             for mine, other in ((a, b), (b, a)):
-                if mine in self._robot_bodies and not self.allowed(context, mine, other):
+                if mine in self._robot_bodies and not self._allowed(mine, other, targets):
                     state.get_mutable_abstract_state(self._first).set_value(
                         Contact(self._names[mine], self._names[other], context.get_time(), mode.value))
                     return

@@ -410,6 +410,7 @@ def simulated_grasp(shapes: tuple[ShapeSpec, ...], poses: dict[str, RigidTransfo
     width = station.diagram.GetInputPort(f"{GANTRY}.gripper_opening_command")
     body = plant.GetBodyByName("body", plant.GetModelInstanceByName(grasp.object))
     z0 = body.EvalPoseInWorld(plant_context).translation()[2]
+    station.initialize(context)  # the commands this check does not drive (velocity, acceleration) at rest
     width.FixValue(context, [opening])
     position.FixValue(context, [x, y, above, yaw])
     simulator.Initialize()
