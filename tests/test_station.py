@@ -207,6 +207,6 @@ def test_inverse_dynamics_feedforward_keeps_a_braking_arm_on_its_path():
             lag = max(lag, abs(measured[joint] - trajectory.value(min(t, 0.5)).ravel()[joint]))
         worst[feedforward, time_step] = lag
     # At 1 ms the feedforward keeps the arm within 3 mrad of its path, well under half the lag without it; at the
-    # scenario's own 4 ms step (docs/measured.md, "The plant's time step") the arm lags about 9 mrad.
+    # scenario's own 2 ms step (docs/measured.md, "The plant's time step") the arm lags about 5 mrad.
     assert worst[True, 0.001] < 0.003 and worst[True, 0.001] < 0.4 * worst[False, 0.001], worst
-    assert worst[True, None] < 0.012, worst
+    assert worst[True, None] < 0.006, worst

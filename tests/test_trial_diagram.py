@@ -6,7 +6,7 @@ from pydrake.math import RigidTransform
 
 from drake_grasp.pipelines.trained_grasp.trial import pose_holder, trial_rig
 
-PR2_TIME_STEP = 0.004  # s: the shipped PR2 scenarios' plant step
+PR2_TIME_STEP = 0.002  # s: the shipped PR2 scenarios' plant step
 from drake_grasp.trials.runner import TrialRun
 
 

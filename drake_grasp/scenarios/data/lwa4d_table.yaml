@@ -47,7 +47,7 @@ cameras:
       translation: [0.15, 0.7372, 0.5162]
       rotation: !Rpy {deg: [-125.0, 0.0, 180.0]}
 plant_config:
-  time_step: 0.002  # s: at 3-5 ms small objects slip out of the grasp (docs/measured.md, "The plant's time step")
+  time_step: 0.001  # s: at 2 ms the placed pen lands farther (docs/measured.md, "The plant's time step")
   discrete_contact_approximation: sap
   contact_model: hydroelastic_with_fallback
 robots:

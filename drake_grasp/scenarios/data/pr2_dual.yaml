@@ -62,7 +62,7 @@ cameras:
     label: true
     X_PB: {base_frame: pr2::head_camera_optical_frame}
 plant_config:
-  time_step: 0.004  # s: SAP holds the PR2's grasps at 4 ms (docs/measured.md, "The plant's time step")
+  time_step: 0.002  # s: at 4 ms grasps turn in the gripper (docs/measured.md, "The plant's time step")
   discrete_contact_approximation: sap
   contact_model: hydroelastic_with_fallback
 robots:
