@@ -33,7 +33,6 @@ is at (-W/2, +H/2) and the centre of pixel (c, r) of a w x h image at ((c + 0.5)
 
 from __future__ import annotations
 
-import ctypes
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -180,12 +179,6 @@ class _Features:
     descriptors: np.ndarray
 
 
-def _seed_flann(seed: int = 0) -> None:
-    """Seed the C library's ``rand()``, which FLANN's randomised trees draw from, so that an estimator's index
-    (and so its matches) is the same whatever ran before it in the process (another test, another trial)."""
-    ctypes.CDLL(None).srand(seed)
-
-
 class HomographyPoseEstimator:
     """Pose X_WO of a :class:`PlanarTarget` from an RGB-D frame; see the module docstring."""
 
@@ -215,9 +208,7 @@ class HomographyPoseEstimator:
                                  config.rescue_px, lambda crop: self._equalise(cv2.LUT(crop, exposure)),
                                  config.rescue_ratio, True)
             # The reference points on the plane, to find those a homography maps near a frame feature.
-            _seed_flann()
             self._plane_index = cv2.flann_Index(self._reference.xy.astype(np.float32), {"algorithm": 1, "trees": 1})
-        _seed_flann()
         if config.feature == "sift":
             self._index = cv2.flann_Index(self._reference.descriptors, {"algorithm": 1, "trees": 4})
             self._search = {"checks": config.flann_checks}
