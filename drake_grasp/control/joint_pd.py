@@ -112,7 +112,8 @@ def add_robot_drivers(builder: DiagramBuilder, plant: MultibodyPlant, layout: Ro
       lag behind a moving command) and the gripper openings -> a Multiplexer -> :func:`desired_state_gain` -> the
       plant's desired state for the model instance (its PD actuators, implicit in SAP);
     * the posture's commanded ``acceleration`` -> Drake's ``InverseDynamics`` of the plant, tau = M(q) vd + C(q, v) v
-      (the robot's links feel no gravity) -> its actuators' rows -> the plant's actuation input, added to the PD's
+      - tau_g(q) + the joints' damping (tau_g is zero on a gravity-compensated robot's links; a robot whose links
+      feel gravity is held up by it) -> its actuators' rows -> the plant's actuation input, added to the PD's
       output by the plant, so that the PD corrects only what the model misses and the arm keeps to its path while
       it brakes.
     """
