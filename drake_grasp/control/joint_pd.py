@@ -81,16 +81,6 @@ def configure_robot(plant: MultibodyPlant, name: str, driver: RobotDriver, sourc
     )
 
 
-@dataclass(frozen=True)
-class RobotCommandPorts:
-    """The input ports of one robot's command path (:func:`add_robot_drivers`), for the station to export."""
-
-    position: InputPort
-    velocity: InputPort
-    openings: dict[str, InputPort]
-    acceleration: InputPort
-
-
 def desired_state_gain(layout: RobotLayout) -> np.ndarray:
     """The matrix D with desired state = D [posture q; posture v; one opening w per gripper]: the plant's
     actuators of the model instance, positions then velocities; a finger pair at opening w commanded to
@@ -105,8 +95,9 @@ def desired_state_gain(layout: RobotLayout) -> np.ndarray:
     return D
 
 
-def add_robot_drivers(builder: DiagramBuilder, plant: MultibodyPlant, layout: RobotLayout) -> RobotCommandPorts:
-    """One robot's command path, from Drake's own systems (nothing in Python at every step):
+def add_robot_drivers(builder: DiagramBuilder, plant: MultibodyPlant, layout: RobotLayout) -> dict[str, InputPort]:
+    """One robot's command path, from Drake's own systems (nothing in Python at every step); its input ports by
+    the station port name's suffix (those of :func:`command_defaults`), for the station to export:
 
     * the posture command (``position``, ``velocity``: a trajectory's value and derivative, so that the PD does not
       lag behind a moving command) and the gripper openings -> a Multiplexer -> :func:`desired_state_gain` -> the
@@ -123,28 +114,27 @@ def add_robot_drivers(builder: DiagramBuilder, plant: MultibodyPlant, layout: Ro
     desired = builder.AddNamedSystem(f"{name}_desired_state", MatrixGain(desired_state_gain(layout)))
     builder.Connect(mux.get_output_port(), desired.get_input_port())
     builder.Connect(desired.get_output_port(), plant.get_desired_state_input_port(layout.model))
-    actuators = [plant.get_joint_actuator(i) for i in plant.GetJointActuatorIndices(layout.model)]
-    velocity_of = [a.joint().velocity_start() for a in actuators]  # in the plant's v
-    to_plant = np.zeros((plant.num_velocities(), n))
-    for i, actuator in enumerate(posture):
-        to_plant[velocity_of[actuator], i] = 1.0
-    acceleration = builder.AddNamedSystem(f"{name}_acceleration", MatrixGain(to_plant))
+    # The model's actuators' rows of the plant's v: the feedforward's torques are taken from there, and the
+    # posture's accelerations put there.
+    actuators = plant.GetJointActuatorIndices(layout.model)
+    on_actuators = np.zeros((len(actuators), plant.num_velocities()))
+    velocity_of = [plant.get_joint_actuator(i).joint().velocity_start() for i in actuators]
+    on_actuators[np.arange(len(actuators)), velocity_of] = 1.0
+    acceleration = builder.AddNamedSystem(f"{name}_acceleration", MatrixGain(on_actuators[posture].T))
     inverse_dynamics = builder.AddNamedSystem(f"{name}_inverse_dynamics", InverseDynamics(plant))
     builder.Connect(plant.get_state_output_port(), inverse_dynamics.get_input_port_estimated_state())
     builder.Connect(acceleration.get_output_port(), inverse_dynamics.get_input_port_desired_acceleration())
-    on_actuators = np.zeros((len(actuators), plant.num_velocities()))
-    on_actuators[np.arange(len(actuators)), velocity_of] = 1.0
     feedforward = builder.AddNamedSystem(f"{name}_feedforward", MatrixGain(on_actuators))
     builder.Connect(inverse_dynamics.get_output_port_generalized_force(), feedforward.get_input_port())
     builder.Connect(feedforward.get_output_port(), plant.get_actuation_input_port(layout.model))
-    return RobotCommandPorts(mux.get_input_port(0), mux.get_input_port(1),
-                             {g: mux.get_input_port(2 + k) for k, g in enumerate(layout.grippers)},
-                             acceleration.get_input_port())
+    return {"position_command": mux.get_input_port(0), "velocity_command": mux.get_input_port(1),
+            **{f"{g}_opening_command": mux.get_input_port(2 + k) for k, g in enumerate(layout.grippers)},
+            "acceleration_command": acceleration.get_input_port()}
 
 
 def command_defaults(layout: RobotLayout) -> dict[str, np.ndarray]:
-    """What a robot's command inputs hold when nothing drives them (its station port name's suffix -> value): its
-    home posture at rest, its grippers at their home openings."""
+    """What a robot's command inputs (:func:`add_robot_drivers`) hold when nothing drives them: its home posture
+    at rest, its grippers at their home openings."""
     n = len(layout.posture_joints)
     return {"position_command": layout.home, "velocity_command": np.zeros(n), "acceleration_command": np.zeros(n),
             **{f"{g}_opening_command": np.array([w]) for g, w in layout.home_openings.items()}}

@@ -235,12 +235,8 @@ def build_station(scenario: Scenario, *, meshcat: Meshcat | None = None, source:
     for name, driver in scenario.robots.items():
         layout = configure_robot(plant, name, driver, source)
         robots[name] = layout
-        commands = add_robot_drivers(builder, plant, layout)
-        builder.ExportInput(commands.position, f"{name}.position_command")
-        builder.ExportInput(commands.velocity, f"{name}.velocity_command")
-        for gripper, port in commands.openings.items():
-            builder.ExportInput(port, f"{name}.{gripper}_opening_command")
-        builder.ExportInput(commands.acceleration, f"{name}.acceleration_command")
+        for suffix, port in add_robot_drivers(builder, plant, layout).items():
+            builder.ExportInput(port, f"{name}.{suffix}")
         demux = builder.AddNamedSystem(
             f"{name}_state",
             RobotStateDemux(layout, plant.num_positions(layout.model), plant.num_velocities(layout.model)),

@@ -122,11 +122,11 @@ class ContactMonitor(LeafSystem):
         if found and not pushing:
             return
         forces = self._forces(self._contacts.Eval(context))
+        targets = context.get_abstract_parameter(int(self._targets)).get_value()
         if pushing:
-            self._record_pushes(context, state, forces)
+            self._record_pushes(context, state, forces, targets)
         if found:
             return
-        targets = context.get_abstract_parameter(int(self._targets)).get_value()
         for a, b, _ in forces:
             for mine, other in ((a, b), (b, a)):
                 if mine in self._robot_bodies and not self._allowed(mine, other, targets):
@@ -134,8 +134,8 @@ class ContactMonitor(LeafSystem):
                         Contact(self._names[mine], self._names[other], context.get_time(), mode.value))
                     return
 
-    def _record_pushes(self, context: Context, state: State, forces: list[tuple[int, int, np.ndarray]]) -> None:
-        targets = context.get_abstract_parameter(int(self._targets)).get_value()
+    def _record_pushes(self, context: Context, state: State, forces: list[tuple[int, int, np.ndarray]],
+                       targets: frozenset[int]) -> None:
         net: dict[int, np.ndarray] = {}
         for a, b, f_A_W in forces:
             if b in targets and a in self._robot_bodies:
