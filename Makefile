@@ -14,10 +14,9 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	$(BIN)/drake-grasp demo
 
-# The suite in one process by default. `make test TEST_WORKERS=2` runs it on both cores (pytest-xdist, a test
-# file per worker so its module fixtures build once; about 5.4 min of tests here against 7.2): not the default yet,
-# since one homography test (test_dim_far_photograph[pose2]) came out 2.1 deg off in an xdist worker, never alone.
-TEST_WORKERS ?= 0
+# The suite on both cores (pytest-xdist, a test file per worker so its module fixtures build once; about 5.1 min
+# of tests here against 7.7 in one process). `make test TEST_WORKERS=0` runs it in one process.
+TEST_WORKERS ?= 2
 test: $(STAMP)
 	$(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist loadfile
 

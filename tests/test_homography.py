@@ -11,7 +11,7 @@ from drake_grasp.catalogue import BOOK_THICKNESS
 from drake_grasp.commands.pose_scenes import sample_pose
 from drake_grasp.errors import UserError
 from drake_grasp.perception.camera import CameraModel
-from drake_grasp.perception.homography import HomographyPoseEstimator, PlanarTarget, annotate
+from drake_grasp.perception.homography import HomographyConfig, HomographyPoseEstimator, PlanarTarget, annotate
 from drake_grasp.poses import pose_error
 
 X_WC = RigidTransform(RollPitchYaw(np.radians(-120), 0.0, np.radians(90)), [0.0, 0.0, 1.3])
@@ -108,8 +108,9 @@ def _photograph(seed: int) -> np.ndarray:
 
 
 @functools.cache
-def _photo_estimator() -> HomographyPoseEstimator:
-    return HomographyPoseEstimator(PlanarTarget("photo", _photograph(1), 0.20, 0.15, plane_offset_m=0.002))
+def _photo_estimator(index_seed: int = 0) -> HomographyPoseEstimator:
+    return HomographyPoseEstimator(PlanarTarget("photo", _photograph(1), 0.20, 0.15, plane_offset_m=0.002),
+                                   HomographyConfig(index_seed=index_seed))
 
 
 def _dim_view(target: PlanarTarget, X_CO: RigidTransform) -> tuple[np.ndarray, np.ndarray]:
@@ -120,13 +121,34 @@ def _dim_view(target: PlanarTarget, X_CO: RigidTransform) -> tuple[np.ndarray, n
 
 @pytest.mark.parametrize("pose", [(1.1, 40.0, 30.0), (1.0, 50.0, 200.0), (0.9, 55.0, -60.0)])
 def test_dim_far_photograph(pose):
-    """A registered photograph, 0.9-1.1 m away, tilted and dim: found (by the rescue pass) and accurate."""
+    """A registered photograph, 0.9-1.1 m away, tilted and dim: found (by the rescue pass) and accurate, with
+    any of FLANN's randomised trees (eight index seeds: the error is the method's, not one seed's luck; at
+    0.9 m and 55 deg, 2 of 24 seeds come out 1.0-1.25 deg off)."""
     X_CO = _pose_C(*pose)
     rgb, depth = _dim_view(_photo_estimator().target, X_CO)
-    estimate = _photo_estimator().estimate(rgb, depth, CAMERA)
-    assert estimate.valid, estimate.reason
-    translation, angle = pose_error(estimate.X_WO, X_WC @ X_CO)
-    assert translation < 0.002 and np.degrees(angle) < 1.0
+    errors = []
+    for seed in range(8):
+        estimate = _photo_estimator(seed).estimate(rgb, depth, CAMERA)
+        assert estimate.valid, f"index seed {seed}: {estimate.reason}"
+        translation, angle = pose_error(estimate.X_WO, X_WC @ X_CO)
+        errors.append((translation, np.degrees(angle)))
+    translation, degrees = np.array(errors).T
+    assert np.median(translation) < 0.001 and np.median(degrees) < 0.5
+    assert translation.max() < 0.002 and degrees.max() < 1.5
+
+
+def test_an_estimate_is_the_same_whatever_ran_before():
+    """FLANN's trees come from OpenCV's RNG, which other code moves (k-means seeds it): an estimator built after
+    that still finds the same pose (trials in a worker process and in the main one agree)."""
+    X_CO = _pose_C(0.9, 55.0, -60.0)
+    rgb, depth = _dim_view(_photo_estimator().target, X_CO)
+    poses = []
+    for moved in (0, 12345):
+        cv2.setRNGSeed(moved)
+        cv2.flann_Index(np.random.default_rng(moved).normal(size=(50, 4)).astype(np.float32), {"algorithm": 1})
+        estimator = HomographyPoseEstimator(_photo_estimator().target)
+        poses.append(estimator.estimate(rgb, depth, CAMERA).X_WO.GetAsMatrix4())
+    np.testing.assert_array_equal(poses[0], poses[1])
 
 
 def test_dim_photograph_not_taken_for_another():

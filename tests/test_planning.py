@@ -9,7 +9,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.trajectories import PiecewisePolynomial
 
 from drake_grasp.grasping.targets import GraspTarget, GraspTargets, PlanRequest
-from drake_grasp.planning.ik import IkOptions, plant_positions, solve_arm_ik, solve_ik_any_arm
+from drake_grasp.planning.ik import DISTANCE_SLACK, IkOptions, plant_positions, solve_arm_ik, solve_ik_any_arm
 from drake_grasp.planning.motion_systems import MAX_CANDIDATES, IkSolutions, IkSystem, TrajectorySource
 from drake_grasp.planning.planner import GraspPlan, Mode, PlannerStatus
 from drake_grasp.planning.trajectory import (
@@ -333,3 +333,6 @@ def test_arms_moving_together_are_checked_against_each_other(shipped_station):
     assert apart >= 0.005
     meeting, pair = check_arms_trajectory(planning_for(station), plant_positions(station, context), "pr2", ["right", "left"], both_to(-0.01, 0.01), 0.005)
     assert meeting < 0.0 and pair.count("pr2::") == 2
+    first, _ = check_arms_trajectory(planning_for(station), plant_positions(station, context), "pr2", ["right", "left"],
+                                     both_to(-0.01, 0.01), 0.005, stop_short=True)
+    assert meeting <= first < 0.005 - DISTANCE_SLACK  # the first sample found short

@@ -127,6 +127,7 @@ class HomographyConfig:
     max_frame_keypoints: int = 400
     neighbours: int = 5  # searched per frame feature, for the ratio test's distinct rival
     flann_checks: int = 16  # leaves FLANN visits per search (speed against recall)
+    index_seed: int = 0  # of FLANN's randomised trees (hash tables for ORB): the same in every process
     roi_max_px: int = 176  # crops are scaled down to at most this long side (SIFT upsamples 2x itself)
     roi_min_px: int = 0  # and up to at least this one (ORB has no upsampled octave: see orb())
     max_candidates: int = 3  # textured blobs tried before the whole frame
@@ -179,6 +180,14 @@ class _Features:
     descriptors: np.ndarray
 
 
+def _flann_index(data: np.ndarray, params: dict, seed: int) -> cv2.flann_Index:
+    """A FLANN index of ``data`` whose randomised trees (or hash tables) depend on ``seed`` alone: FLANN draws
+    them from OpenCV's RNG (this thread's), which anything before it may have moved (a k-means, another index),
+    so that RNG is seeded first (``cv2.setRNGSeed``)."""
+    cv2.setRNGSeed(seed)
+    return cv2.flann_Index(data, params)
+
+
 class HomographyPoseEstimator:
     """Pose X_WO of a :class:`PlanarTarget` from an RGB-D frame; see the module docstring."""
 
@@ -208,13 +217,14 @@ class HomographyPoseEstimator:
                                  config.rescue_px, lambda crop: self._equalise(cv2.LUT(crop, exposure)),
                                  config.rescue_ratio, True)
             # The reference points on the plane, to find those a homography maps near a frame feature.
-            self._plane_index = cv2.flann_Index(self._reference.xy.astype(np.float32), {"algorithm": 1, "trees": 1})
+            self._plane_index = _flann_index(self._reference.xy.astype(np.float32), {"algorithm": 1, "trees": 1},
+                                             config.index_seed)
         if config.feature == "sift":
-            self._index = cv2.flann_Index(self._reference.descriptors, {"algorithm": 1, "trees": 4})
+            self._index = _flann_index(self._reference.descriptors, {"algorithm": 1, "trees": 4}, config.index_seed)
             self._search = {"checks": config.flann_checks}
         else:
             lsh = {"algorithm": 6, "table_number": 4, "key_size": 20, "multi_probe_level": 2}
-            self._index = cv2.flann_Index(self._reference.descriptors, lsh)
+            self._index = _flann_index(self._reference.descriptors, lsh, config.index_seed)
             self._search = {"checks": 2 * config.flann_checks}
 
     # ------------------------------------------------------------------------------------ reference

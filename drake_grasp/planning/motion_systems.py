@@ -287,10 +287,10 @@ def run_together(planning: PlanningScene, q_plant: np.ndarray, robot: str, plans
     rows = [planning.arm(robot, arm).arm_in_posture for arm in moving]
 
     def short(plan: GraspPlan, phase: str) -> tuple[float, str] | None:
-        """The clearance and closest pair of ``plan``'s ``phase`` when short of TOGETHER_CLEARANCE, else None."""
+        """The first clearance of ``plan``'s ``phase`` found short of TOGETHER_CLEARANCE and its pair, else None."""
         clearance = TOGETHER_CLEARANCE[phase]
         distance, pair = check_arms_trajectory(planning, q_plant, robot, moving, getattr(plan, phase), clearance,
-                                               () if phase == "to_pregrasp" else allowed)
+                                               () if phase == "to_pregrasp" else allowed, stop_short=True)
         return (distance, pair) if distance < clearance - DISTANCE_SLACK else None
 
     delays: dict[str, list[float]] = {}

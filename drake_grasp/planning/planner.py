@@ -108,13 +108,15 @@ class PlannerStatus:
         return self
 
 
+#: The plan's trajectory (a GraspPlan field) that each moving mode plays.
+_PLAYED = {Mode.PRE_GRASP: "to_pregrasp", Mode.GRASP: "approach", Mode.LIFT: "lift", Mode.PLACE: "place",
+           Mode.RETURN: "to_home"}
+
+
 def playing(status: PlannerStatus) -> Trajectory | None:
     """The trajectory the robot follows in ``status``'s mode (None: it holds ``q_hold``)."""
-    plan = status.plan
-    if plan is None:
-        return None
-    return {Mode.PRE_GRASP: plan.to_pregrasp, Mode.GRASP: plan.approach, Mode.LIFT: plan.lift,
-            Mode.PLACE: plan.place, Mode.RETURN: plan.to_home}.get(status.mode)
+    field_name = _PLAYED.get(status.mode)
+    return None if status.plan is None or field_name is None else getattr(status.plan, field_name)
 
 
 def commanded_posture(status: PlannerStatus, t: float) -> np.ndarray:

@@ -101,8 +101,8 @@ def _posture_path(scene: ArmScene, q_start: np.ndarray) -> Callable[[np.ndarray]
     return embed
 
 
-def _dense_check(scene: MovingScene, q_plant: np.ndarray, trajectory: Trajectory, keep: float
-                 ) -> tuple[float, str, np.ndarray]:
+def _dense_check(scene: MovingScene, q_plant: np.ndarray, trajectory: Trajectory, keep: float, *,
+                 stop_short: bool = False) -> tuple[float, str, np.ndarray]:
     """Smallest clearance along a posture trajectory (inside ``scene.collisions``), the pair, and the sample
     times with their clearances (rows ``[t, distance]``).
 
@@ -110,7 +110,8 @@ def _dense_check(scene: MovingScene, q_plant: np.ndarray, trajectory: Trajectory
     ``MIN_CHECK_SAMPLES`` points): from a sample with clearance d the next one is the farthest grid point that
     no arm point can reach by moving more than d - ``keep`` (``scene.sweep_radii`` bounds the motion), so a
     result of at least ``keep`` holds along the whole path, not only at the samples. Below ``keep`` every grid
-    point is checked."""
+    point is checked; with ``stop_short``, the check ends at the first sample below ``keep`` (when a pass or
+    fail is all the caller needs)."""
     times = np.linspace(trajectory.start_time(), trajectory.end_time(), MIN_CHECK_SAMPLES)
     q_arm = trajectory.vector_values(times)[scene.arm_in_posture]
     length = np.linalg.norm(np.diff(q_arm, axis=1), axis=0).sum()
@@ -124,7 +125,7 @@ def _dense_check(scene: MovingScene, q_plant: np.ndarray, trajectory: Trajectory
         samples.append((times[k], distance))
         if distance < closest:
             closest, closest_pair = distance, pair
-        if k == len(times) - 1:
+        if k == len(times) - 1 or (stop_short and distance < keep):
             return closest, closest_pair, np.array(samples)
         budget = min(distance, REPORTED_DISTANCE) - keep
         k = max(k + 1, int(np.searchsorted(swept, swept[k] + budget, side="right")) - 1) if budget > 0 else k + 1
@@ -173,20 +174,20 @@ def plan_collision_free(planning: PlanningScene, q_plant: np.ndarray, robot: str
         direct = PiecewisePolynomial.CubicHermite(
             [0.0, duration], np.column_stack([q_start, q_goal]), np.zeros((len(q_start), 2)))
         keep = (options.min_distance or 0.0) - DISTANCE_SLACK
-        distance, pair, _ = _dense_check(scene, q_plant, direct, keep)
+        distance, pair, _ = _dense_check(scene, q_plant, direct, keep, stop_short=options.min_distance is not None)
         if options.min_distance is None or distance >= options.min_distance - DISTANCE_SLACK:
             return _result(start, direct, distance, "direct")
         waypoints = [np.asarray(q, dtype=float)[scene.arm_in_posture] for q in (via() if via else [])]
         if waypoints:
             through = _spline_through(scene, q_start, [q0, *waypoints, q1], v_max, options.acceleration_limit)
-            distance_via, pair_via, _ = _dense_check(scene, q_plant, through, keep)
+            distance_via, _, _ = _dense_check(scene, q_plant, through, keep, stop_short=True)
             if distance_via >= keep:
                 return _result(start, through, distance_via, "via")
         result = _optimize(scene, q_plant, q_start, q0, q1, duration, v_max, options, start, keep, waypoints)
         if waypoints and not result.success:
             result = _optimize(scene, q_plant, q_start, q0, q1, duration, v_max, options, start, keep, [])
         if not result.success:
-            result.reason += f" (the straight path passes {pair} at {distance * 1e3:.1f} mm)"
+            result.reason += f" (the straight path first passes {pair} at {distance * 1e3:.1f} mm)"
         return result
 
 
@@ -205,8 +206,9 @@ def _slowdown(scene: ArmScene, trajectory: Trajectory, v_max: np.ndarray, a_max:
     ``a_max`` (velocities scale as 1 / factor, accelerations as 1 / factor^2), 1 when they do."""
     times = np.linspace(trajectory.start_time(), trajectory.end_time(), MIN_CHECK_SAMPLES)
     rows = scene.arm_in_posture
-    speed = max(float(np.max(np.abs(trajectory.EvalDerivative(t, 1)[rows, 0]) / v_max)) for t in times)
-    acceleration = max(float(np.max(np.abs(trajectory.EvalDerivative(t, 2)[rows, 0]))) for t in times) / a_max
+    velocity = trajectory.MakeDerivative(1)
+    speed = float(np.max(np.abs(velocity.vector_values(times)[rows]) / v_max[:, np.newaxis]))
+    acceleration = float(np.max(np.abs(velocity.MakeDerivative(1).vector_values(times)[rows]))) / a_max
     factor = max(speed, np.sqrt(acceleration))
     return 1.0 if factor <= 1.0 else factor * _RETIME_MARGIN
 
@@ -357,19 +359,23 @@ def straight_line_tool_motion(planning: PlanningScene, q_plant: np.ndarray, robo
                                    np.linspace(0.0, duration, steps + 1), options.velocity_scale * scene.velocity_limit,
                                    options.acceleration_limit)
         keep = (options.ik.min_distance or 0.0) - DISTANCE_SLACK
-        distance, pair, _ = _dense_check(scene, q_plant, trajectory, keep)
+        distance, pair, _ = _dense_check(scene, q_plant, trajectory, keep,
+                                         stop_short=options.ik.min_distance is not None)
     if options.ik.min_distance is not None and distance < keep:
         return _result(start, None, distance, "cartesian", f"between steps: {pair} {distance * 1e3:.1f} mm")
     return _result(start, trajectory, distance, "cartesian")
 
 
 def check_arms_trajectory(planning: PlanningScene, q_plant: np.ndarray, robot: str, arms: list[str], trajectory: Trajectory,
-                          min_distance: float, allow_contact: tuple[str, ...] = ()) -> tuple[float, str]:
+                          min_distance: float, allow_contact: tuple[str, ...] = (), *, stop_short: bool = False
+                          ) -> tuple[float, str]:
     """Smallest clearance of ``robot``'s ``arms`` moving together along posture ``trajectory`` (their links
-    against everything else and against each other), checked along the whole path, and the closest pair."""
+    against everything else and against each other), checked along the whole path, and the closest pair
+    (``stop_short``: once one is below ``min_distance``, that clearance and its pair)."""
     scene = ArmsScene([planning.arm(robot, arm) for arm in arms])
     q_plant = np.array(q_plant, dtype=float)
     q_plant[posture_indices(planning.station, robot)] = trajectory.value(trajectory.start_time()).ravel()
     with scene.collisions(allow_contact):
-        distance, pair, _ = _dense_check(scene, q_plant, trajectory, min_distance - DISTANCE_SLACK)
+        distance, pair, _ = _dense_check(scene, q_plant, trajectory, min_distance - DISTANCE_SLACK,
+                                         stop_short=stop_short)
     return distance, pair
