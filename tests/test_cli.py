@@ -112,3 +112,20 @@ def test_outputs_are_written_atomically_with_normal_permissions(tmp_path):
     assert path.read_text() == "hello\n"
     assert path.stat().st_mode & 0o044 == 0o044  # readable by group and others, as with open()
     assert [p.name for p in path.parent.iterdir()] == ["report.md"]  # no temporary left behind
+
+
+def test_an_obj_without_normals_is_a_one_line_error_naming_it(tmp_path, capsys):
+    """Drake's renderer refuses an OBJ without vertex normals: the user is told which file, not a traceback."""
+    corners = [(x, y, z) for z in (-0.02, 0.02) for y in (-0.02, 0.02) for x in (-0.02, 0.02)]
+    faces = [(1, 4, 2), (1, 3, 4), (5, 6, 8), (5, 8, 7), (1, 2, 6), (1, 6, 5), (3, 7, 8), (3, 8, 4)]
+    mesh = tmp_path / "plain.obj"
+    mesh.write_text("".join(f"v {x} {y} {z}\n" for x, y, z in corners) + "".join(f"f {a} {b} {c}\n" for a, b, c in faces))
+    (tmp_path / "plain.sdf").write_text(
+        '<?xml version="1.0"?><sdf version="1.9"><model name="plain"><link name="body"><inertial><mass>0.1</mass>'
+        "<inertia><ixx>1e-5</ixx><iyy>1e-5</iyy><izz>1e-5</izz><ixy>0</ixy><ixz>0</ixz><iyz>0</iyz></inertia>"
+        f"</inertial><visual name='v'><geometry><mesh><uri>{mesh}</uri></mesh></geometry></visual></link></model></sdf>")
+    scenario = tmp_path / "scene.yaml"
+    scenario.write_text(f"directives:\n- add_model: {{name: plain, file: 'file://{tmp_path / 'plain.sdf'}'}}\n"
+                        "cameras:\n  cam: {name: cam, width: 64, height: 48}\n")
+    line = _error(capsys, ["scene", str(scenario), "--out", str(tmp_path / "out")])
+    assert str(mesh) in line and "normals" in line and str(scenario) in line

@@ -20,6 +20,7 @@ Exported ports (``name`` is a robot, gripper or camera name from the scenario):
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -286,7 +287,14 @@ def _add_camera(builder: DiagramBuilder, plant: MultibodyPlant, scene_graph: Sce
         if not isinstance(params, RenderEngineVtkParams):
             raise UserError(f"{source}: '{key}.renderer_class': only RenderEngineVtk is supported")
         params.default_clear_color = config.background.rgba[:3]
-        scene_graph.AddRenderer(config.renderer_name, MakeRenderEngineVtk(params))
+        try:
+            scene_graph.AddRenderer(config.renderer_name, MakeRenderEngineVtk(params))
+        except RuntimeError as error:  # the renderer takes every geometry registered so far
+            missing = re.match(r"OBJ has no normals: (.+)", str(error))
+            if missing is None:
+                raise
+            raise UserError(f"{missing.group(1)}: an OBJ mesh without vertex normals ('vn' lines), which the "
+                            f"renderer of {key} needs ({source}): export the mesh with normals") from error
     base = config.X_PB.base_frame or "world"
     frame = plant.world_frame() if base == "world" else _frame(plant, base, f"{key}.X_PB.base_frame", source)
     try:
