@@ -237,7 +237,10 @@ def test_a_paper_arch_trains_evaluates_and_predicts(folder, tmp_path):
 def test_evaluation_fields_on_both_splits(folder, checkpoint, tmp_path):
     fields = evaluate(folder, checkpoint, plots=tmp_path / "predictions.png")
     assert fields["split"] == "object" and fields["images"] == 2 == fields["object"]["images"]
-    assert 0 <= fields["accuracy"] <= 1 and 0 <= fields["mean_iou"] <= 1 and fields["latency_ms"]["median"] > 0
+    per_image = fields["object"]["per_image"]  # the headline figures are these images' own
+    assert fields["accuracy"] == pytest.approx(np.mean([p["correct"] for p in per_image]))
+    assert fields["mean_iou"] == pytest.approx(np.mean([p["iou"] for p in per_image]))
+    assert fields["latency_ms"]["median"] > 0
     assert fields["object"]["seen_in_training"] == 0 and fields["image"]["images"] == 1
     assert len(fields["object"]["per_image"]) == 2 and {"correct", "iou", "rectangle"} <= set(
         fields["object"]["per_image"][0])
