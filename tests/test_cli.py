@@ -95,6 +95,9 @@ def test_demo_writes_the_contract_files(tmp_path, argv):
     if "--trials" in argv:  # real trials, one record each
         assert report["trials"] == 1 and len((out / "trials.jsonl").read_text().splitlines()) == 1
         assert {"object", "grasp", "scenario", "arm", "trials", "successes"} <= set(report["rows"][0])
+        record = json.loads((out / "trials.jsonl").read_text())  # the report counts what the record says
+        assert report["outcomes"] == {record["outcome"]: 1}
+        assert report["successes"] == report["rows"][0]["successes"] == int(record["outcome"] == "success")
         assert report["sensing"] == "realistic" and json.loads((out / "trials.jsonl").read_text())["sensing"] == "realistic"
         assert set(report["estimate_error"]) >= {"translation_mm_median", "translation_mm_p95", "rotation_deg_median",
                                                  "rotation_deg_p95"}
