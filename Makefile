@@ -14,7 +14,7 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	$(BIN)/drake-grasp demo
 
-# The suite on both cores (pytest-xdist, a test file per worker so its module fixtures build once; about 5.1 min
+# The suite on both cores (pytest-xdist, a test file per worker so its module fixtures build once; 4.3-5.2 min
 # of tests here against 7.7 in one process). `make test TEST_WORKERS=0` runs it in one process.
 TEST_WORKERS ?= 2
 test: $(STAMP)

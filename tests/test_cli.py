@@ -98,7 +98,7 @@ def test_demo_writes_the_contract_files(tmp_path, argv):
         record = json.loads((out / "trials.jsonl").read_text())  # the report counts what the record says
         assert report["outcomes"] == {record["outcome"]: 1}
         assert report["successes"] == report["rows"][0]["successes"] == int(record["outcome"] == "success")
-        assert report["sensing"] == "realistic" and json.loads((out / "trials.jsonl").read_text())["sensing"] == "realistic"
+        assert report["sensing"] == "realistic" and record["sensing"] == "realistic"
         assert set(report["estimate_error"]) >= {"translation_mm_median", "translation_mm_p95", "rotation_deg_median",
                                                  "rotation_deg_p95"}
         dot = (out / "diagram.dot").read_text()

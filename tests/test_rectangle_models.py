@@ -242,8 +242,7 @@ def test_evaluation_fields_on_both_splits(folder, checkpoint, tmp_path):
     assert fields["mean_iou"] == pytest.approx(np.mean([p["iou"] for p in per_image]))
     assert fields["latency_ms"]["median"] > 0
     assert fields["object"]["seen_in_training"] == 0 and fields["image"]["images"] == 1
-    assert len(fields["object"]["per_image"]) == 2 and {"correct", "iou", "rectangle"} <= set(
-        fields["object"]["per_image"][0])
+    assert len(per_image) == 2 and {"correct", "iou", "rectangle"} <= set(per_image[0])
     assert fields["all"]["images"] == 6 and fields["all"]["seen_in_training"] == 4  # every image, trained on or not
     assert (tmp_path / "predictions.png").is_file() and len(list((tmp_path / "predictions").glob("*.png"))) == 3 + 6
 
