@@ -35,26 +35,110 @@ def test_mean_pose_of_nearby_poses():
     assert np.allclose(mean.rotation().matrix(), np.eye(3), atol=1e-9)
 
 
-def test_calibrate_a_rendered_camera(tmp_path):
+def _arm_poses(q: np.ndarray):
+    """A 3-joint arm's gripper pose in R: yaw, then a pitch joint 0.4 m out, then a roll 0.3 m on."""
+    from pydrake.math import RigidTransform, RotationMatrix
+
+    return (RigidTransform(RotationMatrix.MakeZRotation(q[0]), [0.0, 0.0, 0.3]) @ RigidTransform([0.4, 0.0, 0.0])
+            @ RigidTransform(RotationMatrix.MakeYRotation(q[1])) @ RigidTransform([0.3, 0.0, 0.0])
+            @ RigidTransform(RotationMatrix.MakeXRotation(q[2])))
+
+
+def test_hand_eye_recovers_the_camera_the_board_and_an_encoder_offset():
+    """Views synthesised from a known camera, board mount and pitch-encoder offset, corners with 0.1 px noise:
+    the fit finds all three; from the encoders as read (no offset fitted) the camera is worse."""
+    import cv2
+    from pydrake.math import RigidTransform, RollPitchYaw
+
+    from drake_grasp.perception.calibration import Intrinsics, solve_hand_eye
+
+    rng = np.random.default_rng(3)
+    board, intrinsics = Checkerboard(square=0.025), Intrinsics(580.0, 580.0, 320.0, 240.0)
+    X_RC = RigidTransform(RollPitchYaw(-2.2, 0.0, np.pi / 2), [1.2, 0.0, 0.9])  # looking back at the arm
+    X_GB = RigidTransform(RollPitchYaw(0.0, np.pi / 2, 0.0), [0.12, 0.0, 0.0])
+    offset = np.radians(0.3)  # the pitch joint reads 0.3 deg more than it stands
+    readings, corners = [], []
+    for _ in range(500):
+        if len(corners) == 20:
+            break
+        q = np.array([rng.uniform(-0.5, 0.5), rng.uniform(-0.6, 0.2), rng.uniform(-0.6, 0.6)])
+        X_CB = X_RC.inverse() @ _arm_poses(q) @ X_GB
+        if X_CB.rotation().col(2)[2] > -0.3:  # the board's face turned from the camera
+            continue
+        uv, _ = cv2.projectPoints(board.corners_B(), cv2.Rodrigues(X_CB.rotation().matrix())[0], X_CB.translation(),
+                                  intrinsics.K, np.zeros(5))
+        uv = uv.reshape(-1, 2) + rng.normal(0.0, 0.1, (len(board.corners_B()), 2))
+        if np.all((uv > 0) & (uv < [640, 480])):
+            readings.append(q + [0.0, offset, 0.0])
+            corners.append(uv)
+    assert len(corners) == 20
+
+    def kinematics(correction):
+        return [_arm_poses(q - [0.0, correction[0], 0.0]) for q in readings]
+
+    fit = solve_hand_eye(kinematics, corners, board, intrinsics, offset_sigma=np.radians([0.2]))
+    error = fit.X_RC.inverse() @ X_RC
+    assert np.linalg.norm(error.translation()) < 0.5e-3 and fit.reprojection_rms_px < 0.2
+    assert abs(np.degrees(fit.offsets[0] - offset)) < 0.05
+    assert np.linalg.norm((fit.X_GB.inverse() @ X_GB).translation()) < 0.5e-3
+    as_read = solve_hand_eye(lambda _: kinematics([0.0]), corners, board, intrinsics, offset_sigma=np.zeros(0))
+    assert np.linalg.norm((as_read.X_RC.inverse() @ X_RC).translation()) > 3 * np.linalg.norm(error.translation())
+
+
+def test_calibrate_a_rendered_camera_and_measure_its_table(tmp_path):
+    """The LWA 4D's workspace camera: intrinsics from held boards, the extrinsics from the arm showing a board
+    (hand-eye), the table measured by the board laid on it through that camera."""
     out = tmp_path / "calibration"
     assert main(["calibrate", "lwa4d_table", "--camera", "workspace", "--views", "15", "--seed", "4",
                  "--out", str(out)]) == 0
     report = json.loads((out / "report.json").read_text())
-    for key in ("intrinsics", "truth", "focal_error_pct", "principal_point_error_px", "reprojection_rms_px",
-                "extrinsics_error"):
-        assert key in report
+    assert report["extrinsics"] == "hand-eye" and report["hand_eye"]["mount_frame"] == "world"
     assert report["focal_error_pct"] < 0.5 and report["principal_point_error_px"] < 2.0
-    assert report["reprojection_rms_px"] < 0.5
+    assert report["reprojection_rms_px"] < 0.5 and report["hand_eye"]["reprojection_rms_px"] < 1.0
+    # The arm's first joint's offset is a turn of the whole arm, the camera's too: not observable from views.
     assert report["extrinsics_error"]["translation_mm"] < 10 and report["extrinsics_error"]["rotation_deg"] < 0.5
+    assert abs(report["support"]["height_error_mm"]) < 1.0
     camera = CameraModel.from_yaml(out / "camera.yaml")  # what perceive --camera reads
     assert camera.width == 640 and abs(camera.fx - report["truth"]["fx"]) < 0.005 * report["truth"]["fx"]
-    assert (out / "views" / "extrinsics.png").is_file()
+    assert camera.mount_frame is None
+    from drake_grasp.perception.calibration import read_support
+
+    X_WT = read_support(out / "table.json")
+    assert abs(X_WT.translation()[2] - 0.72 - report["support"]["height_error_mm"] / 1000.0) < 1e-6
+    assert (out / "views" / "hand_eye0.png").is_file() and (out / "views" / "support.png").is_file()
+
+
+def test_the_pr2_calibrates_its_head_camera(tmp_path):
+    """The board in the PR2's right gripper, its head turning between views: the camera in the head's frame
+    within the issue's 3 mm and 0.3 deg."""
+    out = tmp_path / "head"
+    assert main(["calibrate", "pr2_tripod", "--camera", "head", "--views", "15", "--seed", "5",
+                 "--out", str(out)]) == 0
+    report = json.loads((out / "report.json").read_text())
+    assert report["hand_eye"]["mount_frame"] == "pr2::head_tilt_link"
+    assert "head_tilt_joint" in report["hand_eye"]["offsets_fitted"]
+    assert report["focal_error_pct"] < 0.5 and report["principal_point_error_px"] < 2.0
+    assert report["extrinsics_error"]["translation_mm"] < 3.0 and report["extrinsics_error"]["rotation_deg"] < 0.3
+    camera = CameraModel.from_yaml(out / "camera.yaml")
+    assert camera.mount_frame == "pr2::head_tilt_link" and camera.X_MC is not None
+    assert "support" not in report  # a camera on a head measures no table
+
+
+def test_calibrate_from_a_board_at_measured_poses(tmp_path):
+    out = tmp_path / "board"
+    assert main(["calibrate", "lwa4d_table", "--camera", "workspace", "--views", "10", "--extrinsics", "board",
+                 "--out", str(out)]) == 0
+    report = json.loads((out / "report.json").read_text())
+    assert report["extrinsics"] == "board" and report["extrinsics_views"] >= 1
+    assert report["extrinsics_error"]["translation_mm"] < 10
+    assert not (out / "table.json").exists()  # the board's poses were given: it measures nothing
 
 
 @pytest.mark.parametrize("argv, expected", [
     (["calibrate", "lwa4d_table", "--camera", "nope"], "no camera 'nope'"),
     (["calibrate", "lwa4d_table", "--camera", "workspace", "--views", "2"], "--views must be at least 3"),
     (["calibrate", "lwa4d_table", "--camera", "workspace", "--board-frame", "table::nowhere"], "no frame"),
+    (["calibrate", "lwa4d_table", "--camera", "workspace", "--arm", "left"], "no arm 'left'"),
 ])
 def test_calibrate_errors_are_one_line(tmp_path, capsys, argv, expected):
     assert main([*argv, "--out", str(tmp_path)]) == 2

@@ -155,8 +155,9 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     out = _out(args, f"reproduce-{args.pipeline}")
     if args.pipeline == "all":
-        if args.dual_arm is not None or args.presentations != "paper":
-            raise UserError("reproduce all: --dual-arm and --presentations are trained-grasp's; run it alone")
+        if args.dual_arm is not None or args.presentations != "paper" or args.test_lights is not None:
+            raise UserError("reproduce all: --dual-arm and --presentations are trained-grasp's, --test-lights "
+                            "pose-class's; run it alone")
         fields, body = run_reproduce_all(out, trials=args.trials, seed=args.seed, resume=args.resume,
                                          workers=args.workers, backend=args.backend, report_only=args.report_only,
                                          sensing=args.sensing, device=args.device)
@@ -164,7 +165,8 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         fields, body = run_reproduce(args.pipeline, out, trials=args.trials, seed=args.seed, resume=args.resume,
                                      workers=args.workers, backend=args.backend, report_only=args.report_only,
                                      dual_arm=args.dual_arm, sensing=args.sensing, presentations=args.presentations,
-                                     device=args.device)
+                                     device=args.device,
+                                     test_lights=Path(args.test_lights) if args.test_lights else None)
     write_report(out, "reproduce", args.seed, started, fields, body)
     print(body)
     return 0
@@ -177,7 +179,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     out = _out(args, "calibrate")
     fields, body = run_calibration(args.scenario, args.camera, out, views=args.views, seed=args.seed,
-                                   board_frame=args.board_frame)
+                                   board_frame=args.board_frame, extrinsics=args.extrinsics, arm=args.arm)
     write_report(out, "calibrate", args.seed, started, fields, body)
     print(body)
     return 0
@@ -193,6 +195,12 @@ def cmd_dataset(args: argparse.Namespace) -> int:
     options: dict = {"fit_dictionary": True} if args.fit_dictionary else {}
     if args.objects is not None:
         options["objects"] = args.objects
+    if args.test_lights is not None:
+        if args.pipeline != "pose-class":
+            raise UserError(f"dataset {args.pipeline}: --test-lights is pose-class's")
+        from drake_grasp.scenarios.illumination import read_light_set
+
+        options["test_lights"] = read_light_set(args.test_lights)
     fields, body = run_dataset(out, args.seed, workers=args.workers, backend=args.backend, resume=args.resume,
                                limit=args.images, **options)
     write_report(out, "dataset", args.seed, started, fields, body)
@@ -341,6 +349,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--dual-arm", type=int, default=None, metavar="N",
                    help="trained-grasp: dual-arm trials after the design, reported apart (default: 5 with the "
                         "whole design, 0 with --trials or --presentations wide)")
+    p.add_argument("--test-lights", metavar="FILE",
+                   help="pose-class: a YAML file mapping each test light's name to a list of Drake LightParameters "
+                        "(type, frame, intensity, direction, position, attenuation_values, color: {rgba: [...]}); they "
+                        "replace the three shipped test lights")
     p.add_argument("--presentations", choices=["paper", "wide"], default="paper",
                    help="trained-grasp: the paper's presentations (default), or 'wide': the whole workspace in front "
                         "of the robot at any tilt, with a heat map of success (trials numbered from 1000)")
@@ -357,6 +369,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--views", type=int, default=30, help="board views for the intrinsics (default 30)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--board-frame", help="the frame the extrinsics board lies on (default table::top or bench::top)")
+    p.add_argument("--extrinsics", choices=["hand-eye", "board"],
+                   help="hand-eye: the scenario's robot shows a board held in its gripper (the default with a robot); "
+                        "board: a board lying on the support at measured poses (the default without)")
+    p.add_argument("--arm", help="the robot's arm that holds the board (default: its first)")
 
     p = command("dataset", cmd_dataset, "generate a rendered dataset (pose-class: the 44-class pose database)")
     p.add_argument("pipeline", choices=pipeline_names())
@@ -364,6 +380,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--images", type=int, default=None, metavar="N",
                    help="pose-class: only N images spread over the design; grasp-rectangle: the dataset's size (default 3 a "
                         "shape)")
+    p.add_argument("--test-lights", metavar="FILE",
+                   help="pose-class: a YAML file mapping each test light's name to a list of Drake LightParameters "
+                        "(type, frame, intensity, direction, position, attenuation_values, color: {rgba: [...]}); they "
+                        "replace the three shipped test lights")
     p.add_argument("--fit-dictionary", action="store_true",
                    help="pose-class: fit a colour dictionary from the seed's renders (default: the shipped one)")
     p.add_argument("--objects", type=int, default=None, metavar="N",

@@ -13,15 +13,20 @@ is (:func:`find_corners` puts the corners in the board's own order, which ``solv
 
 from __future__ import annotations
 
+import json
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import cv2
 import numpy as np
 from pydrake.common.eigen_geometry import Quaternion
 from pydrake.math import RigidTransform, RotationMatrix
 
+from drake_grasp.errors import UserError
 from drake_grasp.perception.camera import CameraModel
 
+SUPPORT_FILE = "table.json"  # beside a calibration's camera.yaml: the support's pose as that camera measured it
 _SUBPIX = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 40, 1e-4)
 
 
@@ -176,11 +181,12 @@ def board_pose_in_camera(corners: np.ndarray, board: Checkerboard, intrinsics: I
     return RigidTransform(RotationMatrix(R), tvec.ravel())
 
 
-def calibrated_camera(intrinsics: Intrinsics, width: int, height: int, X_WB: RigidTransform, X_CB: RigidTransform
-                      ) -> CameraModel:
-    """The camera model ``perceive --camera`` reads: the calibrated pinhole and X_WC = X_WB X_CB^-1."""
+def calibrated_camera(intrinsics: Intrinsics, width: int, height: int, X_WB: RigidTransform, X_CB: RigidTransform,
+                      *, mount_frame: str | None = None, X_MC: RigidTransform | None = None) -> CameraModel:
+    """The camera model ``perceive --camera`` reads: the calibrated pinhole and X_WC = X_WB X_CB^-1 (and, for a
+    camera a robot's joints move, its pose X_MC in the body ``mount_frame`` it hangs from)."""
     return CameraModel(width, height, intrinsics.fx, intrinsics.fy, intrinsics.cx, intrinsics.cy, intrinsics.skew,
-                       X_WB @ X_CB.inverse())
+                       X_WB @ X_CB.inverse(), mount_frame, X_MC)
 
 
 def mean_pose(poses: list[RigidTransform]) -> RigidTransform:
@@ -190,3 +196,101 @@ def mean_pose(poses: list[RigidTransform]) -> RigidTransform:
     mean = quaternions.mean(axis=0)
     return RigidTransform(RotationMatrix(Quaternion(mean / np.linalg.norm(mean))),
                           np.mean([X.translation() for X in poses], axis=0))
+
+
+@dataclass
+class HandEye:
+    """An eye-to-hand calibration: the camera fixed in frame R (the world, or the body it is mounted on), the
+    board fixed in the gripper's frame G, and the encoders' offsets the fit found."""
+
+    X_RC: RigidTransform
+    X_GB: RigidTransform
+    offsets: np.ndarray
+    reprojection_rms_px: float
+    views: int
+
+
+def _pose_vector(X: RigidTransform) -> np.ndarray:
+    return np.concatenate([cv2.Rodrigues(X.rotation().matrix())[0].ravel(), X.translation()])
+
+
+def _vector_pose(x: np.ndarray) -> RigidTransform:
+    return RigidTransform(RotationMatrix(cv2.Rodrigues(np.asarray(x[:3], float))[0]), x[3:6])
+
+
+PRIOR_PX = 0.2  # px: the weight of an offset of one prior standard deviation, as a corner's error
+
+
+def solve_hand_eye(kinematics: Callable[[np.ndarray], list[RigidTransform]], corners: list[np.ndarray],
+                   board: Checkerboard, intrinsics: Intrinsics, *, offset_sigma: np.ndarray, lift: float = 0.0,
+                   iterations: int = 40) -> HandEye:
+    """X_RC, X_GB and the encoders' offsets from views of a board carried by a gripper before a camera fixed in
+    R: ``kinematics(offsets)`` gives the gripper's pose X_RG at each view from the robot's encoders, each
+    corrected by ``offsets`` (rad or m, one per joint of ``offset_sigma``, their prior standard deviations), and
+    ``corners`` the board's corners found in each view.
+
+    Park and Martin's closed form (``cv2.calibrateHandEye`` on X_GR and X_CB, the eye-to-hand arrangement) from
+    the encoders as read starts a Levenberg-Marquardt fit of the transforms and the offsets to every corner's
+    reprojection, X_CB_i = X_RC^-1 X_RG_i(offsets) X_GB, with a Gaussian prior on the offsets (a robot's
+    kinematic calibration); needs 3 or more views with the gripper turned about two axes."""
+    offset_sigma = np.asarray(offset_sigma, float)
+    X_RG = kinematics(np.zeros(len(offset_sigma)))
+    if len(X_RG) != len(corners) or len(X_RG) < 3:
+        raise ValueError(f"hand-eye calibration needs 3 or more views with a gripper pose each (got {len(X_RG)} "
+                         f"poses, {len(corners)} views)")
+    X_CB = [board_pose_in_camera(c, board, intrinsics, lift) for c in corners]
+    X_GR = [X.inverse() for X in X_RG]
+    R_RC, t_RC = cv2.calibrateHandEye([X.rotation().matrix() for X in X_GR], [X.translation() for X in X_GR],
+                                      [X.rotation().matrix() for X in X_CB], [X.translation() for X in X_CB],
+                                      method=cv2.CALIB_HAND_EYE_PARK)
+    X_RC = RigidTransform(RotationMatrix(R_RC), t_RC.ravel())
+    X_GB = mean_pose([X_GR[i] @ X_RC @ X_CB[i] for i in range(len(X_CB))])
+    corners_B = board.corners_B(lift)
+    observed = np.concatenate([np.asarray(c, float).ravel() for c in corners])
+    distortion = np.asarray(intrinsics.distortion, float)
+
+    def residual(x: np.ndarray) -> np.ndarray:
+        X_CR, X_GB_ = _vector_pose(x[:6]).inverse(), _vector_pose(x[6:12])
+        projected = []
+        for X in kinematics(x[12:]) if len(offset_sigma) else X_RG:
+            X_CB_i = X_CR @ X @ X_GB_
+            uv, _ = cv2.projectPoints(corners_B, _pose_vector(X_CB_i)[:3], X_CB_i.translation(), intrinsics.K,
+                                      distortion)
+            projected.append(uv.ravel())
+        return np.concatenate([np.concatenate(projected) - observed, PRIOR_PX * x[12:] / offset_sigma])
+
+    x = np.concatenate([_pose_vector(X_RC), _pose_vector(X_GB), np.zeros(len(offset_sigma))])
+    steps = np.concatenate([[1e-6] * 3, [1e-7] * 3, [1e-6] * 3, [1e-7] * 3, 1e-3 * offset_sigma])
+    r, damping = residual(x), 1e-3
+    for _ in range(iterations):
+        J = np.empty((r.size, x.size))
+        for k in range(x.size):
+            dx = np.zeros_like(x)
+            dx[k] = steps[k]
+            J[:, k] = (residual(x + dx) - r) / steps[k]
+        H, g = J.T @ J, J.T @ r
+        improved = False
+        while damping < 1e8:
+            candidate = x - np.linalg.solve(H + damping * np.diag(np.diag(H)), g)
+            r_new = residual(candidate)
+            if r_new @ r_new < r @ r:
+                improved = (r @ r - r_new @ r_new) > 1e-10 * (r @ r)
+                x, r, damping = candidate, r_new, max(damping / 10, 1e-9)
+                break
+            damping *= 10
+        if not improved:
+            break
+    pixels = r[:observed.size].reshape(-1, 2)
+    return HandEye(_vector_pose(x[:6]), _vector_pose(x[6:12]), x[12:].copy(),
+                   float(np.sqrt(np.mean(np.sum(pixels ** 2, axis=1)))), len(corners))
+
+
+def read_support(path: str | Path) -> RigidTransform:
+    """X_WT of the support (a table's top) as a calibration measured it (``calibrate``'s ``table.json``)."""
+    try:
+        return RigidTransform(np.asarray(json.loads(Path(path).read_text())["X_WT"], float))
+    except OSError as error:
+        raise UserError(f"{path}: cannot read the measured table ({error.strerror}); `drake-grasp calibrate` writes "
+                        "it beside camera.yaml") from None
+    except (ValueError, KeyError, TypeError, RuntimeError) as error:
+        raise UserError(f"{path}: not a measured table: field 'X_WT' must be a 4x4 rigid transform ({error})") from None

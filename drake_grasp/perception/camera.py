@@ -35,6 +35,10 @@ class CameraModel:
     cy: float
     skew: float = 0.0
     X_WC: RigidTransform = field(default_factory=RigidTransform)
+    # A camera a robot's joints move (the PR2's head): the body it hangs from ("model::body") and its pose
+    # there, as calibrated; X_WC is then the pose it was calibrated at.
+    mount_frame: str | None = None
+    X_MC: RigidTransform | None = None
 
     @classmethod
     def from_camera_info(cls, info: CameraInfo, X_WC: RigidTransform | None = None) -> CameraModel:
@@ -44,10 +48,11 @@ class CameraModel:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any], source: str = "camera") -> CameraModel:
-        """From ``{width, height, fx, fy, cx, cy[, skew][, X_WC: 4x4]}``; errors name the field."""
+        """From ``{width, height, fx, fy, cx, cy[, skew][, X_WC: 4x4][, mount_frame, X_MC: 4x4]}``; errors name
+        the field."""
         if not isinstance(data, dict):
             raise UserError(f"{source}: a camera must be a mapping with width, height, fx, fy, cx, cy")
-        unknown = set(data) - {"width", "height", "fx", "fy", "cx", "cy", "skew", "X_WC"}
+        unknown = set(data) - {"width", "height", "fx", "fy", "cx", "cy", "skew", "X_WC", "mount_frame", "X_MC"}
         if unknown:
             raise UserError(f"{source}: unknown field '{sorted(unknown)[0]}'")
         values: dict[str, Any] = {}
@@ -72,7 +77,11 @@ class CameraModel:
         X_WC = RigidTransform()
         if data.get("X_WC") is not None:
             X_WC = _rigid_transform(data["X_WC"], f"{source}: field 'X_WC'")
-        return cls(**values, X_WC=X_WC)
+        mount = data.get("mount_frame")
+        if (mount is None) != (data.get("X_MC") is None) or (mount is not None and not isinstance(mount, str)):
+            raise UserError(f"{source}: fields 'mount_frame' (a body's name) and 'X_MC' (4x4) come together")
+        X_MC = None if mount is None else _rigid_transform(data["X_MC"], f"{source}: field 'X_MC'")
+        return cls(**values, X_WC=X_WC, mount_frame=mount, X_MC=X_MC)
 
     @classmethod
     def from_yaml(cls, path: str | Path) -> CameraModel:
@@ -85,15 +94,18 @@ class CameraModel:
         return cls.from_dict(data, str(path))
 
     def to_dict(self) -> dict[str, Any]:
+        mount = {} if self.mount_frame is None else {"mount_frame": self.mount_frame,
+                                                     "X_MC": self.X_MC.GetAsMatrix4().tolist()}
         return {"width": self.width, "height": self.height, "fx": self.fx, "fy": self.fy, "cx": self.cx,
-                "cy": self.cy, "skew": self.skew, "X_WC": self.X_WC.GetAsMatrix4().tolist()}
+                "cy": self.cy, "skew": self.skew, "X_WC": self.X_WC.GetAsMatrix4().tolist(), **mount}
 
     @property
     def K(self) -> np.ndarray:
         return np.array([[self.fx, self.skew, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
 
     def with_pose(self, X_WC: RigidTransform) -> CameraModel:
-        return CameraModel(self.width, self.height, self.fx, self.fy, self.cx, self.cy, self.skew, X_WC)
+        return CameraModel(self.width, self.height, self.fx, self.fy, self.cx, self.cy, self.skew, X_WC,
+                           self.mount_frame, self.X_MC)
 
     def project_camera(self, p_C: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Points in C (3,) or (N, 3) -> pixels (N, 2) as (u, v) and their depths z (N,)."""

@@ -135,7 +135,7 @@ class NoisyImage(_SeededSystem):
             value.mutable_data[:, :, 0] = np.where(np.isfinite(noisy), noisy, 0.0)  # 0: no return, as rendered
 
 
-def _chain(plant: MultibodyPlant, body: Body) -> list[Joint]:
+def joint_chain(plant: MultibodyPlant, body: Body) -> list[Joint]:
     """The joints from the world to ``body``."""
     parents = {plant.get_joint(j).child_body().index(): plant.get_joint(j) for j in plant.GetJointIndices()}
     joints = []
@@ -155,7 +155,7 @@ class KinematicCameraPose(_SeededSystem):
         super().__init__()
         self._plant, self._body, self._X_BC = plant, body, X_BC
         self._context = plant.CreateDefaultContext()
-        self._joints = [j for j in _chain(plant, body) if encoders and j.num_positions() == 1
+        self._joints = [j for j in joint_chain(plant, body) if encoders and j.num_positions() == 1
                         and j.type_name() in ("revolute", "prismatic")]
         self._state = self.DeclareVectorInputPort("state", plant.num_multibody_states())
         self.DeclareAbstractOutputPort("X_WC", lambda: Value(RigidTransform()), self._calc)

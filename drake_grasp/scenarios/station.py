@@ -131,7 +131,8 @@ class Station:
         """Intrinsics and the current pose X_WC of camera ``name`` (``held``: the pose its held frames were
         taken from)."""
         color, _ = self.cameras[name].MakeCameras()
-        X_WC = self.diagram.GetOutputPort(f"{name}.X_WC_frame" if held else f"{name}.X_WC").Eval(context)
+        # A copy: Eval hands back the port's cache entry, which the next change of the context rewrites.
+        X_WC = RigidTransform(self.diagram.GetOutputPort(f"{name}.X_WC_frame" if held else f"{name}.X_WC").Eval(context))
         return CameraModel.from_camera_info(color.core().intrinsics(), X_WC)
 
     def render(self, name: str, context: Context, kinds: tuple[str, ...] = ("rgb", "depth", "label")
