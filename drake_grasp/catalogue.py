@@ -26,6 +26,7 @@ SCREWDRIVER_HANDLE = (-0.10, -0.008)  # the red handle's extent on O's x
 SCREWDRIVER_HANDLE_X = -0.054
 SCREWDRIVER_HANDLE_RADIUS = 0.012
 BOX_SIZE = (0.11, 0.04, 0.04)  # along O's x, y and z
+TABLE_TOP = (0.80, 1.20, 0.04)  # m: the table fixture's top, along its x, y and z (its surface 0.72 m up)
 PEN_HALF_LENGTH = 0.07  # from O to the tip's end and to the cap's
 PEN_BARREL_RADIUS = 0.005
 PEN_CAP_RADIUS = 0.006

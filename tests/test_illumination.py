@@ -52,3 +52,70 @@ def test_unknown_names_are_refused():
         with_illuminations(load_scenario("lwa4d_table"), "nope")
     with pytest.raises(UserError, match="unknown illumination 'disco'"):
         with_illuminations(load_scenario("lwa4d_table"), "workspace", ["disco"])
+
+
+LIGHT_SET = """
+dim_blue_spot:
+- {type: spot, frame: world, intensity: 0.5, position: [0.1, 0.3, 1.9], direction: [0.0, -0.2, -1.0],
+   cone_angle: 45, attenuation_values: [1, 0, 0], color: {rgba: [0.7, 0.8, 1.0, 1.0]}}
+warm_point:
+- {type: point, frame: world, intensity: 1.0, position: [0.6, 0.6, 1.6], attenuation_values: [1, 0, 0],
+   color: {rgba: [1.0, 0.75, 0.55, 1.0]}}
+"""
+
+
+def test_a_users_light_set_lights_the_camera_by_value(tmp_path):
+    """read_light_set checks each light and gives its YAML text; a station lit by it renders differently
+    from the shipped lights, the same for the same text (it travels with a trial's spec to any worker)."""
+    from drake_grasp.pipelines.pose_class.trial import pose_class_station
+    from drake_grasp.scenarios.illumination import lights_of, read_light_set
+
+    path = tmp_path / "lights.yaml"
+    path.write_text(LIGHT_SET)
+    lights = read_light_set(path)
+    assert list(lights) == ["dim_blue_spot", "warm_point"]
+    assert lights_of("warm_point", lights["warm_point"])[0].type == "point"
+    frames = {}
+    for name, text in [("warm_point", lights["warm_point"]), ("dim_blue_spot", lights["dim_blue_spot"]),
+                       ("mixed", "")]:
+        station = pose_class_station(name, lights=text)
+        frames[name] = station.render("workspace", station.diagram.CreateDefaultContext(), ("rgb",))["rgb"][..., :3]
+    means = {name: frame.reshape(-1, 3).mean(axis=0) for name, frame in frames.items()}
+    assert means["warm_point"][0] / means["warm_point"][2] > means["dim_blue_spot"][0] / means["dim_blue_spot"][2] + 0.1
+    assert np.abs(frames["warm_point"].astype(int) - frames["mixed"]).mean() > 5
+
+
+@pytest.mark.parametrize("text, expected", [
+    ("[1, 2]", "maps each light's name"),
+    ("overhead: [{type: directional}]", "training light's name"),
+    ("a: []", "non-empty list"),
+    ("a: [{type: laser}]", "field 'type' must be one of"),
+    ("a: [{type: point, frame: table}]", "field 'frame'"),
+    ("a: [{type: point, glow: 2}]", "glow"),
+    ("a: [{type: point, intensity: -1}]", "field 'intensity'"),
+    ("a: [{type: point", "malformed YAML"),
+])
+def test_a_bad_light_set_is_one_line_naming_the_file_and_light(tmp_path, text, expected):
+    from drake_grasp.scenarios.illumination import read_light_set
+
+    path = tmp_path / "lights.yaml"
+    path.write_text(text)
+    with pytest.raises(UserError, match=expected) as error:
+        read_light_set(path)
+    assert str(path) in str(error.value) and "\n" not in str(error.value)
+
+
+def test_the_test_lights_replace_the_three_in_both_designs(tmp_path):
+    from drake_grasp.pipelines.pose_class import database
+    from drake_grasp.pipelines.pose_class.experiment import paper_design
+    from drake_grasp.scenarios.illumination import read_light_set
+
+    path = tmp_path / "lights.yaml"
+    path.write_text(LIGHT_SET)
+    lights = read_light_set(path)
+    trials = paper_design(lights)
+    assert {s.illumination for s in trials} == set(lights) and all(s.lights == lights[s.illumination] for s in trials)
+    images = database.design(lights)
+    assert {s.illumination for s in images if s.split == "test1"} == set(lights)
+    assert {s.illumination for s in images if s.split == "train"} == set(TRAINING)
+    assert len(images) == len(database.design()) - 44 * 15 * (len(TEST) - len(lights))

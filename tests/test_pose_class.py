@@ -91,9 +91,10 @@ def test_the_object_is_put_down_only_at_turns_clear_of_the_objects_seen(station)
     transform = pc.PoseClassGraspTransform(planning_for(station), X_WT)
     destination = X_WT @ np.array([*pc.DESTINATION_T, 0.0])
     box = PoseClassDetection(True, 0.9, object="box", pose_class=0, yaw=0.0, p_WO=X_WT @ np.array([0.15, 0.1, 0.02]))
-    # A screwdriver lying along y 7 cm beside the destination: the box (5.5 cm each way) fits only along y.
+    # A screwdriver lying along y 9 cm beside the destination: the box (6 cm each way, its yaw and the
+    # screwdriver's known to 15 deg) fits only along y.
     beside = PoseClassDetection(True, 0.8, object="screwdriver", pose_class=0, yaw=np.pi / 2,
-                                p_WO=destination + [0.07, 0.0, 0.014])
+                                p_WO=destination + [0.09, 0.0, 0.014])
     targets = transform.targets(_request([box, beside], station), pc.PoseClassTask("box", destination))
     assert isinstance(targets, GraspTargets)
     for alternative in targets.objects[0]:
@@ -152,10 +153,25 @@ def test_a_carry_the_tool_cannot_make_in_a_straight_line_goes_through_joint_spac
 
 
 def test_footprint_distance_is_the_gap_between_capsules():
-    a = (np.array([0.0, 0.0]), np.array([1.0, 0.0]), 0.1)
-    assert pc.footprint_distance(a, (np.array([0.5, 0.5]), np.array([0.5, 1.0]), 0.1)) == pytest.approx(0.3)
-    assert pc.footprint_distance(a, (np.array([0.5, -0.5]), np.array([0.5, 0.5]), 0.1)) == pytest.approx(-0.2)
-    assert pc.footprint_distance(a, (np.array([1.5, 0.0]), np.array([1.5, 0.0]), 0.05)) == pytest.approx(0.35)
+    from shapely.geometry import MultiLineString
+
+    a = (MultiLineString([[(0.0, 0.0), (1.0, 0.0)]]), 0.1)
+    assert pc.footprint_distance(a, (MultiLineString([[(0.5, 0.5), (0.5, 1.0)]]), 0.1)) == pytest.approx(0.3)
+    assert pc.footprint_distance(a, (MultiLineString([[(0.5, -0.5), (0.5, 0.5)]]), 0.1)) == pytest.approx(-0.2)
+    assert pc.footprint_distance(a, (MultiLineString([[(1.5, 0.0), (1.5, 0.0)]]), 0.05)) == pytest.approx(0.35)
+
+
+def test_a_footprint_fans_over_the_yaw_its_class_leaves_open():
+    """A pen seen along x: its footprint reaches a point 3 cm off its axis at its end (a 15 deg turn puts its
+    end 1.8 cm over), which its bare axis misses by 3 cm less its radius."""
+    from shapely.geometry import MultiLineString
+
+    pen = PoseClassDetection(True, 0.9, object="pen", pose_class=0, yaw=0.0, p_WO=np.zeros(3))
+    point = (MultiLineString([[(pc.HALF_LENGTH["pen"], 0.03), (pc.HALF_LENGTH["pen"], 0.03)]]), 0.0)
+    bare = pc.footprint_distance(pc.footprint(pen, spread=0.0), point)
+    fanned = pc.footprint_distance(pc.footprint(pen), point)
+    assert bare == pytest.approx(0.03 - pc.GRIP_WIDTH["pen"] / 2)
+    assert fanned == pytest.approx(bare - pc.HALF_LENGTH["pen"] * np.sin(pc.YAW_SPREAD), abs=1e-3)
 
 
 def test_an_object_no_segment_was_classified_as_is_a_recognition_failure(station):
@@ -277,3 +293,43 @@ def test_the_classifier_finds_an_object_by_its_coloured_part_and_which_end_is_wh
     assert found.pose_class == pen and np.degrees(found.yaw) == pytest.approx(345.0)
     axis = np.array([np.cos(found.yaw), np.sin(found.yaw)])
     np.testing.assert_allclose(found.p_WO[:2], np.array([-0.02, 0.0]) + 0.02 * axis, atol=1e-3)
+
+
+def test_the_decision_rests_on_the_images_and_the_calibration_not_the_plants_table(monkeypatch):
+    """Poisoned truth: the same frame decided twice, the second time with every reading of the plant's table
+    answering 5 cm off: the classification, the grasp and place poses and the planning world are the same, and
+    the planners check the measured table, the plant's left out."""
+    from drake_grasp.scenarios.station import Station
+
+    rig = pc.pose_class_rig("mixed", "ideal")
+    station = rig.station
+    context = station.diagram.CreateDefaultContext()
+    X_WT = pc.table_top(station, context)
+    pc.set_objects(station, context, {"pen": pc.object_pose(X_WT, "pen", False, 0.4, np.array([0.16, 0.03])),
+                                      "box": pc.object_pose(X_WT, "box", False, 1.2, np.array([0.12, -0.1]))})
+    rgb = station.render(pc.CAMERA, context, ("rgb",))["rgb"]
+    destination = rig.X_WT_measured @ np.array([*pc.DESTINATION_T, 0.0])
+
+    def decide(rig):
+        seen = rig.classifier.estimate(rgb)
+        transform = pc.PoseClassGraspTransform(rig.trial.planning, rig.X_WT_measured)
+        return seen, transform.targets(_request(list(seen.objects), rig.station), pc.PoseClassTask("pen", destination))
+
+    seen, targets = decide(rig)
+    assert isinstance(targets, GraspTargets), targets
+    assert "table" not in targets.world.known and abs(
+        targets.world.boxes[0].p_WB[2] + targets.world.boxes[0].size[2] / 2 - rig.X_WT_measured.translation()[2]) < 1e-6
+    poisoned = RigidTransform([0.0, 0.0, 0.05]) @ X_WT
+    monkeypatch.setattr(Station, "fixture_top", lambda self, context, fixture: poisoned)
+    monkeypatch.setattr(pc, "table_top", lambda station, context: poisoned)
+    pc.pose_class_rig.cache_clear()
+    seen_again, targets_again = decide(pc.pose_class_rig("mixed", "ideal"))
+    assert [(o.object, o.pose_class) for o in seen.objects] == [(o.object, o.pose_class) for o in seen_again.objects]
+    for o, again in zip(seen.objects, seen_again.objects):
+        np.testing.assert_allclose(o.p_WO, again.p_WO, atol=1e-12)
+    for a, b in zip(targets.objects[0], targets_again.objects[0]):
+        np.testing.assert_allclose(a[pc.ARM].X_WG.GetAsMatrix4(), b[pc.ARM].X_WG.GetAsMatrix4(), atol=1e-12)
+        for place, place_again in zip(a[pc.ARM].X_WG_places, b[pc.ARM].X_WG_places):
+            np.testing.assert_allclose(place.GetAsMatrix4(), place_again.GetAsMatrix4(), atol=1e-12)
+    np.testing.assert_allclose(targets.world.boxes[0].p_WB, targets_again.world.boxes[0].p_WB, atol=1e-12)
+    pc.pose_class_rig.cache_clear()

@@ -76,6 +76,7 @@ from drake_grasp.catalogue import (
     PEN_HALF_LENGTH,
     SCREWDRIVER_HANDLE,
     SCREWDRIVER_HANDLE_RADIUS,
+    TABLE_TOP,
     TAPE_RADII,
     TAPE_WIDTH,
     cover_texture,
@@ -468,7 +469,7 @@ MODEL_BUILDERS: dict[str, Callable[[], Model]] = {
 }
 FIXTURES: dict[str, Callable[[], Model]] = {
     "floor": _floor,
-    "table": lambda: _table("table", (0.80, 1.20), 0.72, (0.62, 0.45, 0.28, 1.0)),
+    "table": lambda: _table("table", TABLE_TOP[:2], 0.72, (0.62, 0.45, 0.28, 1.0), TABLE_TOP[2]),
     "bench": lambda: _table("bench", (0.60, 0.90), 0.75, (0.75, 0.75, 0.72, 1.0)),
     "tripod": _tripod,
     "hand": _hand,

@@ -17,6 +17,7 @@ from drake_grasp.campaigns.campaign import RECORDS, load_records, run_campaign
 from drake_grasp.campaigns.report import markdown_table, write_report
 from drake_grasp.errors import UserError
 from drake_grasp.pipelines.registry import names, pipeline
+from drake_grasp.scenarios.illumination import read_light_set
 from drake_grasp.trials.experiment import SENSING, DesignOptions, TrialOptions
 from drake_grasp.visualization.stills import robot_stills
 
@@ -26,11 +27,12 @@ TIMING_FIELDS = ("wall_time_s", "perception_s", "planning_s", "planning_scene_s"
 
 def run_reproduce(name: str, out: Path, *, trials: int | None = None, seed: int = 0, resume: bool = False,
                   workers: int = 1, backend: str = "local", report_only: bool = False, dual_arm: int | None = None,
-                  sensing: str = "realistic", presentations: str = "paper", device: str = "cpu"
-                  ) -> tuple[dict[str, Any], str]:
+                  sensing: str = "realistic", presentations: str = "paper", device: str = "cpu",
+                  test_lights: Path | None = None) -> tuple[dict[str, Any], str]:
     """Run the design's missing trials (all of them without ``resume``; none with ``report_only``), then
     build the report from the records. ``dual_arm``: extra dual-arm trials (default: the pipeline's, with the
-    whole paper design; none with ``trials`` or wide ``presentations``)."""
+    whole paper design; none with ``trials`` or wide ``presentations``); ``test_lights``: a light set file that
+    replaces pose-class's test lights."""
     experiment = pipeline(name).load_or_fail("reproduce")
     if trials is not None and trials < 1:
         raise UserError(f"--trials must be at least 1 (got {trials})")
@@ -42,7 +44,12 @@ def run_reproduce(name: str, out: Path, *, trials: int | None = None, seed: int 
         raise UserError(f"--dual-arm must be at least 0 (got {dual_arm})")
     if sensing not in SENSING:
         raise UserError(f"--sensing must be one of {', '.join(SENSING)} (got '{sensing}')")
-    options = DesignOptions(trials=trials, dual_arm=dual_arm, presentations=presentations)
+    lights: tuple[tuple[str, str], ...] = ()
+    if test_lights is not None:
+        if name != "pose-class":
+            raise UserError(f"--test-lights is pose-class's (got {name})")
+        lights = tuple(read_light_set(test_lights).items())
+    options = DesignOptions(trials=trials, dual_arm=dual_arm, presentations=presentations, test_lights=lights)
     design = experiment.design(options)
     expect = {"seed": seed, "sensing": sensing}
     if report_only:

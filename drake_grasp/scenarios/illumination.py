@@ -5,12 +5,19 @@ training lights and three different test lights, varying direction (overhead, fr
 camera, low and raking), intensity (0.45-1.3) and colour temperature (about 3200 K warm to 6500 K cool, as RGB
 tints). :func:`with_illuminations` adds, for each, a copy ``<camera>@<illumination>`` of a scenario's camera with
 its own ``RenderEngineVtk`` and lights, so one station renders a view under any of them (``Station.render``).
+
+A user's own test lights (``--test-lights FILE``: a light's name to a list of Drake ``LightParameter``s in
+Drake's YAML fields) replace the three test lights: :func:`read_light_set` checks the file and gives each light as
+its YAML text, which travels with a trial's spec to any worker (:func:`lights_of` reads it back).
 """
 
 from __future__ import annotations
 
 import copy
+from pathlib import Path
 
+import yaml
+from pydrake.common.yaml import yaml_load_typed
 from pydrake.geometry import LightParameter, RenderEngineVtkParams, Rgba
 
 from drake_grasp.errors import UserError
@@ -49,15 +56,72 @@ def illuminated(camera: str, illumination: str) -> str:
     return f"{camera}@{illumination}"
 
 
-def under_illumination(scenario: Scenario, camera: str, name: str) -> Scenario:
-    """``scenario`` with ``camera``'s renderer lit by illumination ``name`` (its depth and labels unchanged)."""
-    if camera not in scenario.cameras:
-        raise UserError(f"no camera '{camera}' to illuminate (cameras: {', '.join(scenario.cameras) or 'none'})")
+LIGHT_TYPES = ("directional", "point", "spot")
+LIGHT_FRAMES = ("world", "camera")
+
+
+def _parse_lights(text: str, where: str) -> list[LightParameter]:
+    try:
+        lights = yaml_load_typed(schema=RenderEngineVtkParams, data=yaml.safe_dump({"lights": yaml.safe_load(text)}),
+                                 allow_schema_with_no_yaml=True).lights
+    except (RuntimeError, yaml.YAMLError) as error:
+        raise UserError(f"{where}: {str(error).splitlines()[0]}") from None
+    for k, light in enumerate(lights):
+        if light.type not in LIGHT_TYPES:
+            raise UserError(f"{where}[{k}]: field 'type' must be one of {', '.join(LIGHT_TYPES)} (got '{light.type}')")
+        if light.frame not in LIGHT_FRAMES:
+            raise UserError(f"{where}[{k}]: field 'frame' must be one of {', '.join(LIGHT_FRAMES)} "
+                            f"(got '{light.frame}')")
+        if not light.intensity >= 0.0:
+            raise UserError(f"{where}[{k}]: field 'intensity' must be 0 or more (got {light.intensity})")
+    return lights
+
+
+def read_light_set(path: str | Path) -> dict[str, str]:
+    """A user's test lights: FILE maps each light's name to a list of Drake ``LightParameter``s (``type``
+    directional, point or spot; ``frame`` world or camera; ``intensity``, ``direction``, ``position``,
+    ``attenuation_values``, ``cone_angle``, ``color: {rgba: [r, g, b, a]}``). Each name -> its lights' YAML text,
+    checked; errors name the file and the light."""
+    try:
+        data = yaml.safe_load(Path(path).read_text())
+    except OSError as error:
+        raise UserError(f"{path}: cannot read the light set ({error.strerror})") from None
+    except yaml.YAMLError as error:
+        raise UserError(f"{path}: malformed YAML ({str(error).splitlines()[0]})") from None
+    if not isinstance(data, dict) or not data:
+        raise UserError(f"{path}: a light set maps each light's name to a list of LightParameters")
+    lights = {}
+    for name, parameters in data.items():
+        if not isinstance(name, str) or not name or not name.replace("_", "").replace("-", "").isalnum():
+            raise UserError(f"{path}: light name {name!r} must be letters, digits, '-' and '_'")
+        if name in TRAINING:
+            raise UserError(f"{path}: light '{name}' is a training light's name: test lights need their own")
+        if not isinstance(parameters, list) or not parameters:
+            raise UserError(f"{path}: light '{name}' must be a non-empty list of LightParameters")
+        text = yaml.safe_dump(parameters, sort_keys=True)
+        _parse_lights(text, f"{path}: light '{name}'")
+        lights[name] = text
+    return lights
+
+
+def lights_of(name: str, lights: str = "") -> list[LightParameter]:
+    """The LightParameters of illumination ``name``: a shipped one's, or those of ``lights`` (the YAML text
+    :func:`read_light_set` gave) when given."""
+    if lights:
+        return _parse_lights(lights, f"light '{name}'")
     if name not in ILLUMINATIONS:
         raise UserError(f"unknown illumination '{name}' (known: {', '.join(ILLUMINATIONS)})")
+    return ILLUMINATIONS[name]
+
+
+def under_illumination(scenario: Scenario, camera: str, name: str, lights: str = "") -> Scenario:
+    """``scenario`` with ``camera``'s renderer lit by illumination ``name`` (a shipped one, or the user's
+    ``lights`` as :func:`read_light_set` gave them); its depth and labels unchanged."""
+    if camera not in scenario.cameras:
+        raise UserError(f"no camera '{camera}' to illuminate (cameras: {', '.join(scenario.cameras) or 'none'})")
     config = copy.deepcopy(scenario.cameras[camera])
     config.renderer_name = f"vtk_{name}"
-    config.renderer_class = RenderEngineVtkParams(lights=ILLUMINATIONS[name])
+    config.renderer_class = RenderEngineVtkParams(lights=lights_of(name, lights))
     scenario.cameras = {**scenario.cameras, camera: config}
     return scenario
 

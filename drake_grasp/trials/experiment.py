@@ -23,6 +23,8 @@ class DesignOptions:
     trials: int | None = None  # the first N trials of the design (None: all)
     dual_arm: int = 0  # trained-grasp: dual-arm trials after the design
     presentations: str = "paper"  # trained-grasp: "paper" (the experimenters') or "wide" (the whole workspace)
+    # pose-class: a user's test lights, (name, YAML text of its LightParameters) each (none: the shipped three)
+    test_lights: tuple[tuple[str, str], ...] = ()
 
 
 @dataclass(frozen=True)

@@ -13,6 +13,7 @@ import torch
 
 from drake_grasp.campaigns.campaign import RECORDS
 from drake_grasp.errors import UserError
+from drake_grasp.perception.calibration import SUPPORT_FILE
 
 
 @dataclass
@@ -60,11 +61,11 @@ def load_split(data: Path, split: str, central_only: bool = False, colour: bool 
     return Split(tensor, torch.tensor(labels, dtype=torch.int64), records, missed, colours)
 
 
-TABLE = "table.json"  # in a database's calibration/: the table top's height the database was rendered at
+TABLE = SUPPORT_FILE  # in a database's calibration/: the table top as its calibration measured it
 
 
 def read_table_height(path: Path) -> float:
-    """The table height (m, world frame) a database recorded in ``calibration/table.json``."""
+    """The table height (m, world frame) a database's calibration measured (``calibration/table.json``)."""
     try:
         return float(json.loads(path.read_text())["height_m"])
     except (OSError, ValueError, KeyError, TypeError) as error:

@@ -15,13 +15,13 @@ segmentation misses is recorded as missed, with no crop. The segmentation's colo
 (``models/pose_class/dictionary.npz``, fitted once, as the live pipeline uses it), copied beside the database as
 ``dictionary.npz``; with ``fit_dictionary`` (``--fit-dictionary``: other objects, other lights) one is fitted from
 the seed first, from photographs of each object (crops of renders under the training lights) and of the empty
-table. The camera is calibrated from the seed's own checkerboard views. Images are campaign trials: ``--workers`` and ``--resume`` work, and the
+table. The camera is calibrated from the seed's own checkerboard views (hand-eye by the arm), and the
+table measured with it (``calibration/table.json``): the crops' window and the free area rest on that table. Images are campaign trials: ``--workers`` and ``--resume`` work, and the
 manifest is ``trials.jsonl`` (object, class, yaw, illumination, seed, split, crop file).
 """
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
@@ -34,7 +34,6 @@ from pydrake.systems.framework import Context
 
 from drake_grasp.campaigns.campaign import Output
 from drake_grasp.catalogue import POSE_CLASS_OBJECTS
-from drake_grasp.io import atomic_write_text
 from drake_grasp.learning.data.pose_database import TABLE
 from drake_grasp.perception.camera import CameraModel
 from drake_grasp.perception.pose_classes import CLASS_SPAN_DEG, pose_classes
@@ -48,6 +47,7 @@ from drake_grasp.pipelines.pose_class.trial import (
     SHIPPED_DICTIONARY,
     free_area_roi,
     line_of_sight_turn,
+    measured_table,
     object_pose,
     pose_class_station,
     set_objects,
@@ -67,25 +67,27 @@ class ImageSpec:
     yaw_deg: float
     illumination: str
     central: bool = False  # test1's 7 central yaws of the class: test2
+    lights: str = ""  # a user's test light (its LightParameters' YAML text); "": the shipped one of that name
 
 
-def design() -> list[ImageSpec]:
-    """Every image of the database, numbered."""
+def design(test_lights: dict[str, str] | None = None) -> list[ImageSpec]:
+    """Every image of the database, numbered; test I under the three test lights or a user's (``test_lights``:
+    name -> LightParameters' YAML text)."""
     specs: list[ImageSpec] = []
-    for split, steps, lights in (("train", np.arange(0.0, CLASS_SPAN_DEG, 5.0), TRAINING),
-                                 ("test1", np.arange(1.0, CLASS_SPAN_DEG, 2.0), TEST)):
+    for split, steps, lights in (("train", np.arange(0.0, CLASS_SPAN_DEG, 5.0), dict.fromkeys(TRAINING, "")),
+                                 ("test1", np.arange(1.0, CLASS_SPAN_DEG, 2.0), test_lights or dict.fromkeys(TEST, ""))):
         for c in pose_classes():
             start = 0.0 if c.yaw_centre_deg is None else c.yaw_centre_deg - CLASS_SPAN_DEG / 2
             for k, step in enumerate(steps):
-                for light in lights:
+                for light, parameters in lights.items():
                     specs.append(ImageSpec(len(specs), split, c.index, c.object, c.upright, float(start + step), light,
-                                           split == "test1" and 4 <= k <= 10))
+                                           split == "test1" and 4 <= k <= 10, parameters))
     return specs
 
 
 @cache
 def _table_top() -> RigidTransform:
-    """X_WT of the table's top (the rig's known furniture), the frame the objects lie in."""
+    """X_WT of the table's top in the plant, the frame the objects are laid in (the truth: placing only)."""
     return table_top(_station(), _context())
 
 
@@ -95,34 +97,31 @@ def _camera_position() -> np.ndarray:
     return _station().camera_model(CAMERA, _context()).X_WC.translation()
 
 
-def table_height() -> float:
-    """The table top's height in the world."""
-    return float(_table_top().translation()[2])
+def workspace_roi(camera_path: str | Path) -> np.ndarray:
+    """HxW bool: the table's free area as the calibrated camera of ``camera_path`` sees it on the table it
+    measured (:func:`pose_class.free_area_roi`)."""
+    return free_area_roi(CameraModel.from_yaml(camera_path), measured_table(camera_path))
 
 
-def workspace_roi(camera: CameraModel) -> np.ndarray:
-    """HxW bool: the table's free area as ``camera`` (calibrated) sees it (:func:`pose_class.free_area_roi`)."""
-    return free_area_roi(camera, _table_top())
+def _context(illumination: str | None = None, lights: str = "") -> Context:
+    return _lit_context(illumination, lights)
 
 
-def _context(illumination: str | None = None) -> Context:
-    return _lit_context(illumination)
-
-
-def _station(illumination: str | None = None) -> Station:
+def _station(illumination: str | None = None, lights: str = "") -> Station:
     """The pipeline's station (the table with the five objects, parked out of sight) with the camera lit by
-    ``illumination`` (one renderer a station: a renderer updates every pose before it draws); once a process."""
-    return _lit_station(illumination)
+    ``illumination`` (a user's ``lights`` when given; one renderer a station: a renderer updates every pose
+    before it draws); once a process."""
+    return _lit_station(illumination, lights)
 
 
-@cache  # keyed by the argument as given: _station() and _station(None) share one
-def _lit_context(illumination: str | None) -> Context:
-    return _station(illumination).diagram.CreateDefaultContext()
+@cache  # keyed by the arguments as given: _station() and _station(None, "") share one
+def _lit_context(illumination: str | None, lights: str) -> Context:
+    return _station(illumination, lights).diagram.CreateDefaultContext()
 
 
 @cache
-def _lit_station(illumination: str | None) -> Station:
-    return pose_class_station(illumination)
+def _lit_station(illumination: str | None, lights: str) -> Station:
+    return pose_class_station(illumination, lights=lights)
 
 
 def _place(station: Station, context: Context, object_name: str, upright: bool, yaw_deg: float,
@@ -141,10 +140,10 @@ def line_of_sight_offset_deg(xy: np.ndarray) -> float:
 
 
 def render(spec_object: str, upright: bool, yaw_deg: float, illumination: str, rng: np.random.Generator,
-           kinds: tuple[str, ...] = ("rgb",)) -> dict[str, np.ndarray]:
+           kinds: tuple[str, ...] = ("rgb",), lights: str = "") -> dict[str, np.ndarray]:
     """One view of the object at a random spot of the free area, at ``yaw_deg`` from the camera's line of sight
     (:func:`line_of_sight_offset_deg`), through the colour sensor model."""
-    station, context = _station(illumination), _context(illumination)
+    station, context = _station(illumination, lights), _context(illumination, lights)
     xy = np.array([rng.uniform(*FREE_AREA[0]), rng.uniform(*FREE_AREA[1])])
     _place(station, context, spec_object, upright, yaw_deg + line_of_sight_offset_deg(xy), xy)
     images = station.render(CAMERA, context, ("rgb",))
@@ -154,10 +153,11 @@ def render(spec_object: str, upright: bool, yaw_deg: float, illumination: str, r
     return images
 
 
-def fitted_dictionary(seed: int, camera: CameraModel | None = None, views_per_light: int = 3) -> ColourDictionary:
+def fitted_dictionary(seed: int, camera_path: str | Path | None = None, views_per_light: int = 3) -> ColourDictionary:
     """The colour dictionary from photographs of each object under the training lights (the object's crop,
     cut with the render's label as a photographer frames it) and of the empty table (its free area as the
-    calibrated ``camera`` sees it, where the segmentation looks; the whole frame without one), white-balanced."""
+    calibrated camera of ``camera_path`` sees it, where the segmentation looks; the whole frame without one),
+    white-balanced."""
     rng = np.random.default_rng([seed, 10 ** 6])
     station = _station()
     objects, background = [], []
@@ -170,8 +170,8 @@ def fitted_dictionary(seed: int, camera: CameraModel | None = None, views_per_li
                 if len(ys):
                     objects.append(grey_world(images["rgb"])[ys.min():ys.max() + 1, xs.min():xs.max() + 1])
     r0, c0, h, w = 0, 0, station.cameras[CAMERA].height, station.cameras[CAMERA].width
-    if camera is not None:
-        rows, cols = np.nonzero(workspace_roi(camera))
+    if camera_path is not None:
+        rows, cols = np.nonzero(workspace_roi(camera_path))
         r0, c0, h, w = rows.min(), cols.min(), rows.max() - rows.min() + 1, cols.max() - cols.min() + 1
     for light in TRAINING:
         empty, context = _station(light), _context(light)
@@ -215,12 +215,18 @@ def _dictionary(path: str) -> ColourDictionary:
 
 @cache
 def _roi(camera_path: str) -> np.ndarray:
-    return workspace_roi(CameraModel.from_yaml(camera_path))
+    return workspace_roi(camera_path)
 
 
 @cache
 def _camera(camera_path: str) -> CameraModel:
     return CameraModel.from_yaml(camera_path)
+
+
+@cache
+def _table_height(camera_path: str) -> float:
+    """The table's height as the calibration of ``camera_path`` measured it."""
+    return float(measured_table(camera_path).translation()[2])
 
 
 
@@ -229,9 +235,9 @@ def image_task(spec: ImageSpec, seed: int, dictionary_path: str, camera_path: st
     area as the calibrated camera ``camera_path`` sees it), with the same window in colour beside it
     (``colour_crop``: what training's colour-temperature augmentation tints before it turns the crop grey)."""
     rng = np.random.default_rng([seed, spec.trial])
-    rgb = render(spec.object, spec.upright, spec.yaw_deg, spec.illumination, rng)["rgb"]
+    rgb = render(spec.object, spec.upright, spec.yaw_deg, spec.illumination, rng, lights=spec.lights)["rgb"]
     window, details = _segment_window(rgb, _dictionary(dictionary_path), _roi(camera_path), _camera(camera_path),
-                                      table_height())
+                                      _table_height(camera_path))
     record = {"trial": spec.trial, "seed": seed, "split": spec.split, "object": spec.object,
               "class": spec.pose_class, "upright": spec.upright, "yaw_deg": spec.yaw_deg,
               "illumination": spec.illumination, "central": spec.central, "outcome": "missed" if window is None
@@ -251,7 +257,8 @@ def failed_image(spec: ImageSpec, reason: str, seed: int) -> dict[str, Any]:
 
 
 def run_dataset(out: Path, seed: int, *, workers: int = 1, backend: str = "local", resume: bool = False,
-                limit: int | None = None, fit_dictionary: bool = False) -> tuple[dict[str, Any], str]:
+                limit: int | None = None, fit_dictionary: bool = False, test_lights: dict[str, str] | None = None
+                ) -> tuple[dict[str, Any], str]:
     """Calibrate the camera, take the shipped colour dictionary (or, with ``fit_dictionary``, fit one from the
     seed), then render the database's images (the first ``limit`` of the design, spread over it, when given)
     through the campaign runner."""
@@ -264,13 +271,12 @@ def run_dataset(out: Path, seed: int, *, workers: int = 1, backend: str = "local
     camera_path = out / "calibration" / "camera.yaml"
     if not (resume and camera_path.is_file()):
         run_calibration(SCENARIO, CAMERA, out / "calibration", seed=seed)
-    atomic_write_text(out / "calibration" / TABLE, json.dumps({"height_m": table_height()}) + "\n")
     dictionary_path = out / "dictionary.npz"
     if not (resume and dictionary_path.is_file()):
-        dictionary = (fitted_dictionary(seed, CameraModel.from_yaml(camera_path)) if fit_dictionary
+        dictionary = (fitted_dictionary(seed, camera_path) if fit_dictionary
                       else ColourDictionary.load(SHIPPED_DICTIONARY))
         dictionary.save(dictionary_path)
-    specs = design()
+    specs = design(test_lights)
     if limit is not None:
         specs = specs[::max(1, len(specs) // limit)][:limit]
     records = run_campaign(partial(image_task, seed=seed, dictionary_path=str(dictionary_path),
@@ -283,9 +289,13 @@ def run_dataset(out: Path, seed: int, *, workers: int = 1, backend: str = "local
                          for split in ("train", "test1")},
               "test2_images": sum(1 for r in records if r.get("central")), "dictionary": str(dictionary_path),
               "dictionary_fitted": fit_dictionary,
-              "camera": str(camera_path)}
+              "camera": str(camera_path), "table": str(camera_path.with_name(TABLE)),
+              "lights": {split: sorted({r["illumination"] for r in records if r["split"] == split and "illumination" in r})
+                         for split in ("train", "test1")}}
     body = (f"pose-class database: {len(records)} images of {fields['classes']} classes "
             f"(train {fields['splits']['train']}, test I {fields['splits']['test1']}, test II "
-            f"{fields['test2_images']} of test I's central yaws); crops from the segmentation in `crops/`, manifest "
-            "`trials.jsonl`, colour dictionary `dictionary.npz`, calibrated camera `calibration/camera.yaml`.\n")
+            f"{fields['test2_images']} of test I's central yaws); training lights {', '.join(fields['lights']['train'])}"
+            f", test lights {', '.join(fields['lights']['test1'])}; crops from the segmentation in `crops/`, manifest "
+            "`trials.jsonl`, colour dictionary `dictionary.npz`, calibrated camera `calibration/camera.yaml` and the "
+            "table it measured `calibration/table.json`.\n")
     return fields, body

@@ -46,8 +46,9 @@ DEMO_TRIALS = [PoseTrialSpec(0, "box", "single", 20.0, "mixed"), PoseTrialSpec(1
                PoseTrialSpec(2, "pen", "three", 70.0, "overhead_dim_cool")]
 
 
-def paper_design() -> list[PoseTrialSpec]:
-    """The 180 trials, interleaved so that any prefix samples every object and scene kind."""
+def paper_design(test_lights: dict[str, str] | None = None) -> list[PoseTrialSpec]:
+    """The 180 trials, interleaved so that any prefix samples every object and scene kind, under the three test
+    lights in turn (or a user's, ``test_lights``: name -> LightParameters' YAML text)."""
     rows = []
     for k in range(SINGLE + SCENES):
         for name in TABLE_II_OBJECTS:
@@ -55,12 +56,13 @@ def paper_design() -> list[PoseTrialSpec]:
             scene = "three" if (k * SCENES) // (SINGLE + SCENES) != ((k + 1) * SCENES) // (SINGLE + SCENES) else "single"
             rows.append((name, scene))
     specs, counts = [], Counter()
-    lights = list(TEST)
+    lights = list((test_lights or dict.fromkeys(TEST, "")).items())
     for name, scene in rows:
         n, m = counts[(name, scene)], counts[name]  # the object's n-th trial of this scene kind, m-th of all
         counts.update([(name, scene), name])
         yaw = 10.0 * n if scene == "single" else (360.0 / SCENES) * n
-        specs.append(PoseTrialSpec(len(specs), name, scene, yaw, lights[m % len(lights)]))
+        light, parameters = lights[m % len(lights)]
+        specs.append(PoseTrialSpec(len(specs), name, scene, yaw, light, parameters))
     return specs
 
 
@@ -71,6 +73,10 @@ class PoseClassExperiment(TrialExperiment):
 
     def paper_design(self) -> list[PoseTrialSpec]:
         return paper_design()
+
+    def design(self, options: DesignOptions) -> list[PoseTrialSpec]:
+        design = paper_design(dict(options.test_lights) or None)
+        return design if options.trials is None else design[:options.trials]
 
     def prepare(self, out: Path, seed: int, options: DesignOptions, *, workers: int, backend: str, resume: bool,
                 device: str = "cpu") -> None:
@@ -83,7 +89,8 @@ class PoseClassExperiment(TrialExperiment):
         from drake_grasp.pipelines.pose_class.database import run_dataset
 
         database = out / "database"
-        run_dataset(database, seed, workers=workers, backend=backend, resume=resume)
+        run_dataset(database, seed, workers=workers, backend=backend, resume=resume,
+                    test_lights=dict(options.test_lights) or None)
         fields = evaluate(database, SHIPPED, plots=out / "confusion.png", device=device)
         write_json(out / TABLE_I, {"seed": seed, "checkpoint": str(SHIPPED), **fields})
 
@@ -95,7 +102,7 @@ class PoseClassExperiment(TrialExperiment):
         return PoseTrialResult(spec, seed, "error", sensing, reason=reason)
 
     def trial_diagram(self, spec: PoseTrialSpec, sensing: str) -> Diagram:
-        return pose_class_rig(spec.illumination, sensing).trial.diagram
+        return pose_class_rig(spec.illumination, sensing, lights=spec.lights).trial.diagram
 
     def report(self, records: list[dict[str, Any]], out: Path) -> tuple[dict[str, Any], str]:
         return summarise(records, out)
@@ -126,7 +133,11 @@ def summarise(records: list[dict[str, Any]], out: Path) -> tuple[dict[str, Any],
         **experiment_fields("pose-class", records, rows),
         "table_ii": table_ii,
         "recognition": dict(Counter(r["recognition"] for r in records)),
+        "illuminations": sorted({r["illumination"] for r in records}),
         "place_error_mm_median": median([r["place_error_mm"] for r in records if r["outcome"] == "success"]),
+        # The calibration's table (every trial's the same) against the plant's.
+        "table_height_error_mm": next((r["table_height_error_mm"] for r in records
+                                       if r.get("table_height_error_mm") is not None), None),
     }
     table_i_body = ""
     if (out / TABLE_I).is_file():
@@ -146,8 +157,9 @@ def summarise(records: list[dict[str, Any]], out: Path) -> tuple[dict[str, Any],
     failures = [f"trial {r['trial']} ({r['object']}, {r['scene']}, {r['illumination']}): {r['outcome']}"
                 f" [recognition {r['recognition']}] {r['reason']}" for r in records if r["outcome"] != "success"]
     error = fields["estimate_error"]
-    body = (f"Sensing: **{fields['sensing']}** (the camera calibrated, colour only; positions from its rays and the "
-            "table plane).\n\n" + table_i_body
+    body = (f"Sensing: **{fields['sensing']}** (the camera calibrated hand-eye by the arm, colour only; positions "
+            "from its rays and the table plane as the calibration measured it, "
+            f"{fields['table_height_error_mm']} mm from the truth in height).\n\n" + table_i_body
             + f"**Table II** (grasping): **{fields['successes']}/{len(records)}** objects put down within 3 cm of "
               f"the destination. Outcomes: {fields['outcomes']}; recognition: {fields['recognition']}.\n\n"
             + markdown_table(["object", "trials", "recognition failures", "grasp failures",

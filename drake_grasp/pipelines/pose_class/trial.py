@@ -4,11 +4,12 @@ Objects lie on the LWA 4D's table, one or three of them, anywhere on its free ar
 test illuminations the network never saw. The workspace camera (colour only, as the paper's) sees them through
 the realistic sensor model; :class:`~drake_grasp.perception.pose_classifier.PoseClassifier` segments the frame and
 classifies each segment (object and pose class), positions coming from the calibrated camera's rays and the
-table plane. The class-centre grasp transform (:class:`PoseClassGraspTransform`) turns the task's object into
+table plane as the calibration measured it (``table.json`` beside ``camera.yaml``: the board laid on the table and
+seen by the hand-eye calibrated camera). The class-centre grasp transform (:class:`PoseClassGraspTransform`) turns the task's object into
 a top-down grasp across it at the class centre's yaw, with the other objects, as perception sees them, as
 obstacles; the shared grasp execution (IK, trajectories, planner) picks it, carries it to a destination and puts
-it down. The simulator's ground truth only places the objects and scores the trial: success is the object at
-rest within 3 cm of the destination. Recognition (the target's class against its true class) is scored apart
+it down. The simulator's ground truth (the table's pose in the plant among it) only places the objects and
+scores the trial: success is the object at rest within 3 cm of the destination. Recognition (the target's class against its true class) is scored apart
 from the grasp, as the paper's Table II counts them.
 """
 
@@ -25,7 +26,7 @@ import numpy as np
 from pydrake.geometry import Meshcat
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import Context
-from shapely.geometry import LineString
+from shapely.geometry import MultiLineString
 
 from drake_grasp.catalogue import (
     BOX_SIZE,
@@ -39,13 +40,16 @@ from drake_grasp.catalogue import (
     SCREWDRIVER_HANDLE_RADIUS,
     SCREWDRIVER_HANDLE_X,
     STANDING_HEIGHT,
+    TABLE_TOP,
 )
 from drake_grasp.grasping.targets import GraspTarget, GraspTargets, PlanFailure, PlanRequest
 from drake_grasp.grasping.transforms import pregrasp_pose, top_down
 from drake_grasp.paths import models_root
+from drake_grasp.perception.calibration import SUPPORT_FILE, read_support
 from drake_grasp.perception.camera import CameraModel, plane_region_mask
 from drake_grasp.perception.detections import PoseClassDetection, SceneDetection
-from drake_grasp.perception.pose_classes import pose_class, yaw_error_deg
+from drake_grasp.perception.obstacles import ObstacleBox, PerceivedWorld
+from drake_grasp.perception.pose_classes import CLASS_SPAN_DEG, pose_class, yaw_error_deg
 from drake_grasp.perception.pose_classifier import ObjectModel, PoseClassifier, annotate, bearing_deg
 from drake_grasp.perception.segmentation import ColourDictionary
 from drake_grasp.planning.grasp_motion import GraspMotionOptions
@@ -58,7 +62,7 @@ from drake_grasp.trials.rig import TrialRig, build_trial_rig
 from drake_grasp.trials.runner import TrialFigures, TrialRun, conclude, timing_record
 
 SCENARIO, CAMERA, ROBOT, ARM = "lwa4d_table", "workspace", "lwa4d", "arm"
-MODELS = models_root() / "pose_class"  # the shipped MPCNN, colour dictionary and calibrated camera
+MODELS = models_root() / "pose_class"  # the shipped MPCNN, colour dictionary, calibrated camera and measured table
 SHIPPED_DICTIONARY = MODELS / "dictionary.npz"  # the live pipeline's and the database's segmentation
 MOTION = GraspMotionOptions(pregrasp_distance=0.10, retreat=0.10, lift_height=0.10, approach_clearance=0.001)
 # m in table::top, in front of the arm, in the camera's view: where it reaches down to the table from above
@@ -87,6 +91,10 @@ GRIP_WIDTH = {"box": BOX_SIZE[1], "screwdriver": 2 * SCREWDRIVER_HANDLE_RADIUS, 
 SQUEEZE = {"box": 0.010}
 SQUEEZE_DEFAULT = 0.002
 PLACE_CLEARANCE = 0.01  # m between the put-down object's footprint and any other object's, as perception sees them
+# rad: how far an object's yaw may be from its class centre's (half a class: a right class leaves that open), for
+# the footprints the put-down keeps clear of each other; FAN_STEPS axes span it.
+YAW_SPREAD = np.radians(CLASS_SPAN_DEG / 2)
+FAN_STEPS = 7
 # What the robot knows of each object's looks (perception.pose_class.ObjectModel): the screwdriver is found by
 # its red handle, whose centre is 5.4 cm from O towards the handle's end (SCREWDRIVER_HANDLE_X; its segment's
 # centroid wanders 2-3 cm with what a light lets the segmentation find: the shaft, the far marker); the box by its
@@ -106,21 +114,22 @@ TABLE_II_OBJECTS = ("box", "screwdriver", "pen")
 
 
 # ------------------------------------------------------------------------------------------- the station
-def pose_class_station(illumination: str | None = None, sensing: str = "ideal", meshcat: Meshcat | None = None
-                       ) -> Station:
+def pose_class_station(illumination: str | None = None, sensing: str = "ideal", meshcat: Meshcat | None = None,
+                       lights: str = "") -> Station:
     """The LWA 4D's table with the five pose-class objects (model instances named as the objects), the workspace
-    camera lit by ``illumination`` (the scenario's own lights when None)."""
+    camera lit by ``illumination`` (the scenario's own lights when None; a user's ``lights``, as
+    :func:`~drake_grasp.scenarios.illumination.read_light_set` gives them, when given)."""
     scenario = load_scenario(SCENARIO)
     scenario.sensing = sensing
     if illumination is not None:
-        scenario = under_illumination(scenario, CAMERA, illumination)
+        scenario = under_illumination(scenario, CAMERA, illumination, lights)
     scenario.directives = [d for d in scenario.directives if d.add_model is None or d.add_model.name != "box"]
     return build_station(with_objects(scenario, POSE_CLASS_OBJECTS), meshcat=meshcat,
                          source=f"{SCENARIO} with the pose-class objects")
 
 
 def table_top(station: Station, context: Context) -> RigidTransform:
-    """X_WT of the table's top (the rig's known furniture)."""
+    """X_WT of the table's top in the plant: the truth, for presenting the objects and scoring only."""
     return station.fixture_top(context, "table")
 
 
@@ -140,6 +149,12 @@ def set_objects(station: Station, context: Context, poses: dict[str, RigidTransf
 def shipped_camera() -> CameraModel:
     """The workspace camera as calibrated (``drake-grasp calibrate lwa4d_table --camera workspace``), shipped."""
     return CameraModel.from_yaml(MODELS / "camera.yaml")
+
+
+def measured_table(camera_file: str | Path | None = None) -> RigidTransform:
+    """X_WT of the table's top as the calibration of ``camera_file`` (default: the shipped one) measured it: its
+    ``table.json``."""
+    return read_support(Path(camera_file).with_name(SUPPORT_FILE) if camera_file else MODELS / SUPPORT_FILE)
 
 
 def free_area_roi(camera: CameraModel, X_WT: RigidTransform, margin: float = 0.06) -> np.ndarray:
@@ -181,36 +196,48 @@ def grasp_points(detection: PoseClassDetection) -> list[np.ndarray]:
     return [detection.p_WO + x * axis for x in GRASP_X.get(detection.object, (0.0,))]
 
 
-def footprint(detection: PoseClassDetection, p_W: np.ndarray | None = None, turn: float = 0.0
-              ) -> tuple[np.ndarray, np.ndarray, float]:
-    """A detected object's footprint on the table (W xy): its axis as a segment (lying: HALF_LENGTH each way
-    along its class centre's yaw; upright: a point) and its half-width, centred at ``p_W`` (default: where it
-    was seen) and turned by ``turn`` (rad)."""
+def footprint(detection: PoseClassDetection, p_W: np.ndarray | None = None, turn: float = 0.0,
+              spread: float = YAW_SPREAD) -> tuple[MultiLineString, float]:
+    """A detected object's footprint on the table (W xy): where its axis may lie (lying: HALF_LENGTH each way
+    along its class centre's yaw, fanned ``spread`` either way, the yaw a class leaves open; upright: a point)
+    and its half-width, centred at ``p_W`` (default: where it was seen) and turned by ``turn`` (rad)."""
     centre = np.asarray(detection.p_WO if p_W is None else p_W, float)[:2]
     if detection.upright:
-        return centre, centre, GRIP_WIDTH[detection.object] / 2
-    yaw = detection.yaw + turn
-    half = HALF_LENGTH[detection.object] * np.array([np.cos(yaw), np.sin(yaw)])
-    return centre - half, centre + half, GRIP_WIDTH[detection.object] / 2
+        return MultiLineString([[centre, centre]]), GRIP_WIDTH[detection.object] / 2
+    axes = []
+    for yaw in detection.yaw + turn + np.linspace(-spread, spread, FAN_STEPS):
+        half = HALF_LENGTH[detection.object] * np.array([np.cos(yaw), np.sin(yaw)])
+        axes.append([centre - half, centre + half])
+    return MultiLineString(axes), GRIP_WIDTH[detection.object] / 2
 
 
-def footprint_distance(a: tuple[np.ndarray, np.ndarray, float], b: tuple[np.ndarray, np.ndarray, float]) -> float:
-    """The gap between two footprints (negative: they overlap): their axes' distance less their half-widths."""
-    (a0, a1, ra), (b0, b1, rb) = a, b
-    axes = LineString([a0, a1]).distance(LineString([b0, b1]))  # a point's axis is a degenerate line
+def footprint_distance(a: tuple[MultiLineString, float], b: tuple[MultiLineString, float]) -> float:
+    """The gap between two footprints (negative: they may overlap): their axes' distance less their half-widths."""
+    (a_axes, ra), (b_axes, rb) = a, b
+    axes = a_axes.distance(b_axes)  # a point's axis is a degenerate line
     return float(axes) - ra - rb if axes > 0.0 else -(ra + rb)
+
+
+def measured_world(X_WT: RigidTransform) -> PerceivedWorld:
+    """What the planners check besides the robot and the objects: the table's top as a box at its measured
+    pose X_WT (the plant's table left out; its legs, under the top, are beyond the arm mounted on it)."""
+    size = np.array(TABLE_TOP)
+    top = ObstacleBox(X_WT @ np.array([0.0, 0.0, -size[2] / 2]), size)
+    return PerceivedWorld([top], frozenset(("floor", ROBOT, *POSE_CLASS_OBJECTS)), info={"table": "measured"})
 
 
 class PoseClassGraspTransform:
     """Pose-class's grasp-transform block: the task's object as perception classified it -> a top-down grasp
     across it at its class centre's yaw (either way round: the gripper is symmetric), at its segment's
-    position, with the place pose over the destination. The planning scene holds the robot as measured and
-    every classified object where perception puts it (the others parked away, unseen)."""
+    position, with the place pose over the destination. The planning scene holds the robot as measured, every
+    classified object where perception puts it (the others parked away, unseen) and the table where the
+    calibration measured it (X_WT, :func:`measured_world`)."""
 
     def __init__(self, planning: PlanningScene, X_WT: RigidTransform):
         self._planning = planning  # its belief: the robot as measured, the classified objects where perception puts them
         self._table_height = float(X_WT.translation()[2])
         self._X_WT = X_WT
+        self._world = measured_world(X_WT)
 
     def targets(self, request: PlanRequest, task: PoseClassTask) -> GraspTargets | PlanFailure:
         if task is None:
@@ -230,7 +257,8 @@ class PoseClassGraspTransform:
         # The gripper takes the object at its grasp point and puts its centre on the destination, turned about
         # the vertical by whichever of PLACE_TURNS the arm reaches first (at any yaw it rests there as well).
         # Put down only where the object's footprint keeps clear of every other segment's, as perception sees
-        # them (an object lying by the free area's edge may reach over the destination).
+        # them, whatever yaw their classes leave open (an object lying by the free area's edge may reach over
+        # the destination).
         others = [footprint(o) for o in seen.objects if o is not found]
         clear_turns = [turn for turn in np.radians(PLACE_TURNS_DEG)
                        if all(footprint_distance(footprint(found, task.destination_W, turn), other) >= PLACE_CLEARANCE
@@ -252,7 +280,7 @@ class PoseClassGraspTransform:
             alternatives.append({ARM: GraspTarget(ARM, X_WG, pregrasp_pose(X_WG, MOTION.pregrasp_distance),
                                                   task.object, X_WG_places=tuple(places), close_width=close_width)})
         return GraspTargets(self._planning.believed_positions(), [alternatives], preferred=ARM,
-                            info={"pose_class": found.pose_class, "p_WO": found.p_WO})
+                            info={"pose_class": found.pose_class, "p_WO": found.p_WO}, world=self._world)
 
 
 # ------------------------------------------------------------------------------------------- the rig
@@ -260,7 +288,7 @@ class PoseClassGraspTransform:
 class PoseClassRig:
     trial: TrialRig
     classifier: PoseClassifier
-    X_WT: RigidTransform
+    X_WT_measured: RigidTransform  # the table's top as calibrated: what every decision uses
 
     @property
     def station(self) -> Station:
@@ -270,13 +298,13 @@ class PoseClassRig:
 @cache
 def pose_class_rig(illumination: str | None, sensing: str = "realistic", meshcat: Meshcat | None = None,
                    camera_file: str | None = None, dictionary_file: str | None = None,
-                   checkpoint: str | None = None) -> PoseClassRig:
-    """The trial rig under ``illumination`` with the shipped (or given) calibrated camera, colour dictionary
-    and MPCNN checkpoint."""
+                   checkpoint: str | None = None, lights: str = "") -> PoseClassRig:
+    """The trial rig under ``illumination`` with the shipped (or given) calibrated camera and its measured table,
+    colour dictionary and MPCNN checkpoint."""
     from drake_grasp.learning.models.pose_predictor import SHIPPED
 
-    station = pose_class_station(illumination, sensing, meshcat)
-    X_WT = table_top(station, station.diagram.CreateDefaultContext())
+    station = pose_class_station(illumination, sensing, meshcat, lights)
+    X_WT = measured_table(camera_file)
     camera = CameraModel.from_yaml(camera_file) if camera_file else shipped_camera()
     dictionary = ColourDictionary.load(dictionary_file or SHIPPED_DICTIONARY)
     classifier = make_classifier(camera, X_WT, dictionary, checkpoint or SHIPPED)
@@ -298,6 +326,7 @@ class PoseTrialSpec:
     scene: str  # "single" | "three"
     yaw_deg: float
     illumination: str
+    lights: str = ""  # a user's test light (its LightParameters' YAML text); "": the shipped one of that name
 
     @property
     def scenario(self) -> str:
@@ -318,6 +347,7 @@ class PoseTrialResult(TrialFigures):
     place_error_mm: float | None = None  # the object's final distance from the destination
     estimate_error_mm: float | None = None  # the perceived position vs the truth (the target's)
     estimate_error_deg: float | None = None  # the class centre's yaw vs the truth (modulo the object's period)
+    table_height_error_mm: float | None = None  # the measured table's height vs the truth
 
     def record(self) -> dict[str, Any]:
         r = _round
@@ -328,7 +358,8 @@ class PoseTrialResult(TrialFigures):
                 "recognition": self.recognition, "true_class": self.true_class,
                 "predicted_class": self.predicted_class, "yaw_deg": r(self.yaw_deg),
                 "place_error_mm": r(self.place_error_mm), "estimate_error_mm": r(self.estimate_error_mm),
-                "estimate_error_deg": r(self.estimate_error_deg), "perception_s": r(self.perception_s),
+                "estimate_error_deg": r(self.estimate_error_deg),
+                "table_height_error_mm": r(self.table_height_error_mm), "perception_s": r(self.perception_s),
                 "planning_s": r(self.planning_s), **timing_record(self)}
 
 
@@ -366,23 +397,27 @@ def run_trial(spec: PoseTrialSpec, seed: int, *, keep_frames: bool = False, mesh
               sensing: str = "realistic") -> PoseTrialResult:
     """Run one trial of the design (see the module's docstring)."""
     start = time.perf_counter()
-    rig = pose_class_rig(spec.illumination, sensing, meshcat)
-    station, X_WT = rig.station, rig.X_WT
+    rig = pose_class_rig(spec.illumination, sensing, meshcat, lights=spec.lights)
+    station = rig.station
     rng = np.random.default_rng([seed, spec.trial])
     trial = TrialRun(rig.trial, (seed, spec.trial))
-    p_WC = station.camera_model(CAMERA, trial.context).X_WC.translation()  # the truth: presentation and scoring
+    # The truth, for presentation and scoring: the camera's and the table's poses in the plant.
+    p_WC = station.camera_model(CAMERA, trial.context).X_WC.translation()
+    X_WT = table_top(station, trial.context)
     scene = sample_scene(rng, spec, p_WC, X_WT)
     truth = {name: object_pose(X_WT, name, False, yaw, xy) for name, (yaw, xy) in scene.items()}
     set_objects(station, trial.context, truth)
     destination = X_WT @ np.array([*DESTINATION_T, 0.0])
-    trial.set_task(PoseClassTask(spec.object, destination))
+    # The task as the robot is given it: the destination's spot on the table as it measured the table.
+    trial.set_task(PoseClassTask(spec.object, rig.X_WT_measured @ np.array([*DESTINATION_T, 0.0])))
     trial.set_targets([spec.object])
     outcome = trial.run(station.robots[ROBOT].home, [], keep_frames, max_time=MAX_TIME)
     status = outcome.status
     yaw, xy = scene[spec.object]
     relative = np.degrees(yaw) - line_of_sight_turn(p_WC, X_WT, xy)
     result = PoseTrialResult(spec, seed, "planning_failed", sensing, true_class=pose_class(spec.object, relative).index,
-                             yaw_deg=float(relative % 360.0))
+                             yaw_deg=float(relative % 360.0), table_height_error_mm=1000.0 * float(
+                                 rig.X_WT_measured.translation()[2] - X_WT.translation()[2]))
     seen = status.estimates[0] if status.estimates else None
     if seen is not None and seen.valid:
         result.perception_s = seen.details.get("latency_s")
