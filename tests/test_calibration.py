@@ -81,8 +81,14 @@ def test_hand_eye_recovers_the_camera_the_board_and_an_encoder_offset():
     assert np.linalg.norm(error.translation()) < 0.5e-3 and fit.reprojection_rms_px < 0.2
     assert abs(np.degrees(fit.offsets[0] - offset)) < 0.05
     assert np.linalg.norm((fit.X_GB.inverse() @ X_GB).translation()) < 0.5e-3
+    assert fit.views == 20 and fit.views_dropped == 0
     as_read = solve_hand_eye(lambda _: kinematics([0.0]), corners, board, intrinsics, offset_sigma=np.zeros(0))
     assert np.linalg.norm((as_read.X_RC.inverse() @ X_RC).translation()) > 3 * np.linalg.norm(error.translation())
+    # A view whose board was found the wrong way round is dropped, and the fit is as good without it.
+    corners[5] = corners[5][::-1].copy()
+    kept = solve_hand_eye(kinematics, corners, board, intrinsics, offset_sigma=np.radians([0.2]))
+    assert kept.views_dropped == 1 and kept.views == 19
+    assert np.linalg.norm((kept.X_RC.inverse() @ X_RC).translation()) < 0.5e-3
 
 
 def test_calibrate_a_rendered_camera_and_measure_its_table(tmp_path):

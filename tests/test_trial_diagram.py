@@ -22,13 +22,14 @@ def _connections(diagram):
 def test_the_trial_diagram_wires_perception_transform_ik_trajectories_and_planner():
     rig = trial_rig("tripod", "wrench", sensing="realistic").trial
     systems = {s.get_name() for s in rig.diagram.GetSystems()}
-    assert systems == {"station", "camera_pose", "perception_0", "planner", "grasp_transform", "ik",
+    assert systems == {"station", "camera_mount", "camera_pose", "perception_0", "planner", "grasp_transform", "ik",
                        "trajectory_optimization", "trajectory_source", "contact_monitor"}
     edges = _connections(rig.diagram)
     expected = [
         (("station", "head.rgb_image"), ("perception_0", "color_image")),
         (("station", "head.depth_image"), ("perception_0", "depth_image")),
-        (("station", "head.X_WC_measured"), ("camera_pose", "X_WC")),
+        (("station", "head.X_WB_measured"), ("camera_mount", "X_WM")),  # the head as the encoders give it
+        (("camera_mount", "X_WC"), ("camera_pose", "X_WC")),  # the calibrated camera on it
         (("station", "head.depth_image"), ("camera_pose", "depth_image")),
         (("camera_pose", "X_WC"), ("perception_0", "X_WC")),
         (("perception_0", "estimate"), ("planner", "estimate")),
@@ -144,3 +145,32 @@ def test_the_blocks_plan_in_turn_from_a_request():
     assert isinstance(plan, GraspPlan) and plan.info["arm"] in ("right", "left") and plan.release_hold
     assert plan.to_pregrasp.end_time() > 0 and plan.approach.end_time() > 0 and plan.lift.end_time() > 0
     assert plan_of(None).outcome == "planning_failed"  # no task, no plan: said, not raised
+
+
+def test_the_head_camera_the_trials_believe_is_the_pr2s_own_calibration():
+    """The believed camera: the shipped calibration's intrinsics, its mount on the head placed by the head's
+    encoders (then the floor's refinement); a calibration of another body's camera is refused."""
+    from drake_grasp.errors import UserError
+    from drake_grasp.perception.camera import CameraModel
+    from drake_grasp.pipelines.trained_grasp.trial import HEAD_CAMERA
+    from drake_grasp.trials.rig import build_trial_rig
+
+    calibration = CameraModel.from_yaml(HEAD_CAMERA)
+    rig = trial_rig("tripod", "wrench", sensing="realistic").trial
+    trial = TrialRun(rig, (7, 0))
+    rig.station.initialize(trial.context)
+    trial.simulator.AdvanceTo(0.05)  # the encoders' first held reading
+    believed = rig.believed_camera(trial.root)
+    assert (believed.fx, believed.cx) == (calibration.fx, calibration.cx)
+    station_context = rig.diagram.GetSubsystemContext(rig.station.diagram, trial.root)
+    X_WH = rig.station.diagram.GetOutputPort("head.X_WB_measured").Eval(station_context)
+    mount = rig.diagram.GetSubsystemByName("camera_mount")
+    X_mounted = mount.GetOutputPort("X_WC").Eval(rig.diagram.GetSubsystemContext(mount, trial.root))
+    np.testing.assert_allclose(X_mounted.GetAsMatrix4(), (X_WH @ calibration.X_MC).GetAsMatrix4(), atol=1e-12)
+    truth = rig.station.camera_model("head", station_context).X_WC
+    assert np.linalg.norm(believed.X_WC.translation() - truth.translation()) < 0.02
+    other = CameraModel(640, 480, 577.0, 577.0, 319.0, 239.0, mount_frame="pr2::torso_lift_link",
+                        X_MC=RigidTransform())
+    with pytest.raises(UserError, match="hangs from 'pr2::torso_lift_link'"):
+        build_trial_rig(rig.planning, robot="pr2", camera="head", estimators=[], transform=None, targets=[],
+                        calibration=other)

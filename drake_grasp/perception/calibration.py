@@ -207,7 +207,8 @@ class HandEye:
     X_GB: RigidTransform
     offsets: np.ndarray
     reprojection_rms_px: float
-    views: int
+    views: int  # the views the fit kept
+    views_dropped: int = 0  # views whose corners reprojected far worse than the others' (a misdetected board)
 
 
 def _pose_vector(X: RigidTransform) -> np.ndarray:
@@ -219,6 +220,7 @@ def _vector_pose(x: np.ndarray) -> RigidTransform:
 
 
 PRIOR_PX = 0.2  # px: the weight of an offset of one prior standard deviation, as a corner's error
+OUTLIER_VIEW_PX = 1.0  # px: a view is dropped only past this RMS as well as OUTLIER_VIEW times the median
 
 
 def solve_hand_eye(kinematics: Callable[[np.ndarray], list[RigidTransform]], corners: list[np.ndarray],
@@ -232,13 +234,32 @@ def solve_hand_eye(kinematics: Callable[[np.ndarray], list[RigidTransform]], cor
     Park and Martin's closed form (``cv2.calibrateHandEye`` on X_GR and X_CB, the eye-to-hand arrangement) from
     the encoders as read starts a Levenberg-Marquardt fit of the transforms and the offsets to every corner's
     reprojection, X_CB_i = X_RC^-1 X_RG_i(offsets) X_GB, with a Gaussian prior on the offsets (a robot's
-    kinematic calibration); needs 3 or more views with the gripper turned about two axes."""
+    kinematic calibration); views that then reproject far worse than the others (OUTLIER_VIEW times the median
+    and OUTLIER_VIEW_PX) are dropped once and the fit redone. Needs 3 or more views with the gripper turned about
+    two axes."""
     offset_sigma = np.asarray(offset_sigma, float)
     X_RG = kinematics(np.zeros(len(offset_sigma)))
     if len(X_RG) != len(corners) or len(X_RG) < 3:
         raise ValueError(f"hand-eye calibration needs 3 or more views with a gripper pose each (got {len(X_RG)} "
                          f"poses, {len(corners)} views)")
-    X_CB = [board_pose_in_camera(c, board, intrinsics, lift) for c in corners]
+    keep = np.ones(len(corners), bool)
+    x, per_view = _fit_hand_eye(kinematics, corners, keep, board, intrinsics, offset_sigma, lift, iterations)
+    worse = per_view > max(OUTLIER_VIEW * float(np.median(per_view)), OUTLIER_VIEW_PX)
+    if worse.any() and (~worse).sum() >= 3:
+        keep = ~worse
+        x, per_view = _fit_hand_eye(kinematics, corners, keep, board, intrinsics, offset_sigma, lift, iterations)
+    rms = float(np.sqrt(np.mean(per_view[keep] ** 2)))
+    return HandEye(_vector_pose(x[:6]), _vector_pose(x[6:12]), x[12:].copy(), rms, int(keep.sum()),
+                   int((~keep).sum()))
+
+
+def _fit_hand_eye(kinematics: Callable[[np.ndarray], list[RigidTransform]], corners: list[np.ndarray],
+                  keep: np.ndarray, board: Checkerboard, intrinsics: Intrinsics, offset_sigma: np.ndarray,
+                  lift: float, iterations: int) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`solve_hand_eye`'s fit on the views ``keep`` marks: the parameters (X_RC and X_GB as rotation
+    vector and translation, then the offsets) and every view's reprojection RMS (px) under them."""
+    X_RG = [X for X, k in zip(kinematics(np.zeros(len(offset_sigma))), keep) if k]
+    X_CB = [board_pose_in_camera(c, board, intrinsics, lift) for c, k in zip(corners, keep) if k]
     X_GR = [X.inverse() for X in X_RG]
     R_RC, t_RC = cv2.calibrateHandEye([X.rotation().matrix() for X in X_GR], [X.translation() for X in X_GR],
                                       [X.rotation().matrix() for X in X_CB], [X.translation() for X in X_CB],
@@ -246,18 +267,21 @@ def solve_hand_eye(kinematics: Callable[[np.ndarray], list[RigidTransform]], cor
     X_RC = RigidTransform(RotationMatrix(R_RC), t_RC.ravel())
     X_GB = mean_pose([X_GR[i] @ X_RC @ X_CB[i] for i in range(len(X_CB))])
     corners_B = board.corners_B(lift)
-    observed = np.concatenate([np.asarray(c, float).ravel() for c in corners])
     distortion = np.asarray(intrinsics.distortion, float)
 
-    def residual(x: np.ndarray) -> np.ndarray:
+    def errors(x: np.ndarray) -> np.ndarray:
+        """(views, corners, 2) every view's reprojection error."""
         X_CR, X_GB_ = _vector_pose(x[:6]).inverse(), _vector_pose(x[6:12])
-        projected = []
-        for X in kinematics(x[12:]) if len(offset_sigma) else X_RG:
+        out = []
+        for X, c in zip(kinematics(x[12:]), corners):
             X_CB_i = X_CR @ X @ X_GB_
             uv, _ = cv2.projectPoints(corners_B, _pose_vector(X_CB_i)[:3], X_CB_i.translation(), intrinsics.K,
                                       distortion)
-            projected.append(uv.ravel())
-        return np.concatenate([np.concatenate(projected) - observed, PRIOR_PX * x[12:] / offset_sigma])
+            out.append(uv.reshape(-1, 2) - c)
+        return np.array(out)
+
+    def residual(x: np.ndarray) -> np.ndarray:
+        return np.concatenate([errors(x)[keep].ravel(), PRIOR_PX * x[12:] / offset_sigma])
 
     x = np.concatenate([_pose_vector(X_RC), _pose_vector(X_GB), np.zeros(len(offset_sigma))])
     steps = np.concatenate([[1e-6] * 3, [1e-7] * 3, [1e-6] * 3, [1e-7] * 3, 1e-3 * offset_sigma])
@@ -280,9 +304,7 @@ def solve_hand_eye(kinematics: Callable[[np.ndarray], list[RigidTransform]], cor
             damping *= 10
         if not improved:
             break
-    pixels = r[:observed.size].reshape(-1, 2)
-    return HandEye(_vector_pose(x[:6]), _vector_pose(x[6:12]), x[12:].copy(),
-                   float(np.sqrt(np.mean(np.sum(pixels ** 2, axis=1)))), len(corners))
+    return x, np.sqrt(np.mean(np.sum(errors(x) ** 2, axis=2), axis=1))
 
 
 def read_support(path: str | Path) -> RigidTransform:

@@ -85,6 +85,18 @@ def refine_camera_pose(depth: np.ndarray, camera: CameraModel, plane: ReferenceP
     return Refinement(RigidTransform(R_fix @ R_WC, p_WC), True, int(keep.sum()), angle, float(correction))
 
 
+class MountedCamera(LeafSystem):
+    """``X_WM`` (the body a camera hangs from, as the encoders give it) in; ``X_WC = X_WM X_MC`` out: the camera
+    where its calibrated mount ``X_MC`` puts it (``drake-grasp calibrate``'s hand-eye, a camera on a head)."""
+
+    def __init__(self, X_MC: RigidTransform):
+        super().__init__()
+        self._X_MC = X_MC
+        self._X_WM = self.DeclareAbstractInputPort("X_WM", Value(RigidTransform()))
+        self.DeclareAbstractOutputPort("X_WC", lambda: AbstractValue.Make(RigidTransform()),
+                                       lambda context, output: output.set_value(self._X_WM.Eval(context) @ self._X_MC))
+
+
 class CameraPoseRefinement(LeafSystem):
     """``depth_image`` and ``X_WC`` (the robot's belief) in; ``X_WC`` refined by a reference plane out (cached
     per frame; the belief itself when the frame shows too little of the plane)."""

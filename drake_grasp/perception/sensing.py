@@ -149,7 +149,8 @@ def joint_chain(plant: MultibodyPlant, body: Body) -> list[Joint]:
 class KinematicCameraPose(_SeededSystem):
     """``X_WC`` as the robot knows it: forward kinematics of the measured plant positions (``state`` in, the
     whole plant's, held with the frames) with a per-trial offset on each encoder between the world and
-    the camera body, times a per-trial mounting error of X_BC."""
+    the camera body, times a per-trial mounting error of X_BC; ``X_WB``, the camera body's pose from the same
+    encoders (for a camera whose mount on it was calibrated)."""
 
     def __init__(self, plant: MultibodyPlant, body: Body, X_BC: RigidTransform, encoders: bool = True):
         super().__init__()
@@ -159,19 +160,27 @@ class KinematicCameraPose(_SeededSystem):
                         and j.type_name() in ("revolute", "prismatic")]
         self._state = self.DeclareVectorInputPort("state", plant.num_multibody_states())
         self.DeclareAbstractOutputPort("X_WC", lambda: Value(RigidTransform()), self._calc)
+        self.DeclareAbstractOutputPort("X_WB", lambda: Value(RigidTransform()), self._calc_body)
 
     @property
     def encoder_joints(self) -> list[str]:
         return [j.name() for j in self._joints]
 
-    def _calc(self, context: Context, output: AbstractValue) -> None:
+    def _measured_body(self, context: Context) -> tuple[RigidTransform, np.random.Generator]:
+        """X_WB from the encoders as read, and the trial's generator after their offsets."""
         rng = _trial_rng(self.seed(context), 4)
         q = self._state.Eval(context)[:self._plant.num_positions()].copy()
         for joint, offset in zip(self._joints, rng.standard_normal(len(self._joints))):
             q[joint.position_start()] += ENCODER_SIGMA[joint.type_name()] * offset
         self._plant.SetPositions(self._context, q)
-        X_WB = self._body.EvalPoseInWorld(self._context)
+        return self._body.EvalPoseInWorld(self._context), rng
+
+    def _calc(self, context: Context, output: AbstractValue) -> None:
+        X_WB, rng = self._measured_body(context)
         output.set_value(X_WB @ self._X_BC @ RigidTransform(rng.normal(0.0, MOUNT_SIGMA, 3)))
+
+    def _calc_body(self, context: Context, output: AbstractValue) -> None:
+        output.set_value(self._measured_body(context)[0])
 
 
 def set_sensing_seed(diagram, context: Context, seed: tuple[int, int]) -> None:

@@ -7,7 +7,8 @@ Exported ports (``name`` is a robot, gripper or camera name from the scenario):
   the scenario's ``sensing: realistic`` the colour and depth frames carry the sensor models of
   :mod:`drake_grasp.perception.sensing`), ``<camera>.X_WC`` (live), ``<camera>.X_WC_frame`` (where the held
   frames were taken: the truth, for scoring), ``<camera>.X_WC_measured`` (where the robot believes they were
-  taken: from its encoders under realistic sensing, the truth under ideal);
+  taken: from its encoders under realistic sensing, the truth under ideal), ``<camera>.X_WB_measured`` (the
+  body the camera hangs from, likewise: a calibrated mount's pose on it gives the camera's);
   ``<camera>.enabled`` (in, optional: 0 stops the camera rendering; its frames go blank)
 * ``<robot>.position_command`` (in), ``<robot>.velocity_command`` (in, feedforward),
   ``<robot>.acceleration_command`` (in: inverse-dynamics torques added to the PD's),
@@ -134,6 +135,14 @@ class Station:
         # A copy: Eval hands back the port's cache entry, which the next change of the context rewrites.
         X_WC = RigidTransform(self.diagram.GetOutputPort(f"{name}.X_WC_frame" if held else f"{name}.X_WC").Eval(context))
         return CameraModel.from_camera_info(color.core().intrinsics(), X_WC)
+
+    def camera_body(self, name: str) -> Body:
+        """The body camera ``name`` hangs from (the world's for a camera fixed in it)."""
+        base = self.cameras[name].X_PB.base_frame or "world"
+        if base == "world":
+            return self.plant.world_body()
+        model, _, local = base.rpartition("::")
+        return self.plant.GetFrameByName(local, self.plant.GetModelInstanceByName(model)).body()
 
     def render(self, name: str, context: Context, kinds: tuple[str, ...] = ("rgb", "depth", "label")
                ) -> dict[str, np.ndarray]:
@@ -344,6 +353,13 @@ def _add_camera(builder: DiagramBuilder, plant: MultibodyPlant, scene_graph: Sce
     builder.ExportOutput(held_pose.get_output_port(), f"{name}.X_WC_frame")
     if not realistic:
         builder.ExportOutput(held_pose.get_output_port(), f"{name}.X_WC_measured")
+        body = builder.AddNamedSystem(f"{name}_body_pose", _CameraPose(X_BodyS.inverse()))
+        builder.Connect(sensor.body_pose_in_world_output_port(), body.get_input_port())
+        held_body = builder.AddNamedSystem(f"{name}_X_WB_hold", ZeroOrderHold(
+            period_sec=1.0 / config.fps, abstract_model_value=body.get_output_port().Allocate(),
+            offset_sec=config.capture_offset))
+        builder.Connect(body.get_output_port(), held_body.get_input_port())
+        builder.ExportOutput(held_body.get_output_port(), f"{name}.X_WB_measured")
         return
     # The robot's own idea of where the frame was taken: its encoders (held with the frames) and kinematics.
     held_state = builder.AddNamedSystem(f"{name}_encoders_hold", ZeroOrderHold(
@@ -352,7 +368,8 @@ def _add_camera(builder: DiagramBuilder, plant: MultibodyPlant, scene_graph: Sce
     measured = builder.AddNamedSystem(f"{name}_kinematic_pose", KinematicCameraPose(
         plant, frame.body(), X_BodyS @ config.X_BC.GetDeterministicValue(), encoders=base != "world"))
     builder.Connect(held_state.get_output_port(), measured.get_input_port())
-    builder.ExportOutput(measured.get_output_port(), f"{name}.X_WC_measured")
+    builder.ExportOutput(measured.GetOutputPort("X_WC"), f"{name}.X_WC_measured")
+    builder.ExportOutput(measured.GetOutputPort("X_WB"), f"{name}.X_WB_measured")
 
 
 def _has_frame(plant: MultibodyPlant, scoped_name: str) -> bool:

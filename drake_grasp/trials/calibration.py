@@ -152,13 +152,8 @@ def _robot_arm(station: Station, arm: str | None) -> tuple[str, str]:
 
 def _mount(station: Station, camera_name: str) -> Body | None:
     """The body the camera hangs from when joints move it (the PR2's head), else None (fixed in the world)."""
-    plant = station.plant
-    base = station.cameras[camera_name].X_PB.base_frame or "world"
-    if base == "world":
-        return None
-    model, _, local = base.rpartition("::")
-    body = plant.GetFrameByName(local, plant.GetModelInstanceByName(model)).body()
-    return body if any(j.num_positions() > 0 for j in joint_chain(plant, body)) else None
+    body = station.camera_body(camera_name)
+    return body if any(j.num_positions() > 0 for j in joint_chain(station.plant, body)) else None
 
 
 def _hand_eye(station: Station, context, camera_name: str, truth: CameraModel, board: Checkerboard,
@@ -237,7 +232,8 @@ def _hand_eye(station: Station, context, camera_name: str, truth: CameraModel, b
     plant.SetPositions(plant_context, q_home)
     if len(found) < 3:
         raise UserError(f"calibrate: the {robot}'s {arm} arm showed the board whole in only {len(found)} of "
-                        f"{tried} poses (is the camera facing the arm's reach?)")
+                        f"{tried} poses (is the camera facing the arm's reach? '--extrinsics board' takes them from a "
+                        "board lying on the support instead)")
 
     def kinematics(correction: np.ndarray) -> list[RigidTransform]:
         poses = []
@@ -254,10 +250,10 @@ def _hand_eye(station: Station, context, camera_name: str, truth: CameraModel, b
     X_WR_true = RigidTransform() if mount is None else mount.EvalPoseInWorld(plant_context)
     translation, rotation = pose_error(fit.X_RC, X_WR_true.inverse() @ truth.X_WC)
     true_offsets = np.array([offsets[j.position_start()] for j in fitted])
-    return fit, {"method": "hand-eye", "robot": robot, "arm": arm, "views": fit.views, "poses_tried": tried,
+    return fit, {"method": "hand-eye", "robot": robot, "arm": arm, "views": fit.views,
+                 "views_dropped": fit.views_dropped, "poses_tried": tried,
                  "reprojection_rms_px": round(fit.reprojection_rms_px, 4),
-                 "mount_frame": "world" if mount is None else f"{plant.GetModelInstanceName(mount.model_instance())}::"
-                                                              f"{mount.name()}",
+                 "mount_frame": "world" if mount is None else mount.scoped_name().to_string(),
                  "offsets_fitted": [j.name() for j in fitted],
                  "offset_error_deg_max": round(float(np.degrees(np.max(np.abs(fit.offsets - true_offsets)))), 4)
                  if len(fitted) else None,

@@ -21,13 +21,14 @@ from typing import Protocol
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
-from pydrake.systems.framework import Context, Diagram, DiagramBuilder, LeafSystem
+from pydrake.systems.framework import Context, Diagram, DiagramBuilder, LeafSystem, OutputPort
 from pydrake.systems.primitives import ConstantValueSource
 
+from drake_grasp.errors import UserError
 from drake_grasp.grasping.targets import GraspTransform
 from drake_grasp.grasping.transform_system import GraspTransformSystem
 from drake_grasp.perception.camera import CameraModel
-from drake_grasp.perception.camera_pose import CameraPoseRefinement, ReferencePlane
+from drake_grasp.perception.camera_pose import CameraPoseRefinement, MountedCamera, ReferencePlane
 from drake_grasp.perception.detections import Detection
 from drake_grasp.perception.estimator_system import PoseEstimatorSystem
 from drake_grasp.perception.methods import PoseEstimator
@@ -65,6 +66,7 @@ class TrialRig:
     camera_pose: CameraPoseRefinement | None = None  # the plane refinement of the believed camera pose
     annotators: list[Annotate] = field(default_factory=list)
     calibration: CameraModel | None = None  # the calibrated camera perception and planning use, if any
+    belief: OutputPort | None = None  # the port (of the trial diagram's systems) whose X_WC perception uses
 
     @property
     def station(self) -> Station:
@@ -73,18 +75,14 @@ class TrialRig:
     def believed_camera(self, root: Context) -> CameraModel:
         """The camera perception and planning use (intrinsics and the pose the robot believes), in ``root``."""
         if self.calibration is not None:
-            return self.calibration
+            return self.calibration.with_pose(self.believed_camera_pose(root))
         station_context = self.diagram.GetSubsystemContext(self.station.diagram, root)
         return self.station.camera_model(self.camera, station_context).with_pose(self.believed_camera_pose(root))
 
     def believed_camera_pose(self, root: Context) -> RigidTransform:
         """The camera pose perception and planning use (the robot's belief, refined), in the trial's ``root``."""
-        if self.calibration is not None:
-            return self.calibration.X_WC
-        if self.camera_pose is not None:
-            return self.camera_pose.GetOutputPort("X_WC").Eval(self.diagram.GetSubsystemContext(self.camera_pose, root))
-        station_context = self.diagram.GetSubsystemContext(self.station.diagram, root)
-        return self.station.diagram.GetOutputPort(f"{self.camera}.X_WC_measured").Eval(station_context)
+        system = self.belief.get_system()
+        return RigidTransform(self.belief.Eval(self.diagram.GetSubsystemContext(system, root)))
 
 
 def build_trial_rig(planning: PlanningScene, *, robot: str, camera: str, estimators: Sequence[PoseEstimator],
@@ -98,7 +96,9 @@ def build_trial_rig(planning: PlanningScene, *, robot: str, camera: str, estimat
     instances ``targets`` are the objects that may be grasped. The camera the robot believes in is the
     simulator's intrinsics with the pose the robot measures (``<camera>.X_WC_measured``), under realistic
     sensing refined from a ``reference_plane`` (the floor, a table; :mod:`drake_grasp.perception.camera_pose`);
-    or, given a ``calibration`` (a calibrated camera: intrinsics and extrinsics), that one throughout. A
+    or, given a ``calibration`` (a calibrated camera), its intrinsics and either its extrinsics throughout (a
+    camera fixed in the world) or, for a camera on a head (its ``mount_frame``), its calibrated mount on the body
+    the encoders put where they measure it (``<camera>.X_WB_measured``), refined from the plane as well. A
     ``streamer`` (e.g. :class:`~drake_grasp.control.serial_link.SerialStreamer`) gets the commanded posture on its
     ``q_commanded`` input, as the real arm's microcontroller would."""
     station = planning.station
@@ -115,11 +115,20 @@ def build_trial_rig(planning: PlanningScene, *, robot: str, camera: str, estimat
                                           for g, ends in layout.grippers.items()}, stopwatch=station.stopwatch))
     port = station.diagram.GetOutputPort
     believed = port(f"{camera}.X_WC_measured")  # the camera pose the robot believes
-    if calibration is not None:
+    mounted = calibration is not None and calibration.mount_frame is not None
+    if mounted:
+        body = station.camera_body(camera).scoped_name().to_string()
+        if calibration.mount_frame != body:
+            raise UserError(f"the calibrated camera hangs from '{calibration.mount_frame}', but the scenario's "
+                            f"camera '{camera}' from '{body}': calibrate it on this scenario")
+        mount = builder.AddNamedSystem("camera_mount", MountedCamera(calibration.X_MC))
+        builder.Connect(port(f"{camera}.X_WB_measured"), mount.GetInputPort("X_WM"))
+        believed = mount.GetOutputPort("X_WC")
+    elif calibration is not None:
         believed = builder.AddNamedSystem("camera_calibration", ConstantValueSource(
             AbstractValue.Make(calibration.X_WC))).get_output_port()
     refinement = None
-    if reference_plane is not None and calibration is None and station.scenario.sensing == "realistic":
+    if reference_plane is not None and (calibration is None or mounted) and station.scenario.sensing == "realistic":
         refinement = builder.AddNamedSystem("camera_pose", CameraPoseRefinement(camera_model, reference_plane))
         builder.Connect(port(f"{camera}.depth_image"), refinement.GetInputPort("depth_image"))
         builder.Connect(believed, refinement.GetInputPort("X_WC"))
@@ -165,4 +174,4 @@ def build_trial_rig(planning: PlanningScene, *, robot: str, camera: str, estimat
     diagram = builder.Build()
     diagram.set_name("trial")
     return TrialRig(planning, diagram, robot, camera, systems, planner, grasp_transform, ik, trajopt, source, monitor,
-                    refinement, list(annotators), calibration)
+                    refinement, list(annotators), calibration, believed)

@@ -136,6 +136,8 @@ def summarise(records: list[dict[str, Any]], out: Path) -> tuple[dict[str, Any],
         "presentations": "paper" if paper or not wide else "wide",
         # What the planner planned against: obstacles from depth ("known holder": a record from before it was).
         "planning_scene": ", ".join(sorted({r.get("planning_scene", "known holder") for r in records})),
+        # The head camera perception used: "calibrated" (the PR2's own hand-eye calibration, 0.5.0 on).
+        "camera": ", ".join(sorted({r.get("camera", "simulator intrinsics") for r in records})),
         "trials": len(records),
         "successes": len(successes),
         "rows": rows,
@@ -168,7 +170,8 @@ def summarise(records: list[dict[str, Any]], out: Path) -> tuple[dict[str, Any],
                 for r in records if r["outcome"] != "success"]
     timing = fields["timing_s"]
     error = fields["estimate_error"]
-    body = (f"Sensing: **{fields['sensing']}**; planning scene: **{fields['planning_scene']}**. "
+    body = (f"Sensing: **{fields['sensing']}**; head camera: **{fields['camera']}**; planning scene: "
+            f"**{fields['planning_scene']}**. "
             f"Presentations: **{fields['presentations']}**. "
             f"**{len(successes)}/{len(records)}** successful grasps (paper: 72/75 with its own presentations). Outcomes: {fields['outcomes']}; "
             f"arms used: {fields['arms']}.\n\n" + table

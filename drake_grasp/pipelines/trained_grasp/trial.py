@@ -33,6 +33,7 @@ from drake_grasp.errors import UserError
 from drake_grasp.grasping.targets import GraspTarget, GraspTargets, PlanFailure, PlanRequest
 from drake_grasp.grasping.taught import TaughtGrasp
 from drake_grasp.grasping.transforms import grasp_pose, pregrasp_pose
+from drake_grasp.paths import models_root
 from drake_grasp.perception.camera import CameraModel
 from drake_grasp.perception.camera_pose import ReferencePlane
 from drake_grasp.perception.methods import PoseMethod, make_method
@@ -75,6 +76,9 @@ PRESENTATIONS = ("paper", "wide")  # the experimenters' presentations, or the wh
 WIDE_REGION = ((0.35, 0.85), (-0.60, 0.60), (0.70, 1.30))  # m: x, y, z of a wide presentation's object origin
 TRIPOD_CLEARANCE = 0.50  # m: a tripod's ball head stands at least this far in front (its legs clear the base)
 SCENARIOS = {"tripod": "pr2_tripod", "hand": "pr2_hand", "tripod+hand": "pr2_dual"}  # by holder(s)
+# The head camera as the PR2 calibrated it (``drake-grasp calibrate pr2_tripod --camera head --seed 0``: hand-eye,
+# the board in its right gripper): intrinsics and its mount on the head; the trials' perception uses it.
+HEAD_CAMERA = models_root() / "trained_grasp" / "camera.yaml"
 FLOOR = ReferencePlane(height=0.0)  # the PR2 stands on it (z = 0): its head camera's tilt and height follow
 
 
@@ -136,7 +140,7 @@ class TrialResult(TrialFigures):
                 "rotation_error_deg": _round(self.rotation_error_deg),
                 "estimate_error_mm": _round(self.estimate_error_mm),
                 "estimate_error_deg": _round(self.estimate_error_deg), "looks": self.looks,
-                "planning_scene": "depth", "planning_scene_s": _round(self.planning_scene_s),
+                "planning_scene": "depth", "planning_scene_s": _round(self.planning_scene_s), "camera": "calibrated",
                 "obstacles": self.obstacles, **timing_record(self)}
 
 
@@ -269,7 +273,7 @@ def held_objects_rig(holders: tuple[str, ...], objects: tuple[str, ...], scenari
                           transform=TaughtGraspTransform(planning), targets=instances,
                           motion=replace(MOTION, lift_height=lift_height),
                           annotators=[m.annotate for m in methods], look_timeout=LOOK_TIMEOUT,
-                          reference_plane=FLOOR)
+                          reference_plane=FLOOR, calibration=CameraModel.from_yaml(HEAD_CAMERA))
     return HeldObjectsRig(rig, methods, instances, list(holders))
 
 
