@@ -32,6 +32,9 @@ def test_a_few_images_become_crops_from_the_segmentation(tmp_path):
     assert image.shape == (46, 46)
     report = json.loads((out / "report.json").read_text())
     assert report["images"] == 10 and (out / "dictionary.npz").is_file() and (out / "calibration/camera.yaml").is_file()
+    # The crops rest on the table the seed's own calibration measured, and the report says how near the truth.
+    assert abs(report["table_height_error_mm"]) < 1.0 and report["camera_error"]["translation_mm"] < 10.0
+    assert report["lights"]["test1"] == sorted({r["illumination"] for r in records if r["split"] == "test1"})
     assert main(["dataset", "pose-class", "--seed", "5", "--images", "10", "--out", str(out), "--resume"]) == 0
     assert len((out / "trials.jsonl").read_text().splitlines()) == 10  # nothing redone
     # The segmentation's dictionary is the shipped one, fitted once, as the live pipeline's.

@@ -22,6 +22,7 @@ manifest is ``trials.jsonl`` (object, class, yaw, illumination, seed, split, cro
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
@@ -34,6 +35,7 @@ from pydrake.systems.framework import Context
 
 from drake_grasp.campaigns.campaign import Output
 from drake_grasp.catalogue import POSE_CLASS_OBJECTS
+from drake_grasp.io import write_json
 from drake_grasp.learning.data.pose_database import TABLE
 from drake_grasp.perception.camera import CameraModel
 from drake_grasp.perception.pose_classes import CLASS_SPAN_DEG, pose_classes
@@ -269,8 +271,10 @@ def run_dataset(out: Path, seed: int, *, workers: int = 1, backend: str = "local
     from drake_grasp.trials.calibration import run_calibration
 
     camera_path = out / "calibration" / "camera.yaml"
-    if not (resume and camera_path.is_file()):
-        run_calibration(SCENARIO, CAMERA, out / "calibration", seed=seed)
+    calibration_report = out / "calibration" / "calibration.json"  # its figures against the truth
+    if not (resume and camera_path.is_file() and calibration_report.is_file()):
+        write_json(calibration_report, run_calibration(SCENARIO, CAMERA, out / "calibration", seed=seed)[0])
+    calibration = json.loads(calibration_report.read_text())
     dictionary_path = out / "dictionary.npz"
     if not (resume and dictionary_path.is_file()):
         dictionary = (fitted_dictionary(seed, camera_path) if fit_dictionary
@@ -290,6 +294,8 @@ def run_dataset(out: Path, seed: int, *, workers: int = 1, backend: str = "local
               "test2_images": sum(1 for r in records if r.get("central")), "dictionary": str(dictionary_path),
               "dictionary_fitted": fit_dictionary,
               "camera": str(camera_path), "table": str(camera_path.with_name(TABLE)),
+              "camera_error": calibration["extrinsics_error"],
+              "table_height_error_mm": calibration["support"]["height_error_mm"],
               "lights": {split: sorted({r["illumination"] for r in records if r["split"] == split and "illumination" in r})
                          for split in ("train", "test1")}}
     body = (f"pose-class database: {len(records)} images of {fields['classes']} classes "
@@ -297,5 +303,7 @@ def run_dataset(out: Path, seed: int, *, workers: int = 1, backend: str = "local
             f"{fields['test2_images']} of test I's central yaws); training lights {', '.join(fields['lights']['train'])}"
             f", test lights {', '.join(fields['lights']['test1'])}; crops from the segmentation in `crops/`, manifest "
             "`trials.jsonl`, colour dictionary `dictionary.npz`, calibrated camera `calibration/camera.yaml` and the "
-            "table it measured `calibration/table.json`.\n")
+            f"table it measured `calibration/table.json` ({fields['table_height_error_mm']} mm from the truth in "
+            f"height; the camera {fields['camera_error']['translation_mm']} mm, {fields['camera_error']['rotation_deg']}"
+            " deg: `calibration/calibration.json`).\n")
     return fields, body
