@@ -8,7 +8,7 @@ database's classes are, :func:`world_yaw`); the segment's centroid ray meets the
 above the table (the calibrated camera's extrinsics) for its position, which the object's known looks
 (:class:`ObjectModel`: where its segment's centroid falls on it, or a part of one colour) turn into its
 centre O. Nothing here reads the simulator: the
-camera is the calibrated one, the table's height the rig's known furniture.
+camera is the calibrated one, the table's height the one that calibration measured.
 """
 
 from __future__ import annotations

@@ -161,7 +161,8 @@ class Station:
         return images
 
     def fixture_top(self, context: Context, fixture: str) -> RigidTransform:
-        """X_WT of a fixture's ``top`` frame (a table's or bench's top surface, the robot's known furniture)."""
+        """X_WT of a fixture's ``top`` frame (a table's or bench's top surface) in the plant: the truth, for laying
+        a scene and scoring (pose-class decides on a measured table; grasp-rectangle still reads its bench here)."""
         plant = self.plant
         return plant.GetFrameByName("top", plant.GetModelInstanceByName(fixture)).CalcPoseInWorld(
             self.plant_context(context))
