@@ -16,11 +16,10 @@ from typing import Any
 
 import cv2
 import numpy as np
-import yaml
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.sensors import CameraInfo
 
-from drake_grasp.errors import UserError
+from drake_grasp.errors import UserError, read_yaml
 
 MAX_IMAGE_SIDE = 100_000  # px: a camera file asking for more is a mistake, not a camera
 
@@ -85,13 +84,7 @@ class CameraModel:
 
     @classmethod
     def from_yaml(cls, path: str | Path) -> CameraModel:
-        try:
-            data = yaml.safe_load(Path(path).read_text())
-        except OSError as e:
-            raise UserError(f"{path}: cannot read camera file ({e.strerror})") from None
-        except yaml.YAMLError as e:
-            raise UserError(f"{path}: malformed YAML ({str(e).splitlines()[0]})") from None
-        return cls.from_dict(data, str(path))
+        return cls.from_dict(read_yaml(path, "camera file"), str(path))
 
     def to_dict(self) -> dict[str, Any]:
         mount = {} if self.mount_frame is None else {"mount_frame": self.mount_frame,

@@ -20,7 +20,7 @@ import yaml
 from pydrake.common.yaml import yaml_load_typed
 from pydrake.geometry import LightParameter, RenderEngineVtkParams, Rgba
 
-from drake_grasp.errors import UserError
+from drake_grasp.errors import UserError, read_yaml
 from drake_grasp.scenarios.scenario import Scenario
 
 # Colour temperatures as light tints (normalised to the brightest channel).
@@ -82,12 +82,7 @@ def read_light_set(path: str | Path) -> dict[str, str]:
     directional, point or spot; ``frame`` world or camera; ``intensity``, ``direction``, ``position``,
     ``attenuation_values``, ``cone_angle``, ``color: {rgba: [r, g, b, a]}``). Each name -> its lights' YAML text,
     checked; errors name the file and the light."""
-    try:
-        data = yaml.safe_load(Path(path).read_text())
-    except OSError as error:
-        raise UserError(f"{path}: cannot read the light set ({error.strerror})") from None
-    except yaml.YAMLError as error:
-        raise UserError(f"{path}: malformed YAML ({str(error).splitlines()[0]})") from None
+    data = read_yaml(path, "the light set")
     if not isinstance(data, dict) or not data:
         raise UserError(f"{path}: a light set maps each light's name to a list of LightParameters")
     lights = {}

@@ -139,10 +139,8 @@ class Station:
     def camera_body(self, name: str) -> Body:
         """The body camera ``name`` hangs from (the world's for a camera fixed in it)."""
         base = self.cameras[name].X_PB.base_frame or "world"
-        if base == "world":
-            return self.plant.world_body()
-        model, _, local = base.rpartition("::")
-        return self.plant.GetFrameByName(local, self.plant.GetModelInstanceByName(model)).body()
+        return self.plant.world_body() if base == "world" else _frame(
+            self.plant, base, f"cameras.{name}.X_PB.base_frame", "station").body()
 
     def render(self, name: str, context: Context, kinds: tuple[str, ...] = ("rgb", "depth", "label")
                ) -> dict[str, np.ndarray]:

@@ -208,7 +208,7 @@ def _hand_eye(station: Station, context, camera_name: str, truth: CameraModel, b
             if joint.type_name() == "revolute":
                 q[joint.position_start()] += rng.uniform(-MOUNT_TURN, MOUNT_TURN)
         plant.SetPositions(plant_context, q)
-        camera = truth.with_pose(station.camera_model(camera_name, context).X_WC)
+        camera = station.camera_model(camera_name, context)  # where the turned head looks
         X_WB_wanted = _held_pose(rng, camera, board, HAND_DISTANCE, flip=bool(rng.integers(2)))
         result = solve_arm_ik(planning, q, (robot, arm), X_WB_wanted @ X_GB.inverse(),
                               IkOptions(position_tolerance=0.02, orientation_tolerance=np.radians(8.0), restarts=3,

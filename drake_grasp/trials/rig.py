@@ -63,7 +63,6 @@ class TrialRig:
     trajectory_optimization: TrajectoryOptimizationSystem
     trajectory_source: TrajectorySource
     contact_monitor: ContactMonitor
-    camera_pose: CameraPoseRefinement | None = None  # the plane refinement of the believed camera pose
     annotators: list[Annotate] = field(default_factory=list)
     calibration: CameraModel | None = None  # the calibrated camera perception and planning use, if any
     belief: OutputPort | None = None  # the port (of the trial diagram's systems) whose X_WC perception uses
@@ -174,4 +173,4 @@ def build_trial_rig(planning: PlanningScene, *, robot: str, camera: str, estimat
     diagram = builder.Build()
     diagram.set_name("trial")
     return TrialRig(planning, diagram, robot, camera, systems, planner, grasp_transform, ik, trajopt, source, monitor,
-                    refinement, list(annotators), calibration, believed)
+                    list(annotators), calibration, believed)
