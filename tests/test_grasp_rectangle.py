@@ -8,6 +8,8 @@ import pytest
 from pydrake.math import RigidTransform, RollPitchYaw
 
 from drake_grasp.catalogue import SCREWDRIVER_HANDLE_X, TAPE_RADII
+from drake_grasp.cli.main import main
+from drake_grasp.errors import UserError
 from drake_grasp.grasping.deprojection import DeprojectionError, deproject
 from drake_grasp.grasping.targets import PlanFailure, PlanRequest
 from drake_grasp.perception.camera import CameraModel
@@ -83,9 +85,11 @@ class TruthRectangles:
     def __init__(self, camera: CameraModel, offset: float = 0.0):
         self.camera, self.offset, self.X_WO, self.name = camera, offset, None, None
 
-    def predict(self, rgb, depth):
+    def predict(self, rgb, depth, focal_px=None):
         R, p = self.X_WO.rotation(), self.X_WO.translation()
-        if self.name == "tape_roll":
+        if self.name not in gr.TABLE_III_OBJECTS:  # a user's box, long along its x: across it at its middle
+            p, closing = p, R.col(1)
+        elif self.name == "tape_roll":
             p, closing = p + R.col(0) * np.mean(TAPE_RADII), R.col(0)
         else:
             axis = R.col(0) if self.name in ("screwdriver", "marker") else R.col(2)
@@ -172,10 +176,71 @@ def test_the_report_shows_table_ii_when_the_run_made_one(tmp_path):
     write_json(tmp_path / "table2.json", {"seed": 4, "dataset": "dataset", "models": [
         {"arch": "compact", "parameters": 299093, "train_accuracy": 0.95, "train_mean_iou": 0.7, "accuracy": 0.92,
          "mean_iou": 0.62, "latency_ms": 13.0, "trained_on": "seeds 101-103", "compute": "CPU, 1 thread, 20 min",
-         "checkpoint": "compact.pt", "images": 150}]})
+         "checkpoint": "compact.pt", "images": 150, "seen_in_training": 0, "trained_families": ["box", "ring"],
+         "held_out_instances": {"images": 100, "accuracy": 0.95, "mean_iou": 0.6},
+         "held_out_families": {"images": 35, "accuracy": 0.9, "mean_iou": 0.6},
+         "paper_objects": {"images": 15, "accuracy": 0.8, "mean_iou": 0.6}}]})
     records = [{"trial": 0, "object": "marker", "scenario": gr.SCENARIO, "outcome": "success", "reason": "",
                 "yaw_deg": 0.0, "estimate_error_mm": 1.0, "estimate_error_deg": 2.0, "drop_error_mm": 5.0,
                 "perception_s": 0.02, "planning_s": 0.2, "wall_time_s": 10.0}]
     fields, body = summarise(records, tmp_path)
     assert fields["table_ii"][0]["accuracy"] == 0.92
     assert "**Table II**" in body and "vgg16 train 84.4% (IoU 0.48), test 78.2% (IoU 0.45)" in body
+    assert "| 0.95 (100) | 0.9 (35) | 0.8 (15) |" in body and "compact trained on box, ring" in body
+
+
+def test_table_ii_columns_by_what_an_image_shows():
+    from drake_grasp.pipelines.grasp_rectangle.experiment import image_kind
+
+    trained = {"box", "ring"}
+    assert image_kind(["box", "ring"], trained) == "held_out_instances"
+    assert image_kind(["box", "tee"], trained) == "held_out_families"  # one unseen family in the scene is enough
+    assert image_kind(["shipped"], trained) == "paper_objects"
+
+
+BLOCK = """<?xml version="1.0"?>
+<sdf version="1.9" xmlns:drake="http://drake.mit.edu"><model name="m"><link name="block">
+  <inertial><mass>0.04</mass><inertia><ixx>2e-5</ixx><iyy>2e-5</iyy><izz>2e-5</izz><ixy>0</ixy><ixz>0</ixz>
+  <iyz>0</iyz></inertia></inertial>
+  <visual name="v"><geometry><box><size>0.07 0.022 0.02</size></box></geometry>
+    <material><diffuse>0.8 0.2 0.2 1</diffuse></material></visual>
+  <collision name="c"><geometry><box><size>0.07 0.022 0.02</size></box></geometry>
+    <drake:proximity_properties><drake:compliant_hydroelastic/><drake:hydroelastic_modulus>5e7</drake:hydroelastic_modulus>
+    <drake:mesh_resolution_hint>0.005</drake:mesh_resolution_hint><drake:mu_dynamic>0.8</drake:mu_dynamic>
+    </drake:proximity_properties></collision>
+</link></model></sdf>
+"""
+
+
+def test_a_users_object_file_is_dropped_settles_and_is_picked(tmp_path, monkeypatch):
+    block = tmp_path / "red_block.sdf"
+    block.write_text(BLOCK)
+    camera = gr.shipped_camera()
+    network = TruthRectangles(camera)
+    rig = gr.make_rig(network, camera, files=(str(block),))
+    assert rig.objects == ("red_block",) and rig.station.object_body("red_block").name() == "block"
+    spec = paper_design((str(block),))[3]
+    assert spec.object == "red_block" and spec.files == (str(block),) and len(paper_design((str(block),))) == 10
+    settled = gr.settled_pose(spec.files, "red_block", np.array([0.08, 0.0]), 0.4)
+    height = (rig.X_WB.inverse() @ settled).translation()[2]
+    assert 0.004 < height < 0.011  # at rest on its largest face (the bench's point contact lets it sink some mm)
+    network.X_WO, network.name = settled, "red_block"
+    monkeypatch.setattr(gr, "settled_pose", lambda *args: network.X_WO)  # the network sees where the trial lays it
+    result = gr.run_trial(gr.RectangleTrialSpec(0, "red_block", 0.0, (str(block),)), 0, rig=rig)
+    assert result.outcome == "success", result.reason
+    assert result.estimate_error_mm < 3.0 and result.estimate_error_deg is None  # from its centre of mass
+
+
+def test_bad_object_files_are_one_line_errors(tmp_path):
+    from drake_grasp.scenarios.scenario import load_scenario, with_object_files
+
+    (tmp_path / "bench.sdf").write_text(BLOCK)
+    (tmp_path / "two words.sdf").write_text(BLOCK)
+    (tmp_path / "mesh.obj").write_text("v 0 0 0\n")
+    for file, message in ((tmp_path / "none.sdf", "no such object file"), (tmp_path / "mesh.obj", "SDFormat"),
+                          (tmp_path / "bench.sdf", "already has a model named 'bench'"),
+                          (tmp_path / "two words.sdf", "letters, digits")):
+        with pytest.raises(UserError, match=message):
+            with_object_files(load_scenario(gr.SCENARIO), [file])
+    assert main(["reproduce", "pose-class", "--objects", str(tmp_path / "bench.sdf"), "--trials", "1",
+                 "--out", str(tmp_path / "r")]) == 2

@@ -25,7 +25,14 @@ from drake_grasp.grasping.rectangle_labels import (
 )
 from drake_grasp.learning.data.cornell import find_cornell
 from drake_grasp.perception.camera import CameraModel
-from drake_grasp.pipelines.grasp_rectangle.dataset import design, groups, run_dataset
+from drake_grasp.pipelines.grasp_rectangle.dataset import (
+    DatasetCamera,
+    DatasetOptions,
+    cloth_colour,
+    design,
+    groups,
+    run_dataset,
+)
 
 
 def test_shapes_are_a_pure_function_of_seed_and_index_and_distinct():
@@ -148,13 +155,43 @@ def test_a_rectangle_projects_with_the_camera_at_the_objects_top():
 
 def test_scenes_draw_their_objects_from_one_group():
     specs = design(3)
-    by_group = groups(DEFAULT_COUNT)
+    by_group = groups(DatasetOptions())
     assert len(specs) == 3 * (DEFAULT_COUNT + 5) and [s.trial for s in specs] == list(range(len(specs)))
     assert sorted(k for g in by_group for k in g) == list(range(DEFAULT_COUNT + 5))
     assert all(set(s.shapes) == set(by_group[s.group]) and 1 <= s.count <= 4 for s in specs)
     single = sum(s.count == 1 for s in specs) / len(specs)
     assert 0.5 < single < 0.7
     assert design(3) == specs and design(3, images=10) == design(3, images=10)
+    training = DatasetOptions(families=("box", "ring"), paper_objects=False)  # no group of the paper's five
+    assert sorted(k for g in groups(training) for k in g) == list(range(DEFAULT_COUNT))
+
+
+def test_a_training_set_leaves_out_families_and_the_paper_objects():
+    shapes = dataset_shapes(4, 30, (), ("box", "ring"))
+    assert len(shapes) == 30 and {s.family for s in shapes} == {"box", "ring"}
+    assert shapes[0] == generate(4, 0) and shapes[1] == generate(4, 8)  # the same shapes as in a full set
+    with pytest.raises(UserError, match="unknown shape family 'sphere'"):
+        dataset_shapes(4, 3, (), ("box", "sphere"))
+    colours = [cloth_colour(2, b) for b in range(60)]
+    assert 10 < sum(c is None for c in colours) < 30 and len({c for c in colours if c}) > 30  # bare or any colour
+
+
+def test_a_dataset_camera_looks_at_the_presented_area_from_its_height():
+    from pydrake.systems.sensors import CameraConfig
+
+    from drake_grasp.pipelines.grasp_rectangle.trial import WORKSPACE_B
+
+    config = DatasetCamera(0.8, 500.0, 20.0).configure(CameraConfig())
+    X_TC = config.X_PB.GetDeterministicValue()
+    assert config.X_PB.base_frame == "bench::top" and X_TC.translation()[2] == pytest.approx(0.8)
+    axis = X_TC.rotation().col(2)  # the optical axis meets the bench at the area's centre
+    p = X_TC.translation() + axis * (-X_TC.translation()[2] / axis[2])
+    assert p[:2] == pytest.approx(np.mean(WORKSPACE_B, axis=1), abs=1e-9)
+    assert np.degrees(np.arccos(-axis[2])) == pytest.approx(20.0)
+    assert config.focal_x() == 500.0
+    for bad, field in (((0.2, 500.0), "--camera-height"), ((1.0, 50.0), "--focal"), ((1.0, 500.0, 60.0), "--tilt")):
+        with pytest.raises(UserError, match=field):
+            DatasetCamera(*bad)
 
 
 def test_bad_options_are_user_errors(tmp_path):
@@ -163,6 +200,8 @@ def test_bad_options_are_user_errors(tmp_path):
     with pytest.raises(UserError, match="--images"):
         run_dataset(tmp_path, 1, limit=0)
     assert main(["dataset", "grasp-rectangle", "--fit-dictionary", "--out", str(tmp_path)]) == 2
+    assert main(["dataset", "grasp-rectangle", "--camera-height", "1.0", "--out", str(tmp_path)]) == 2
+    assert main(["dataset", "pose-class", "--no-paper-objects", "--out", str(tmp_path)]) == 2
 
 
 def test_a_tiny_dataset_is_a_cornell_folder_with_object_ids_and_resumes(tmp_path):
@@ -173,6 +212,7 @@ def test_a_tiny_dataset_is_a_cornell_folder_with_object_ids_and_resumes(tmp_path
     assert [im.number for im in images] == [100, 101, 102]
     assert all(im.positives and im.object_id and im.depth_path for im in images)
     assert {im.object_id for im in images} <= {"g000", "g001", "g002"}
+    assert images[0].focal_px == pytest.approx(577.3)  # the folder's camera.yaml: the bench's camera
     report = json.loads((out / "report.json").read_text())
     assert report["images"] == 3 and report["objects"] == 11 and report["positives_per_image"]["min"] >= 1
     assert report["sim_check"]["images"] == 1 and report["sim_check"]["grasps"] >= 2

@@ -55,10 +55,10 @@ def _bar_scene(rng: np.random.Generator, theta: float, width: float) -> tuple[np
     return rgb, depth, rectangles
 
 
-def _folder(root, *, images: int = 6, cloud: bool = False):
+def _folder(root, *, images: int = 6, cloud: bool = False, seed: int = 3):
     """Images of three bars (object ids in z.txt), depth as a TIFF or (``cloud``) only as a PCD cloud."""
     root.mkdir(parents=True, exist_ok=True)
-    rng = np.random.default_rng(3)
+    rng = np.random.default_rng(seed)
     lines = []
     for i in range(images):
         rgb, depth, rectangles = _bar_scene(rng, rng.uniform(-1.5, 1.5), 14.0 + 4 * (i % 3))
@@ -194,7 +194,8 @@ def test_a_few_steps_reduce_the_loss():
 def test_training_checkpoints_resume_and_the_predictor(folder, checkpoint, tmp_path):
     state = load_checkpoint(checkpoint)  # weights only
     assert state["epoch"] == 1 and state["arch"] == "compact" and state["split"]["kind"] == "object"
-    assert state["geometry"]["crop_px"] == 224 and state["data"] == [str(folder.resolve())]
+    assert state["geometry"]["pixel_mm"] == 1.82 and state["data"][0]["folder"] == str(folder.resolve())
+    assert state["data"][0]["images"] == 4 == len(state["trained_images"])  # the object-wise train side, by hash
     resumed = tmp_path / "resumed.pt"
     resumed.write_bytes(checkpoint.read_bytes())
     train(folder, resumed, epochs=2, batch=2, resume=True)
@@ -205,12 +206,14 @@ def test_training_checkpoints_resume_and_the_predictor(folder, checkpoint, tmp_p
 
     rgb, depth, _ = _bar_scene(np.random.default_rng(9), 0.2, 16.0)
     depth[:40] = np.nan  # no return
-    found = load_predictor(checkpoint).predict(rgb, depth, top_k=3)
+    found = load_predictor(checkpoint).predict(rgb, depth, focal_px=577.3, top_k=3)
     assert 1 <= len(found) <= 3 and all(isinstance(r, GraspRectangle) for r, _ in found)
     assert [s for _, s in found] == sorted((s for _, s in found), reverse=True)
     assert all(208 <= r.x <= 432 and 128 <= r.y <= 352 for r, _ in found)  # full-image pixels of the centre crop
-    assert set(load_predictor(checkpoint).latency(rgb, depth, repeats=2)) == {"prepare_ms_median",
-                                                                             "forward_decode_ms_median"}
+    assert set(load_predictor(checkpoint).latency(rgb, depth, focal_px=577.3, repeats=2)) == {
+        "prepare_ms_median", "forward_decode_ms_median"}
+    with pytest.raises(ValueError, match="needs the camera's focal length"):
+        load_predictor(checkpoint).predict(rgb, depth)
 
     (tmp_path / "bad.pt").write_bytes(b"garbage")
     with pytest.raises(UserError, match="bad.pt: not a drake-grasp grasp-rectangle checkpoint"):
@@ -243,18 +246,72 @@ def test_evaluation_fields_on_both_splits(folder, checkpoint, tmp_path):
     assert fields["latency_ms"]["median"] > 0
     assert fields["object"]["seen_in_training"] == 0 and fields["image"]["images"] == 1
     assert len(per_image) == 2 and {"correct", "iou", "rectangle"} <= set(per_image[0])
-    assert fields["all"]["images"] == 6 and fields["all"]["seen_in_training"] == 4  # every image, trained on or not
-    assert (tmp_path / "predictions.png").is_file() and len(list((tmp_path / "predictions").glob("*.png"))) == 3 + 6
+    assert "all" not in fields  # a folder it trained on: its test sides only, unless told
+    assert (tmp_path / "predictions.png").is_file() and len(list((tmp_path / "predictions").glob("*.png"))) == 3
+    every = evaluate(folder, checkpoint, split="all")
+    assert every["images"] == 6 and every["all"]["seen_in_training"] == 4  # every image, trained on or not
+
+
+def test_provenance_is_by_content_not_by_path(folder, checkpoint, tmp_path):
+    import shutil
+
+    copy = tmp_path / "elsewhere"
+    shutil.copytree(folder, copy)
+    fields = evaluate(copy, checkpoint)  # the same images under another path: still known as trained on
+    assert fields["trained_on_this_folder"] and fields["split"] == "object" and "all" not in fields
+    assert evaluate(copy, checkpoint, split="all")["all"]["seen_in_training"] == 4
+    fresh = _folder(tmp_path / "fresh", images=3, seed=11)  # images it never saw: scored whole by default
+    fields = evaluate(fresh, checkpoint)
+    assert not fields["trained_on_this_folder"] and fields["split"] == "all" and fields["images"] == 3
+    assert fields["all"]["seen_in_training"] == 0
+
+
+def test_a_window_in_millimetres_sees_any_camera_at_one_scale():
+    geometry = InputGeometry(224, 224, "rgbh", (0.5,) * 4, (0.25,) * 4, reference="surface", pixel_mm=1.82)
+    depth = np.full((480, 640), 1.05, np.float32)
+    assert geometry.image_pixel_mm(depth, 577.3) == pytest.approx(1.819, abs=1e-3)
+    near = np.full((480, 640), 0.6, np.float32)  # nearer, or a longer focal length: a wider window of pixels
+    assert geometry.crop_of(geometry.image_pixel_mm(near, 577.3)) == pytest.approx(224 * 1.05 / 0.6, rel=1e-3)
+    assert geometry.crop_of(geometry.image_pixel_mm(depth, 2 * 577.3)) == pytest.approx(2 * 224, rel=2e-3)
+    depth[200:280, 280:360] = 0.9  # an object at the centre does not move the scale: the median is the surface
+    assert geometry.image_pixel_mm(depth, 577.3) == pytest.approx(1.819, abs=1e-3)
+    with pytest.raises(ValueError, match="no depth"):
+        geometry.image_pixel_mm(np.full((480, 640), np.nan, np.float32), 577.3)
+    # one bar seen by two cameras, the second twice the focal length: the same input
+    rgb, bar_depth, rectangles = _bar_scene(np.random.default_rng(4), 0.4, 16.0)
+    big_rgb = cv2.resize(rgb, (1280, 960), interpolation=cv2.INTER_NEAREST)
+    big_depth = cv2.resize(bar_depth, (1280, 960), interpolation=cv2.INTER_NEAREST)
+    a = geometry.matrix(rgb.shape[:2], image_pixel_mm=geometry.image_pixel_mm(bar_depth, 577.3))
+    b = geometry.matrix(big_rgb.shape[:2], image_pixel_mm=geometry.image_pixel_mm(big_depth, 2 * 577.3))
+    x_a = geometry.normalise(*geometry.warp(rgb, bar_depth, a))
+    x_b = geometry.normalise(*geometry.warp(big_rgb, big_depth, b))
+    assert np.mean(np.abs(x_a - x_b) < 0.05) > 0.97
+    r_a, r_b = rectangles[1].transformed(a), GraspRectangle(
+        2 * rectangles[1].x + 0.5, 2 * rectangles[1].y + 0.5, rectangles[1].theta, 2 * rectangles[1].opening,
+        2 * rectangles[1].jaw).transformed(b)
+    assert (r_a.x, r_a.y, r_a.opening) == pytest.approx((r_b.x, r_b.y, r_b.opening), abs=0.6)
+
+
+def test_a_folders_camera_file_gives_its_focal_length(folder, tmp_path):
+    from drake_grasp.learning.data.cornell import CORNELL_FOCAL_PX, find_cornell
+
+    assert {im.focal_px for im in find_cornell(folder)} == {CORNELL_FOCAL_PX}  # none: Cornell's Kinect
+    own = _folder(tmp_path / "own", images=2)
+    (own / "camera.yaml").write_text("width: 640\nheight: 480\nfx: 600\nfy: 600\ncx: 319.5\ncy: 239.5\n")
+    assert {im.focal_px for im in find_cornell(own)} == {600.0}
+    (own / "camera.yaml").write_text("width: 640\nheight: 480\nfx: -1\nfy: 600\ncx: 319.5\ncy: 239.5\n")
+    with pytest.raises(UserError, match="camera.yaml: fx and fy must be positive"):
+        find_cornell(own)
 
 
 def test_a_folder_of_clouds_without_depth_images_is_scored(checkpoint, tmp_path):
-    clouds = _folder(tmp_path / "clouds", images=3, cloud=True)
+    clouds = _folder(tmp_path / "clouds", images=3, cloud=True, seed=5)  # images it never trained on
     assert not list(clouds.glob("*d.tiff"))
+    fields = evaluate(clouds, checkpoint)  # a folder it never trained on: every image
+    assert fields["split"] == "all" and fields["images"] == 3 and "object" not in fields
     fields = evaluate(clouds, checkpoint, split="image")
-    assert fields["split"] == "image" and fields["images"] == 1 and "object" not in fields
-    (clouds / "z.txt").unlink()  # no object ids: the object-wise split is skipped, the image-wise one reported
-    fields = evaluate(clouds, checkpoint)
-    assert fields["split"] == "image" and "no object id" in fields["object"]["skipped"]
+    assert fields["split"] == "image" and fields["images"] == 1
+    (clouds / "z.txt").unlink()  # no object ids
     with pytest.raises(UserError, match="no object id"):
         evaluate(clouds, checkpoint, split="object")
 

@@ -39,6 +39,7 @@ from drake_grasp.assets.sdf import (
     Shape,
     Sphere,
 )
+from drake_grasp.errors import UserError
 
 DEFAULT_COUNT = 240  # generated shapes in a dataset unless told otherwise
 MAX_MASS = 0.1  # kg: the arm5's payload
@@ -91,9 +92,16 @@ def shipped(names: Sequence[str]) -> list[ShapeSpec]:
     return [ShapeSpec(name, "shipped", file=f"package://drake_grasp/objects/{name}.sdf") for name in names]
 
 
-def dataset_shapes(seed: int, count: int = DEFAULT_COUNT, extra: Sequence[str] = ()) -> list[ShapeSpec]:
-    """``count`` generated shapes of ``seed`` (indices 0..count-1), then the shipped objects ``extra``."""
-    return [generate(seed, k) for k in range(count)] + shipped(extra)
+def dataset_shapes(seed: int, count: int = DEFAULT_COUNT, extra: Sequence[str] = (),
+                   families: Sequence[str] = FAMILIES) -> list[ShapeSpec]:
+    """``count`` generated shapes of ``seed`` of ``families`` (the first ``count`` indices whose family,
+    ``FAMILIES[index % 10]``, is one of them), then the shipped objects ``extra``."""
+    unknown = sorted(set(families) - set(FAMILIES))
+    if unknown or not families:
+        raise UserError(f"--families: unknown shape family '{unknown[0]}' (known: {', '.join(FAMILIES)})" if unknown
+                        else "--families: no family given")
+    indices = [k for k in range(count * len(FAMILIES)) if FAMILIES[k % len(FAMILIES)] in families][:count]
+    return [generate(seed, k) for k in indices] + shipped(extra)
 
 
 def _contact(geometry: Primitive) -> Hydroelastic:

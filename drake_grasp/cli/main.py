@@ -8,8 +8,9 @@ import inspect
 import sys
 import time
 import traceback
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Callable, NoReturn, Sequence
+from typing import NoReturn
 
 from drake_grasp import __version__
 from drake_grasp.catalogue import ARMS, OBJECTS, RECTANGLE_METHOD, perception_methods
@@ -155,9 +156,10 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     out = _out(args, f"reproduce-{args.pipeline}")
     if args.pipeline == "all":
-        if args.dual_arm is not None or args.presentations != "paper" or args.test_lights is not None:
+        if args.dual_arm is not None or args.presentations != "paper" or args.test_lights is not None or \
+                args.objects:
             raise UserError("reproduce all: --dual-arm and --presentations are trained-grasp's, --test-lights "
-                            "pose-class's; run it alone")
+                            "pose-class's, --objects grasp-rectangle's; run it alone")
         fields, body = run_reproduce_all(out, trials=args.trials, seed=args.seed, resume=args.resume,
                                          workers=args.workers, backend=args.backend, report_only=args.report_only,
                                          sensing=args.sensing, device=args.device)
@@ -166,7 +168,8 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
                                      workers=args.workers, backend=args.backend, report_only=args.report_only,
                                      dual_arm=args.dual_arm, sensing=args.sensing, presentations=args.presentations,
                                      device=args.device,
-                                     test_lights=Path(args.test_lights) if args.test_lights else None)
+                                     test_lights=Path(args.test_lights) if args.test_lights else None,
+                                     objects=tuple(args.objects or ()))
     write_report(out, "reproduce", args.seed, started, fields, body)
     print(body)
     return 0
@@ -195,6 +198,20 @@ def cmd_dataset(args: argparse.Namespace) -> int:
     options: dict = {"fit_dictionary": True} if args.fit_dictionary else {}
     if args.objects is not None:
         options["objects"] = args.objects
+    if args.pipeline != "grasp-rectangle" and (args.families or args.no_paper_objects or args.camera_height
+                                                 or args.focal):
+        raise UserError(f"dataset {args.pipeline}: --families, --no-paper-objects, --camera-height and --focal "
+                        "are grasp-rectangle's")
+    if args.families:
+        options["families"] = tuple(args.families)
+    if args.no_paper_objects:
+        options["paper_objects"] = False
+    if (args.camera_height is None) != (args.focal is None):
+        raise UserError("dataset: --camera-height and --focal come together")
+    if args.camera_height is not None:
+        from drake_grasp.pipelines.grasp_rectangle.dataset import DatasetCamera
+
+        options["camera"] = DatasetCamera(args.camera_height, args.focal, args.tilt)
     if args.test_lights is not None:
         if args.pipeline != "pose-class":
             raise UserError(f"dataset {args.pipeline}: --test-lights is pose-class's")
@@ -353,6 +370,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="pose-class: a YAML file mapping each test light's name to a list of Drake LightParameters "
                         "(type, frame, intensity, direction, position, attenuation_values, color: {rgba: [...]}); they "
                         "replace the three shipped test lights")
+    p.add_argument("--objects", nargs="+", metavar="FILE",
+                   help="grasp-rectangle: a user's object files (SDFormat or URDF, one link each) to pick ten times "
+                        "each in place of the paper's five, each dropped onto the bench in reach at a random yaw and "
+                        "left to settle (rows named by the files' stems)")
     p.add_argument("--presentations", choices=["paper", "wide"], default="paper",
                    help="trained-grasp: the paper's presentations (default), or 'wide': the whole workspace in front "
                         "of the robot at any tilt, with a heat map of success (trials numbered from 1000)")
@@ -388,6 +409,17 @@ def build_parser() -> argparse.ArgumentParser:
                    help="pose-class: fit a colour dictionary from the seed's renders (default: the shipped one)")
     p.add_argument("--objects", type=int, default=None, metavar="N",
                    help="grasp-rectangle: procedurally varied shapes to draw the scenes from (default 240)")
+    p.add_argument("--families", nargs="+", metavar="FAMILY",
+                   help="grasp-rectangle: the shape families to draw them from (default all ten: box cylinder disc "
+                        "capsule ellipsoid screwdriver tee ell ring dumbbell)")
+    p.add_argument("--no-paper-objects", action="store_true",
+                   help="grasp-rectangle: leave the paper's five objects out (a training set for Table III)")
+    p.add_argument("--camera-height", type=float, metavar="M",
+                   help="grasp-rectangle: render through a camera this high over the presented area (with --focal "
+                        "and --tilt) instead of the bench's overhead one")
+    p.add_argument("--focal", type=float, metavar="PX", help="grasp-rectangle: that camera's focal length")
+    p.add_argument("--tilt", type=float, default=0.0, metavar="DEG",
+                   help="grasp-rectangle: that camera's tilt from straight down (default 0)")
     campaign_options(p, sensing=False)
 
     p = command("train", cmd_train, "train a pipeline's model on a dataset (pose-class: the MPCNN)")

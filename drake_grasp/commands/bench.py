@@ -148,9 +148,10 @@ def grasp_rectangle_rows(repeats: int = 50) -> dict[str, Any]:
     compact = load_predictor(SHIPPED, top_k=1)
     reference = RectanglePredictor(grconvnet_sized(), compact.geometry, top_k=1)
     station = build_station(load_scenario(SCENARIO))
-    images = station.render(CAMERA, station.diagram.CreateDefaultContext(), ("rgb", "depth"))
-    rgb, depth = images["rgb"], images["depth"]
-    x, _ = compact.prepare(rgb, depth)
+    context = station.diagram.CreateDefaultContext()
+    images = station.render(CAMERA, context, ("rgb", "depth"))
+    rgb, depth, focal = images["rgb"], images["depth"], station.camera_model(CAMERA, context).fx
+    x, _ = compact.prepare(rgb, depth, focal)
     times: dict[str, list[float]] = {"compact": [], "reference": []}
     for predictor in (compact, reference):
         predictor.infer(x)
@@ -159,7 +160,7 @@ def grasp_rectangle_rows(repeats: int = 50) -> dict[str, Any]:
             start = time.perf_counter()
             predictor.infer(x)
             times[name].append(time.perf_counter() - start)
-    prepare = _median_ms(lambda: compact.prepare(rgb, depth), repeats)
+    prepare = _median_ms(lambda: compact.prepare(rgb, depth, focal), repeats)
     compact_ms, reference_ms = (1000.0 * float(np.median(times[k])) for k in ("compact", "reference"))
     return {"compact_ms": round(compact_ms, 2), "grconvnet_sized_ms": round(reference_ms, 2),
             "ratio": round(compact_ms / reference_ms, 3), "prepare_ms": round(prepare, 2),

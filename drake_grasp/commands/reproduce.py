@@ -28,11 +28,12 @@ TIMING_FIELDS = ("wall_time_s", "perception_s", "planning_s", "planning_scene_s"
 def run_reproduce(name: str, out: Path, *, trials: int | None = None, seed: int = 0, resume: bool = False,
                   workers: int = 1, backend: str = "local", report_only: bool = False, dual_arm: int | None = None,
                   sensing: str = "realistic", presentations: str = "paper", device: str = "cpu",
-                  test_lights: Path | None = None) -> tuple[dict[str, Any], str]:
+                  test_lights: Path | None = None, objects: tuple[str, ...] = ()) -> tuple[dict[str, Any], str]:
     """Run the design's missing trials (all of them without ``resume``; none with ``report_only``), then
     build the report from the records. ``dual_arm``: extra dual-arm trials (default: the pipeline's, with the
     whole paper design; none with ``trials`` or wide ``presentations``); ``test_lights``: a light set file that
-    replaces pose-class's test lights."""
+    replaces pose-class's test lights; ``objects``: a user's object files grasp-rectangle picks in place of the
+    paper's five."""
     experiment = pipeline(name).load_or_fail("reproduce")
     if trials is not None and trials < 1:
         raise UserError(f"--trials must be at least 1 (got {trials})")
@@ -49,7 +50,14 @@ def run_reproduce(name: str, out: Path, *, trials: int | None = None, seed: int 
         if name != "pose-class":
             raise UserError(f"--test-lights is pose-class's (got {name})")
         lights = tuple(read_light_set(test_lights).items())
-    options = DesignOptions(trials=trials, dual_arm=dual_arm, presentations=presentations, test_lights=lights)
+    if objects:
+        if name != "grasp-rectangle":
+            raise UserError(f"--objects is grasp-rectangle's (got {name})")
+        from drake_grasp.scenarios.scenario import load_scenario, with_object_files
+
+        with_object_files(load_scenario("arm5_bench"), objects)  # the files' one-line errors before any work
+    options = DesignOptions(trials=trials, dual_arm=dual_arm, presentations=presentations, test_lights=lights,
+                            objects=tuple(str(Path(f).resolve()) for f in objects))
     design = experiment.design(options)
     expect = {"seed": seed, "sensing": sensing}
     if report_only:

@@ -19,7 +19,8 @@ from drake_grasp.perception.rectangles import GraspRectangle
 
 
 class RectanglePredictor(Protocol):
-    def predict(self, rgb: np.ndarray, depth: np.ndarray) -> list[tuple[GraspRectangle, float]]: ...
+    def predict(self, rgb: np.ndarray, depth: np.ndarray, *,
+                focal_px: float | None = None) -> list[tuple[GraspRectangle, float]]: ...
 
 
 class RectangleGraspDetector:
@@ -40,7 +41,8 @@ class RectangleGraspDetector:
         return 0 <= row < self.roi.shape[0] and 0 <= col < self.roi.shape[1] and bool(self.roi[row, col])
 
     def estimate(self, rgb: np.ndarray, depth: np.ndarray, camera: CameraModel) -> RectangleDetection:
-        predicted = self.predictor.predict(np.ascontiguousarray(rgb[:, :, :3]), depth)
+        predicted = self.predictor.predict(np.ascontiguousarray(rgb[:, :, :3]), depth,
+                                           focal_px=float(np.sqrt(camera.fx * camera.fy)))
         kept = [(r, s) for r, s in predicted if s >= self.min_score and self._inside(r)][:self.top_k]
         if not kept:
             best = f" (best score {predicted[0][1]:.2f})" if predicted else ""

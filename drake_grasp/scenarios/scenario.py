@@ -71,6 +71,27 @@ def with_objects(scenario: Scenario, names: typing.Iterable[str]) -> Scenario:
     return scenario
 
 
+def with_object_files(scenario: Scenario, files: typing.Sequence[str | Path]) -> tuple[Scenario, tuple[str, ...]]:
+    """``scenario`` with a user's object model files added (SDFormat or URDF; the model instance named as the
+    file's stem), and those names; one-line errors for a missing file or a name the scenario has."""
+    taken = {d.add_model.name for d in scenario.directives if d.add_model is not None}
+    names = []
+    for file in files:
+        path = Path(file).resolve()
+        if not path.is_file():
+            raise UserError(f"{file}: no such object file")
+        if path.suffix.lower() not in (".sdf", ".urdf"):
+            raise UserError(f"{file}: an object is an SDFormat (.sdf) or URDF (.urdf) file")
+        name = path.stem
+        if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name):
+            raise UserError(f"{file}: its stem '{name}' names the object: use letters, digits and '_'")
+        if name in taken or name in names:
+            raise UserError(f"{file}: the scenario already has a model named '{name}': rename the file")
+        names.append(name)
+        scenario.directives.append(ModelDirective(add_model=AddModel(name=name, file=f"file://{path}")))
+    return scenario, tuple(names)
+
+
 def package_map() -> PackageMap:
     """Drake's package map with ``drake_grasp`` registered."""
     packages = PackageMap.MakeEmpty()

@@ -165,12 +165,25 @@ class Station:
         return plant.GetFrameByName("top", plant.GetModelInstanceByName(fixture)).CalcPoseInWorld(
             self.plant_context(context))
 
+    def object_body(self, name: str) -> Body:
+        """The body of free object ``name``: its link ``body`` (the shipped objects'), or its only link (a user's
+        SDF file)."""
+        plant = self.plant
+        instance = plant.GetModelInstanceByName(name)
+        if plant.HasBodyNamed("body", instance):
+            return plant.GetBodyByName("body", instance)
+        bodies = [plant.get_body(i) for i in plant.GetBodyIndices(instance)]
+        if len(bodies) != 1:
+            raise UserError(f"object {name}: {len(bodies)} links ({', '.join(b.name() for b in bodies)}); an object "
+                            "to pick is one link, or names the one to hold 'body'")
+        return bodies[0]
+
     def place_objects(self, context: Context, names: tuple[str, ...], poses: dict[str, RigidTransform]) -> None:
-        """Each free object of ``names`` (its body ``body``) at its pose in ``poses``, the others parked (each its
-        own spot on the floor, out of every shipped camera's view and robot's reach), all at rest."""
+        """Each free object of ``names`` (:meth:`object_body`) at its pose in ``poses``, the others parked (each
+        its own spot on the floor, out of every shipped camera's view and robot's reach), all at rest."""
         plant, plant_context = self.plant, self.plant_context(context)
         for k, name in enumerate(names):
-            body = plant.GetBodyByName("body", plant.GetModelInstanceByName(name))
+            body = self.object_body(name)
             plant.SetFreeBodyPose(plant_context, body, poses.get(name, RigidTransform(PARKING + [0.3 * k, 0.0, 0.0])))
             plant.SetFreeBodySpatialVelocity(plant_context, body, SpatialVelocity(np.zeros(3), np.zeros(3)))
 

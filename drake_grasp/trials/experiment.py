@@ -25,6 +25,8 @@ class DesignOptions:
     presentations: str = "paper"  # trained-grasp: "paper" (the experimenters') or "wide" (the whole workspace)
     # pose-class: a user's test lights, (name, YAML text of its LightParameters) each (none: the shipped three)
     test_lights: tuple[tuple[str, str], ...] = ()
+    # grasp-rectangle: a user's object files (SDFormat or URDF) to pick in place of the paper's five (none: those)
+    objects: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)

@@ -8,6 +8,10 @@ millimetres) and optionally ``pcdXXXXd.tiff`` (float32 depth in metres, as the r
 found by name anywhere below the folder, so Cornell's numbered subfolders ``01/ 02/ ...`` and layouts that sort the
 kinds into folders of their own both load. Object ids (for the object-wise split) come from Cornell's ``z.txt``
 (its processedData: "image id, object id, description, background" a line), found below the folder or given.
+
+A folder may carry its camera (``camera.yaml`` at its top, the ``perceive --camera`` format: intrinsics, and
+optionally a pose); without one it is read as Cornell's own rig, a Kinect v1 (:data:`CORNELL_FOCAL_PX`). The
+camera-independent models need the focal length to see the scene at a fixed size in millimetres.
 """
 
 from __future__ import annotations
@@ -23,6 +27,7 @@ import numpy as np
 
 from drake_grasp.errors import UserError
 from drake_grasp.io import atomic_write_bytes, atomic_write_text, write_png
+from drake_grasp.perception.camera import CameraModel
 from drake_grasp.perception.rectangles import GraspRectangle, rotation_matrix
 
 CORNELL_SHAPE = (480, 640)  # rows, columns of every Cornell image; a cloud's index is row * 640 + column
@@ -32,6 +37,10 @@ CROP_PX = 320  # the centre crop (paper sec. V-A)
 INPUT_PX = 224  # the networks' input size, after the crop is resized
 MAX_SHIFT_PX = 50  # augmentation: random translation up to this in x and in y
 _CLOUD_FIELDS = ("x", "y", "z", "rgb", "index")
+CAMERA_FILE = "camera.yaml"  # a folder's camera, at its top
+# px: Cornell's Kinect v1 colour camera, as ROS's default Kinect intrinsics give it (fx = fy = 525 on 640x480); the
+# folder publishes no calibration, so a folder without a camera file is read with this
+CORNELL_FOCAL_PX = 525.0
 _FILE_NAME = re.compile(r"pcd(\d+)(r\.png|cpos\.txt|cneg\.txt|d\.tiff?|\.txt)", re.IGNORECASE)
 
 
@@ -58,6 +67,7 @@ class CornellImage:
     positives: tuple[GraspRectangle, ...]
     negatives: tuple[GraspRectangle, ...]
     object_id: str | None  # from z.txt or the caller's mapping; None when neither names this image
+    focal_px: float = CORNELL_FOCAL_PX  # the folder's camera's (the geometric mean of fx and fy)
 
 
 def _read_lines(path: Path) -> list[str]:
@@ -293,7 +303,7 @@ def find_cornell(root: Path, object_ids: Mapping[int, str] | Path | None = None)
         object_ids = z_files[0]
     if isinstance(object_ids, (str, Path)):
         object_ids = read_object_ids(Path(object_ids))
-    images = []
+    images, focal = [], folder_focal(root)
     for number in sorted(n for n, kind in files if kind == "cpos.txt"):
         if (number, "r.png") not in files:
             raise UserError(f"{files[number, 'cpos.txt']}: no pcd{number:04d}r.png below {root} for these rectangles")
@@ -303,10 +313,19 @@ def find_cornell(root: Path, object_ids: Mapping[int, str] | Path | None = None)
             negatives_path=negatives_path, cloud_path=files.get((number, ".txt")),
             depth_path=files.get((number, "d.tiff")), positives=tuple(read_rectangles(files[number, "cpos.txt"])),
             negatives=tuple(read_rectangles(negatives_path)) if negatives_path else (),
-            object_id=None if object_ids is None else object_ids.get(number)))
+            object_id=None if object_ids is None else object_ids.get(number), focal_px=focal))
     if not images:
         raise UserError(f"{root}: no Cornell images in it or below it (pcdXXXXcpos.txt with pcdXXXXr.png)")
     return images
+
+
+def folder_focal(root: Path) -> float:
+    """The focal length (px) of a Cornell folder's camera: its ``camera.yaml``'s, else Cornell's Kinect's."""
+    path = Path(root) / CAMERA_FILE
+    if not path.is_file():
+        return CORNELL_FOCAL_PX
+    camera = CameraModel.from_yaml(path)
+    return float(np.sqrt(camera.fx * camera.fy))
 
 
 def write_cornell_image(folder: Path, number: int, rgb: np.ndarray, positives: Sequence[GraspRectangle],

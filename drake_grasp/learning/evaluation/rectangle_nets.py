@@ -1,5 +1,7 @@
 """Evaluating a grasp-rectangle model on a Cornell-format folder: the rectangle metric (top-1), mean IoU and
-latency per split, with a figure of its predictions.
+latency per split, with a figure of its predictions. A folder none of whose images the model trained on (by
+content: :mod:`~drake_grasp.learning.data.provenance`) is scored whole; one it trained on, on its splits' test
+sides.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from drake_grasp.learning.data.cornell import (
     read_depth,
     read_rgb,
 )
+from drake_grasp.learning.data.provenance import image_hash
 from drake_grasp.learning.data.splits import EVALUATION_SPLITS, split_images
 from drake_grasp.learning.devices import resolve_device
 from drake_grasp.learning.models.rectangle_nets import (
@@ -52,6 +55,7 @@ class _Scored:
     iou: float  # the best Jaccard index with any good rectangle
     gated_iou: float  # the best among those within the metric's 30 deg
     latency_s: float
+    window_px: float  # the network's window's side in the image's pixels
 
     def record(self) -> dict[str, Any]:
         r = self.prediction[0] if self.prediction else None
@@ -62,7 +66,10 @@ class _Scored:
 
 def _score(predictor: RectanglePredictor, image: CornellImage) -> tuple[_Scored, np.ndarray]:
     rgb, depth = read_rgb(image.rgb_path), read_depth(image)
-    x, matrix = predictor.prepare(rgb, depth)
+    try:
+        x, matrix = predictor.prepare(rgb, depth, image.focal_px)
+    except ValueError as e:
+        raise UserError(f"{image.rgb_path}: {e}") from None
     start = time.perf_counter()
     found = predictor.infer(x, 1)
     latency = time.perf_counter() - start
@@ -72,15 +79,17 @@ def _score(predictor: RectanglePredictor, image: CornellImage) -> tuple[_Scored,
     gated = [j for j, t in zip(ious, image.positives) if top and angle_difference(top[0].theta, t.theta)
              < MATCH_MAX_ANGLE]
     return (_Scored((str(image.rgb_path.parent), image.number), image.object_id, top,
-                    bool(top) and matches_any(top[0], image.positives), max(ious), max(gated, default=0.0), latency),
+                    bool(top) and matches_any(top[0], image.positives), max(ious), max(gated, default=0.0), latency,
+                    predictor.geometry.input_px / float(np.hypot(matrix[0, 0], matrix[1, 0]))),
             rgb)
 
 
 def evaluate(data: Path, checkpoint: Path, *, plots: Path | None = None, split: str | None = None,
              samples: int = 8, device: str = "cpu") -> dict[str, Any]:
-    """The rectangle metric (top-1) and mean Jaccard index of ``checkpoint`` on the test side of ``data``'s
-    image-wise and object-wise splits (``split``: only that one), with the forward pass plus decoding's latency
-    per image. The top-level ``images``, ``accuracy``, ``mean_iou`` and ``latency_ms`` are the object-wise split's
+    """The rectangle metric (top-1) and mean Jaccard index of ``checkpoint`` on ``data``, with the forward pass
+    plus decoding's latency per image: on every image of a folder the model trained on none of (``split`` None or
+    "all"), else on the test side of its image-wise and object-wise splits (``split``: only that one). The
+    top-level ``images``, ``accuracy``, ``mean_iou`` and ``latency_ms`` are "all"'s or the object-wise split's
     (the image-wise one's when the folder has no object ids, or ``split``'s). ``plots``: accuracy against the
     Jaccard threshold, and ``samples`` annotated test images of each split in ``predictions/`` beside it.
     ``device``: where the model runs (cpu, cuda, auto)."""
@@ -88,16 +97,15 @@ def evaluate(data: Path, checkpoint: Path, *, plots: Path | None = None, split: 
     predictor = RectanglePredictor(model_from_state(state), InputGeometry.from_dict(state["geometry"]), top_k=1,
                                    device=resolve_device(device))
     data = Path(data)
-    wanted = [split] if split else list(EVALUATION_SPLITS)
+    seen = set(state["trained_images"])
+    trained = {im.number for im in split_images(data, "all")[1] if image_hash(im) in seen}
+    trained_here = bool(trained)
+    wanted = [split] if split else ["image", "object"] if trained_here else ["all"]
     scored: dict[tuple[str, int], _Scored] = {}
     results: dict[str, Any] = {}
-    trained_here = str(data.resolve()) in state["data"]
-    trained = ({im.number for im in split_images(data, state["split"]["kind"], seed=state["split"]["seed"],
-                                                 test_fraction=state["split"]["test_fraction"])[0]}
-               if trained_here else set())
     for kind in wanted:
         try:
-            train_side, test = split_images(data, kind)
+            test = split_images(data, kind)[1]
         except UserError as e:
             if split is not None or kind != "object":
                 raise
@@ -126,7 +134,8 @@ def evaluate(data: Path, checkpoint: Path, *, plots: Path | None = None, split: 
             "accuracy_by_jaccard": {f"{t:.2f}": round(float(np.mean([r.gated_iou > t for r in rows])), 5)
                                     for t in np.arange(0.1, 0.65, 0.05)},
             "per_image": [r.record() for r in rows]}
-    headline = split or ("object" if "images" in results.get("object", {}) else "image")
+    headline = split or ("all" if "all" in results else "object" if "images" in results.get("object", {})
+                         else "image")
     if plots is not None:
         _accuracy_plot(plots, {k: v for k, v in results.items() if "images" in v})
     top = results[headline]
@@ -137,11 +146,12 @@ def evaluate(data: Path, checkpoint: Path, *, plots: Path | None = None, split: 
 
 def training_accuracy(checkpoint: Path, *, limit: int | None = 300) -> dict[str, float | int]:
     """The rectangle metric (top-1) and mean Jaccard index of ``checkpoint`` on the images it was trained on (the
-    train sides of its folders' splits; at most ``limit``, spread over them): Table II's train columns."""
+    train sides of its folders' splits, where they were when it trained; at most ``limit``, spread over them):
+    Table II's train columns."""
     state = load_checkpoint(checkpoint)
     predictor = RectanglePredictor(model_from_state(state), InputGeometry.from_dict(state["geometry"]), top_k=1)
     images = [im for folder in state["data"] for im in split_images(
-        Path(folder), state["split"]["kind"], seed=state["split"]["seed"],
+        Path(folder["folder"]), state["split"]["kind"], seed=state["split"]["seed"],
         test_fraction=state["split"]["test_fraction"])[0] if im.positives]
     if limit is not None and len(images) > limit:
         images = images[::len(images) // limit][:limit]
@@ -160,7 +170,7 @@ def summary(fields: dict[str, Any], checkpoint: Path, data: Path) -> str:
                       if k in EVALUATION_SPLITS and "skipped" in v)
     return (f"Checkpoint `{checkpoint}` ({fields['arch']}, trained on the {fields['trained_split']}-wise split) on "
             f"`{data}`: rectangle-metric accuracy (top-1) {fields['accuracy']:.1%} over {fields['images']} test "
-            f"images of the {fields['split']}-wise split, mean Jaccard index {fields['mean_iou']:.3f}, forward pass "
+            f"images ({'all of them: the model trained on none' if fields['split'] == 'all' else 'the test side of the ' + fields['split'] + '-wise split'}), mean Jaccard index {fields['mean_iou']:.3f}, forward pass "
             f"plus decoding {fields['latency_ms']['median']:.1f} ms an image (median, CPU). The paper: 78.2 % "
             "(VGG-16) and 83.3 % (ResNet-50) on Cornell.\n\n"
             + markdown_table(["split", "test images", "objects", "accuracy", "mean IoU", "latency ms",
@@ -176,7 +186,7 @@ def _annotate(path: Path, rgb: np.ndarray, image: CornellImage, scored: _Scored,
     """The network's window of the image, enlarged to at least 448 px, with the good rectangles (jaws red,
     opening sides blue) and the prediction (yellow)."""
     rows, cols = rgb.shape[:2]
-    side = min(geometry.crop_px, rows, cols)
+    side = min(int(round(scored.window_px)), rows, cols)
     x, y = geometry.centre_of((rows, cols))
     left, top = (int(np.clip(round(v - (side - 1) / 2), 0, n - side)) for v, n in ((x, cols), (y, rows)))
     f = max(1, int(np.ceil(448 / side)))

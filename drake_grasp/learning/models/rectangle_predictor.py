@@ -2,18 +2,20 @@
 
 Input geometry (:class:`InputGeometry`, stored in every checkpoint so the predictor reproduces it): a square
 window of the image, resized to the network's input. The paper's archs take its RG-D image of the centre 320x320
-window resized to 224 (sec. V-A). The compact model takes RGB plus the height above the window's median depth from
-a 224x224 window at full resolution, centred on the span of its training rectangles: the bench's camera, 105 cm
-up, sees a 1-4 cm opening as 6-23 pixels, which the paper's downscale would shrink to 4-16, and the bench's
-presented area lies above the image's centre.
+window resized to 224 (sec. V-A): a window in pixels, so a model knows the camera it was trained through. The
+compact model's window is a size in millimetres instead (``pixel_mm``): the image resampled so that one input pixel
+is 1.82 mm on the surface the camera looks at (its median depth over the focal length), which is what the bench's
+camera, 105 cm up at 577 px, sees; so any camera's images, nearer or further, wider or narrower, reach it at one
+scale. Its input is RGB plus the height above a surface fitted to the window's depth, 224 px (408 mm) about the
+image's centre.
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator
 from contextlib import contextmanager
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
@@ -36,7 +38,7 @@ from drake_grasp.perception.detections import RectangleDetection
 from drake_grasp.perception.grasp_rectangles import RectangleGraspDetector
 from drake_grasp.perception.rectangles import GraspRectangle
 
-CHECKPOINT_FORMAT = "drake_grasp/grasp_rectangle/1"
+CHECKPOINT_FORMAT = "drake_grasp/grasp_rectangle/2"  # 2: provenance by content hash; a window in millimetres
 
 
 SHIPPED = models_root() / "grasp_rectangle" / "compact.pt"  # trained by `drake-grasp train grasp-rectangle` (README)
@@ -80,7 +82,10 @@ class InputGeometry:
     """How a camera image becomes a network input: the ``crop_px`` square about ``centre``, resized to
     ``input_px``, as ``channels``: "rgbh" (RGB and the height above the window's median depth in units of
     ``depth_scale_m``, no depth (NaN, inf, 0) counting as that median) or "rgd" (the paper's RG-D: blue replaced
-    by the depth, 0.5-2.5 m over 0-255); then each channel less ``mean`` over ``std`` (colours in 0-1)."""
+    by the depth, 0.5-2.5 m over 0-255); then each channel less ``mean`` over ``std`` (colours in 0-1). With
+    ``pixel_mm`` the window is ``input_px`` times that many millimetres on the surface the camera sees, whatever
+    the camera (``crop_px`` is then unused): the image's own millimetres a pixel come from its depth and focal
+    length (:meth:`image_pixel_mm`)."""
 
     crop_px: int
     input_px: int
@@ -93,19 +98,46 @@ class InputGeometry:
     # quadratic surface fitted to the window's depth, robust to the objects on it: a tilted camera's plane, or the
     # bowl of a depth taken as each point's range, as the reference loaders read Cornell's clouds, come out flat)
     reference: str = "median"
+    pixel_mm: float | None = None
+
+    def image_pixel_mm(self, depth: np.ndarray, focal_px: float | None) -> float | None:
+        """Millimetres a pixel of an image on the surface about its window's centre: the median depth of the
+        square of half the image's shorter side there, over ``focal_px``; None for a window in pixels."""
+        if self.pixel_mm is None:
+            return None
+        if focal_px is None or not focal_px > 0:
+            raise ValueError(f"a window in millimetres needs the camera's focal length (got {focal_px})")
+        rows, cols = depth.shape
+        x, y = self.centre_of((rows, cols))
+        half = min(rows, cols) // 4
+        patch = np.asarray(depth)[max(0, int(y) - half):int(y) + half, max(0, int(x) - half):int(x) + half]
+        valid = patch[np.isfinite(patch) & (patch > 0)]
+        if valid.size == 0:
+            raise ValueError("no depth about the image's centre to scale its window by")
+        return 1000.0 * float(np.median(valid)) / focal_px
+
+    def crop_of(self, image_pixel_mm: float | None) -> float:
+        """The window's side in the image's pixels."""
+        if self.pixel_mm is None:
+            return float(self.crop_px)
+        if image_pixel_mm is None:
+            raise ValueError("a window in millimetres needs the image's millimetres a pixel")
+        return self.input_px * self.pixel_mm / image_pixel_mm
 
     def centre_of(self, image_shape: tuple[int, int]) -> tuple[float, float]:
         """The window's centre (x, y) in an image of ``image_shape`` (rows, columns)."""
         rows, cols = image_shape
         return self.centre if self.centre is not None else ((cols - 1) / 2, (rows - 1) / 2)
 
-    def matrix(self, image_shape: tuple[int, int], *, shift: tuple[float, float] = (0.0, 0.0), angle: float = 0.0,
-               scale: float = 1.0, mirror: bool = False) -> np.ndarray:
-        """2x3 pixel map from a full image (rows, columns) to the input: the window shifted by ``shift``
-        (dx, dy), turned by ``angle`` rad counter-clockwise on screen and scaled by ``scale`` about its centre,
-        mirrored left-right with ``mirror``, resized (pixel edges kept, as ``cv2.resize`` does)."""
-        return input_transform(image_shape, shift, angle, crop_px=self.crop_px, input_px=self.input_px,
-                               centre=self.centre_of(image_shape), scale=scale, mirror=mirror)
+    def matrix(self, image_shape: tuple[int, int], *, image_pixel_mm: float | None = None,
+               shift: tuple[float, float] = (0.0, 0.0), angle: float = 0.0, scale: float = 1.0,
+               mirror: bool = False) -> np.ndarray:
+        """2x3 pixel map from a full image (rows, columns) to the input: the window (for a window in millimetres,
+        of an image of ``image_pixel_mm``) shifted by ``shift`` (dx, dy, image pixels), turned by ``angle`` rad
+        counter-clockwise on screen and scaled by ``scale`` about its centre, mirrored left-right with ``mirror``,
+        resized (pixel edges kept, as ``cv2.resize`` does)."""
+        return input_transform(image_shape, shift, angle, crop_px=self.crop_of(image_pixel_mm),
+                               input_px=self.input_px, centre=self.centre_of(image_shape), scale=scale, mirror=mirror)
 
     def warp(self, rgb: np.ndarray, depth: np.ndarray, matrix: np.ndarray,
              size: int | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -143,12 +175,6 @@ class InputGeometry:
         centre = values.get("centre")
         return cls(**{**values, "mean": tuple(values["mean"]), "std": tuple(values["std"]),
                       "centre": None if centre is None else tuple(centre)})
-
-    def centred_on(self, rectangles: Sequence[GraspRectangle]) -> InputGeometry:
-        """This geometry with its window centred on the span of ``rectangles``' centres (on whole pixels)."""
-        xs, ys = np.array([r.x for r in rectangles]), np.array([r.y for r in rectangles])
-        c = (self.crop_px - 1) / 2
-        return replace(self, centre=tuple(float(np.round((v.min() + v.max()) / 2 - c) + c) for v in (xs, ys)))
 
 
 def load_checkpoint(path: str | Path) -> dict[str, Any]:
@@ -189,14 +215,16 @@ class RectanglePredictor:
         self.min_score = min_score
         self.threads = threads
 
-    def prepare(self, rgb: np.ndarray, depth: np.ndarray) -> tuple[torch.Tensor, np.ndarray]:
-        """The network's (1, C, S, S) input of an image and the image -> input pixel map."""
+    def prepare(self, rgb: np.ndarray, depth: np.ndarray,
+                focal_px: float | None = None) -> tuple[torch.Tensor, np.ndarray]:
+        """The network's (1, C, S, S) input of an image and the image -> input pixel map (``focal_px``: the
+        camera's, for a window in millimetres)."""
         rgb, depth = np.asarray(rgb), np.asarray(depth)
         if rgb.ndim != 3 or rgb.shape[2] != 3 or rgb.dtype != np.uint8:
             raise ValueError(f"rgb must be HxWx3 uint8, got {rgb.shape} {rgb.dtype}")
         if depth.shape != rgb.shape[:2]:
             raise ValueError(f"depth {depth.shape} is not the size of rgb {rgb.shape[:2]}")
-        matrix = self.geometry.matrix(rgb.shape[:2])
+        matrix = self.geometry.matrix(rgb.shape[:2], image_pixel_mm=self.geometry.image_pixel_mm(depth, focal_px))
         x = self.geometry.normalise(*self.geometry.warp(rgb, depth, matrix))
         return torch.from_numpy(x)[None], matrix
 
@@ -206,22 +234,25 @@ class RectanglePredictor:
             output = self.net(x.to(self.device))[0].float().cpu()
         return self.net.decode(output, top_k=top_k or self.top_k, min_score=self.min_score)
 
-    def predict(self, rgb: np.ndarray, depth: np.ndarray, *, top_k: int | None = None) -> list[Prediction]:
+    def predict(self, rgb: np.ndarray, depth: np.ndarray, *, focal_px: float | None = None,
+                top_k: int | None = None) -> list[Prediction]:
         """Grasp rectangles of one camera image (``rgb`` HxWx3 uint8, ``depth`` HxW float32 metres, NaN = no
-        return) in its pixels with their scores, best first (up to ``top_k``, the predictor's by default)."""
-        x, matrix = self.prepare(rgb, depth)
+        return; ``focal_px`` its camera's) in its pixels with their scores, best first (up to ``top_k``, the
+        predictor's by default)."""
+        x, matrix = self.prepare(rgb, depth, focal_px)
         back = cv2.invertAffineTransform(matrix)
         return [(r.transformed(back), score) for r, score in self.infer(x, top_k)]
 
-    def latency(self, rgb: np.ndarray, depth: np.ndarray, *, repeats: int = 20) -> dict[str, float]:
+    def latency(self, rgb: np.ndarray, depth: np.ndarray, *, focal_px: float | None = None,
+                repeats: int = 20) -> dict[str, float]:
         """Median milliseconds of the input's preparation and of the forward pass plus decoding, on ``rgb``,
         ``depth`` (after one untimed run)."""
-        x, _ = self.prepare(rgb, depth)
+        x, _ = self.prepare(rgb, depth, focal_px)
         self.infer(x)
         prepare, infer = [], []
         for _ in range(repeats):
             start = time.perf_counter()
-            x, _ = self.prepare(rgb, depth)
+            x, _ = self.prepare(rgb, depth, focal_px)
             middle = time.perf_counter()
             self.infer(x)
             prepare.append(middle - start)

@@ -6,7 +6,13 @@ labels moved by the same pixel map; colour gain and noise; depth noise, tilt and
 (the paper's, the default of its archs) or AdamW (the compact model's default), the learning rate decayed to
 zero along a cosine, a checkpoint after every epoch (atomic, ``weights_only`` loading, resumable), a progress
 bar and the loss curves. The checkpoint records the split (:func:`~drake_grasp.learning.data.splits.split_images`),
-its seed and fraction and the folders it trained on, so evaluation counts the test images it trained on.
+its seed and fraction, and what it trained on by content (:mod:`~drake_grasp.learning.data.provenance`: every
+training image's hash, each folder's seed and hash, the shape families), so evaluation knows the test images it
+trained on wherever they lie.
+
+A window in millimetres (the compact model's) is trained on every folder's images resampled to its scale by their
+depth and their camera's focal length (the folder's ``camera.yaml``, else Cornell's Kinect), with a scale change of
+up to 15 % either way on top for what a median depth and a focal length get wrong.
 """
 
 from __future__ import annotations
@@ -26,9 +32,11 @@ from drake_grasp.errors import UserError
 from drake_grasp.learning import checkpoints
 from drake_grasp.learning.data.cornell import (
     CornellImage,
+    input_transform,
     read_depth,
     read_rgb,
 )
+from drake_grasp.learning.data.provenance import folder_record, image_families, image_hash
 from drake_grasp.learning.data.splits import SPLIT_SEED, SPLITS, TEST_FRACTION, split_images
 from drake_grasp.learning.devices import autocast, resolve_device
 from drake_grasp.learning.models.rectangle_nets import (
@@ -62,17 +70,20 @@ class Recipe:
     batch: int
     max_shift_px: float
     train_px: int | None = None
-    centre_on_labels: bool = False  # the window centred on the span of the training rectangles, else the image's
+    max_scale: float = 0.05  # augmentation: scale by up to this fraction either way
     config: dict[str, Any] = field(default_factory=dict)
 
 
 _RGD = InputGeometry(320, 224, "rgd", IMAGENET_MEAN, IMAGENET_STD)
 
 
+BENCH_PIXEL_MM = 1.82  # mm a pixel of the arm5 bench's camera on its bench (105 cm at 577.3 px)
+
+
 RECIPES: dict[str, Recipe] = {
     "compact": Recipe(InputGeometry(224, 224, "rgbh", (0.5, 0.5, 0.5, 0.0), (0.25, 0.25, 0.25, 1.0),
-                                    reference="surface"),
-                      "adam", 2e-3, 40, 16, 24.0, train_px=128, centre_on_labels=True),
+                                    reference="surface", pixel_mm=BENCH_PIXEL_MM),
+                      "adam", 2e-3, 40, 16, 24.0, train_px=128, max_scale=0.15),
     # The paper's (sec. V-B): SGD with momentum 0.9, learning rate 1e-4, batch 64, 50 (VGG-16) and 30 epochs.
     "vgg16": Recipe(_RGD, "sgd", 1e-4, 50, 64, 50.0),
     "resnet50": Recipe(_RGD, "sgd", 1e-4, 30, 64, 50.0),
@@ -82,31 +93,41 @@ RECIPES: dict[str, Recipe] = {
 @dataclass
 class _Window:
     """A training image held in memory: the part of it any augmented input can reach (about 1 MB for the compact
-    model's geometry)."""
+    model's geometry), on the window's scale (a window in millimetres: resampled to it; else the image's pixels)."""
 
     rgb: np.ndarray  # uint8
     depth: np.ndarray  # float32 metres, NaN = none
-    offset: tuple[float, float]  # (x, y) of the window's top-left pixel in the image
-    shape: tuple[int, int]  # the whole image's (rows, columns)
-    positives: tuple[GraspRectangle, ...]
+    offset: tuple[float, float]  # (x, y) of the window's top-left pixel in the (resampled) image
+    shape: tuple[float, float]  # the (resampled) image's (rows, columns)
+    centre: tuple[float, float]  # the input window's centre (x, y) there
+    crop: float  # the input window's side there
+    positives: tuple[GraspRectangle, ...]  # there
     negatives: tuple[GraspRectangle, ...]
 
 
-MAX_TURN_SCALE = 0.05  # augmentation: scale by up to this fraction either way
-
-
-def _window(image: CornellImage, geometry: InputGeometry, max_shift_px: float) -> _Window:
+def _window(image: CornellImage, geometry: InputGeometry, recipe: Recipe) -> _Window:
     rgb, depth = read_rgb(image.rgb_path), read_depth(image)
     if depth.shape != rgb.shape[:2]:
         raise UserError(f"{image.rgb_path}: the colour image is {rgb.shape[1]}x{rgb.shape[0]}, its depth "
                         f"{depth.shape[1]}x{depth.shape[0]}")
     rows, cols = rgb.shape[:2]
-    side = int(np.ceil(geometry.crop_px * np.sqrt(2) * (1 + MAX_TURN_SCALE) + 2 * max_shift_px)) + 2
-    x0, y0 = (int(np.floor(v - (side - 1) / 2)) for v in geometry.centre_of((rows, cols)))
-    move = np.array([[1.0, 0.0, -x0], [0.0, 1.0, -y0]])
-    rgb = cv2.warpAffine(rgb, move, (side, side), flags=cv2.INTER_NEAREST, borderMode=cv2.BORDER_REPLICATE)
+    try:
+        pixel_mm = geometry.image_pixel_mm(depth, image.focal_px)
+    except ValueError as e:
+        raise UserError(f"{image.rgb_path}: {e}") from None
+    k = 1.0 if pixel_mm is None else pixel_mm / geometry.pixel_mm  # window pixels an image pixel
+    crop = geometry.crop_of(pixel_mm) * k
+    x, y = (k * (v + 0.5) - 0.5 for v in geometry.centre_of((rows, cols)))
+    side = int(np.ceil(crop * np.sqrt(2) * (1 + recipe.max_scale) + 2 * recipe.max_shift_px)) + 2
+    x0, y0 = (int(np.floor(v - (side - 1) / 2)) for v in (x, y))
+    scale = np.array([[k, 0.0, (k - 1) / 2], [0.0, k, (k - 1) / 2]])
+    move = scale - np.array([[0.0, 0.0, x0], [0.0, 0.0, y0]])
+    flags = cv2.INTER_NEAREST if k == 1.0 else cv2.INTER_LINEAR
+    rgb = cv2.warpAffine(rgb, move, (side, side), flags=flags, borderMode=cv2.BORDER_REPLICATE)
     depth = cv2.warpAffine(depth, move, (side, side), flags=cv2.INTER_NEAREST, borderMode=cv2.BORDER_REPLICATE)
-    return _Window(rgb, depth, (float(x0), float(y0)), (rows, cols), image.positives, image.negatives)
+    return _Window(rgb, depth, (float(x0), float(y0)), (rows * k, cols * k), (x, y), crop,
+                   tuple(r.transformed(scale) for r in image.positives),
+                   tuple(r.transformed(scale) for r in image.negatives))
 
 
 def _augmented(window: _Window, geometry: InputGeometry, recipe: Recipe,
@@ -114,9 +135,9 @@ def _augmented(window: _Window, geometry: InputGeometry, recipe: Recipe,
     """One random training input of an image and its good and bad rectangles in the input's pixels: the whole
     input, or (``recipe.train_px`` smaller than it) a square of that side around one of the good ones, for speed."""
     shift = recipe.max_shift_px
-    matrix = geometry.matrix(window.shape, shift=tuple(rng.uniform(-shift, shift, 2)),
-                             angle=float(rng.uniform(0, 2 * np.pi)),
-                             scale=float(np.exp(rng.uniform(-MAX_TURN_SCALE, MAX_TURN_SCALE))),
+    matrix = input_transform(window.shape, tuple(rng.uniform(-shift, shift, 2)), float(rng.uniform(0, 2 * np.pi)),
+                             crop_px=window.crop, input_px=geometry.input_px, centre=window.centre,
+                             scale=float(np.exp(rng.uniform(-recipe.max_scale, recipe.max_scale))),
                              mirror=bool(rng.random() < 0.5))
     rectangles = [r.transformed(matrix) for r in window.positives]
     negatives = [r.transformed(matrix) for r in window.negatives]
@@ -184,11 +205,10 @@ def train(data: Path | Sequence[Path], out: Path, *, arch: str = "compact", epoc
         if net.kind != "two_head":
             raise UserError(f"--backbone loads a VGG-16 or ResNet-50 state_dict: not for --arch {arch}")
         load_backbone_state_dict(net, backbone)
-    images = [im for folder in folders for im in split_images(folder, split)[0] if im.positives]
-    if recipe.centre_on_labels and images:
-        geometry = geometry.centred_on([r for im in images for r in im.positives])
-    windows = [_window(im, geometry, recipe.max_shift_px)
-               for im in progress(images, desc="loading", unit="image")]
+    by_folder = [[im for im in split_images(folder, split)[0] if im.positives] for folder in folders]
+    images = [im for own in by_folder for im in own]
+    windows = [_window(im, geometry, recipe) for im in progress(images, desc="loading", unit="image")]
+    hashes = [[image_hash(im) for im in own] for own in by_folder]
     if len(windows) < batch:
         raise UserError(f"--data: {len(windows)} training images with a good rectangle, fewer than a batch of {batch}")
     step = (torch.optim.SGD(net.parameters(), lr=lr, momentum=momentum, weight_decay=weight_decay)
@@ -196,16 +216,19 @@ def train(data: Path | Sequence[Path], out: Path, *, arch: str = "compact", epoc
     total_steps = epochs * (len(windows) // batch)
     schedule = torch.optim.lr_scheduler.LambdaLR(
         step, lambda i: float(0.5 * (1.0 + np.cos(np.pi * min(i, total_steps) / total_steps))))
-    trained_on = [str(f.resolve()) for f in folders]
+    trained_on = [folder_record(f, own) for f, own in zip(folders, hashes)]
+    families = sorted({family for folder, own in zip(folders, by_folder) for families in [image_families(folder)]
+                       for im in own for family in families.get(im.number, [])})
     history: dict[str, list[float]] = {}
     first = 0
     if resume and out.is_file():
         state = load_checkpoint(out)
         if "optimizer" not in state:
             raise UserError(f"{out}: a shipped model without its optimizer's state: train to another --out to resume")
-        if (state["arch"], state["data"], state["split"]["kind"]) != (arch, trained_on, split):
+        if (state["arch"], [d["sha256"] for d in state["data"]], state["split"]["kind"]) != (
+                arch, [d["sha256"] for d in trained_on], split):
             raise UserError(f"{out}: trained as --arch {state['arch']} --split {state['split']['kind']} on "
-                            f"{' '.join(state['data'])}: resume with the same")
+                            f"{' '.join(d['folder'] for d in state['data'])} (by content): resume with the same")
         net.load_state_dict(state["model"])
         step.load_state_dict(state["optimizer"])
         schedule.load_state_dict(state["schedule"])
@@ -213,9 +236,11 @@ def train(data: Path | Sequence[Path], out: Path, *, arch: str = "compact", epoc
     about = {"format": CHECKPOINT_FORMAT, "arch": arch,
              "config": {"in_channels": geometry.in_channels, **recipe.config}, "geometry": geometry.as_dict(), "epochs": epochs, "data": trained_on,
              "split": {"kind": split, "seed": SPLIT_SEED, "test_fraction": TEST_FRACTION},
-             "train_images": len(windows), "seed": seed,
+             "train_images": len(windows), "trained_images": [h for own in hashes for h in own],
+             "families": families, "seed": seed,
              "recipe": {"optimizer": optimizer, "lr": lr, "momentum": momentum, "batch": batch,
                         "weight_decay": weight_decay, "max_shift_px": recipe.max_shift_px, "train_px": recipe.train_px,
+                        "max_scale": recipe.max_scale,
                         "backbone": None if backbone is None else str(backbone)}}
 
     def save(epoch: int) -> None:

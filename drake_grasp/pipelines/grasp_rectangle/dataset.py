@@ -36,25 +36,31 @@ groups (their shapes loaded, those not in the scene parked out of view) and rend
 
 from __future__ import annotations
 
+import colorsys
+import copy
 import tempfile
 import time
 from collections import Counter
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
 from functools import cache, lru_cache, partial
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import yaml
+from pydrake.common.schema import Transform
 from pydrake.geometry import CollisionFilterDeclaration, GeometrySet
-from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.multibody.parsing import AddModel, AddWeld, ModelDirective
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Context
+from pydrake.systems.sensors import CameraConfig
 
 from drake_grasp.assets.objects import FRICTION
 from drake_grasp.assets.robots import ARM5_GRIPPER, GripperSpec, add_gripper
 from drake_grasp.assets.sdf import Box, Hydroelastic, Joint, Link, Model, Shape
-from drake_grasp.assets.shapes import DEFAULT_COUNT, ShapeSpec, dataset_shapes
+from drake_grasp.assets.shapes import DEFAULT_COUNT, FAMILIES, ShapeSpec, dataset_shapes
 from drake_grasp.campaigns.campaign import Output
 from drake_grasp.campaigns.report import markdown_table, median
 from drake_grasp.control.drivers import GripperDriver, RobotDriver
@@ -73,7 +79,7 @@ from drake_grasp.grasping.rectangle_labels import (
     to_rectangle,
 )
 from drake_grasp.io import atomic_write_text, write_json
-from drake_grasp.learning.data.cornell import inpaint_depth, write_cornell_image
+from drake_grasp.learning.data.cornell import CAMERA_FILE, inpaint_depth, write_cornell_image
 from drake_grasp.perception.rectangles import fold_angle
 from drake_grasp.perception.sensing import EXPOSURE_RANGE, camera_colour, kinect_depth
 from drake_grasp.pipelines.grasp_rectangle.trial import (
@@ -117,30 +123,81 @@ class ImageSpec:
     check: bool  # its labels tried in simulation
 
 
-def groups(objects: int) -> list[tuple[int, ...]]:
+@dataclass(frozen=True)
+class DatasetCamera:
+    """The camera a dataset is rendered through in place of the bench's own overhead one: ``height_m`` above the
+    bench, aimed at the presented area's centre, tilted ``tilt_deg`` from straight down (from the arm's right, about the
+    bench's x, so that the arm does not hide the area), ``focal_px`` on the same 640x480 sensor."""
+
+    height_m: float
+    focal_px: float
+    tilt_deg: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not 0.45 <= self.height_m <= 2.0:
+            raise UserError(f"--camera-height must be 0.45-2 m (got {self.height_m})")
+        if not 100.0 <= self.focal_px <= 3000.0:
+            raise UserError(f"--focal must be 100-3000 px (got {self.focal_px})")
+        if not 0.0 <= self.tilt_deg <= 40.0:
+            raise UserError(f"--tilt must be 0-40 deg (got {self.tilt_deg})")
+
+    def configure(self, config: CameraConfig) -> CameraConfig:
+        """``config`` (the overhead camera's) moved and refocused."""
+        t = np.radians(self.tilt_deg)
+        centre = np.mean(WORKSPACE_B, axis=1)
+        R_TB = RotationMatrix.MakeXRotation(t) @ RotationMatrix(RollPitchYaw(np.radians([180.0, 0.0, -90.0])))
+        p_TB = [centre[0], centre[1] - self.height_m * np.tan(t), self.height_m]
+        moved = copy.deepcopy(config)
+        moved.X_PB = Transform(RigidTransform(R_TB, p_TB))
+        moved.X_PB.base_frame = "bench::top"
+        moved.focal = CameraConfig.FocalLength(x=self.focal_px, y=self.focal_px)
+        return moved
+
+    def as_dict(self) -> dict[str, float]:
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class DatasetOptions:
+    """What a dataset is made of: ``objects`` generated shapes of ``families``, the paper's five objects or not,
+    through ``camera`` (None: the bench's overhead camera)."""
+
+    objects: int = DEFAULT_COUNT
+    families: tuple[str, ...] = FAMILIES
+    paper_objects: bool = True
+    camera: DatasetCamera | None = None
+
+    def record(self) -> dict[str, Any]:
+        """The fields every record carries (a resumed run must match them)."""
+        return {"dataset_objects": self.objects, "dataset_families": list(self.families),
+                "paper_objects": self.paper_objects, "camera": None if self.camera is None else self.camera.as_dict()}
+
+
+def groups(options: DatasetOptions) -> list[tuple[int, ...]]:
     """The shape indices of each object id: the generated shapes four by four, then the paper's five."""
-    generated = [tuple(range(k, min(k + GROUP, objects))) for k in range(0, objects, GROUP)]
-    return generated + [tuple(range(objects, objects + len(TABLE_III_OBJECTS)))]
+    n = options.objects
+    generated = [tuple(range(k, min(k + GROUP, n))) for k in range(0, n, GROUP)]
+    return generated + ([tuple(range(n, n + len(TABLE_III_OBJECTS)))] if options.paper_objects else [])
 
 
-def batches(objects: int) -> list[tuple[int, ...]]:
+def batches(options: DatasetOptions) -> list[tuple[int, ...]]:
     """The group indices of each station."""
-    n = len(groups(objects))
+    n = len(groups(options))
     return [tuple(range(k, min(k + BATCH_GROUPS, n))) for k in range(0, n, BATCH_GROUPS)]
 
 
-def design(seed: int, objects: int = DEFAULT_COUNT, images: int | None = None,
+def design(seed: int, options: DatasetOptions = DatasetOptions(), images: int | None = None,
            check_every: int = CHECK_EVERY) -> list[ImageSpec]:
     """Every image: the batches in turn, each with its share of the images by shape count (``images`` in all,
     default 3 a shape), its groups round-robin, the first object of a scene round-robin in its group."""
-    by_group = groups(objects)
-    shapes_of = [sum(len(by_group[g]) for g in batch) for batch in batches(objects)]
+    by_group = groups(options)
+    shapes_of = [sum(len(by_group[g]) for g in batch) for batch in batches(options)]
     total = images if images is not None else IMAGES_PER_SHAPE * sum(shapes_of)
     share = np.array(shapes_of, float) * total / sum(shapes_of)
     counts = np.floor(share).astype(int)
     counts[np.argsort(counts - share)[:total - counts.sum()]] += 1  # largest remainders
     specs: list[ImageSpec] = []
-    for b, (batch, n) in enumerate(zip(batches(objects), counts)):
+    for b, (batch, n) in enumerate(zip(batches(options), counts)):
         for j in range(n):
             trial = len(specs)
             rng = np.random.default_rng([seed, trial, 1])
@@ -155,9 +212,9 @@ def design(seed: int, objects: int = DEFAULT_COUNT, images: int | None = None,
 
 
 @cache
-def _shapes(seed: int, objects: int) -> list[ShapeSpec]:
-    """The dataset's shapes: ``objects`` generated ones, then the paper's five."""
-    return dataset_shapes(seed, objects, TABLE_III_OBJECTS)
+def _shapes(seed: int, options: DatasetOptions) -> list[ShapeSpec]:
+    """The dataset's shapes: the generated ones, then the paper's five (unless left out)."""
+    return dataset_shapes(seed, options.objects, TABLE_III_OBJECTS if options.paper_objects else (), options.families)
 
 
 @cache
@@ -215,10 +272,42 @@ def _resting(station: Station, context: Context, shapes: tuple[ShapeSpec, ...]) 
     return out
 
 
+CLOTH = (0.6, 0.45, 0.0005)  # m: the cloth laid over the bench under a batch's scenes (visual only)
+BARE = 1 / 3  # of the batches show the bench bare
+
+
+def cloth_colour(seed: int, batch: int) -> tuple[float, float, float, float] | None:
+    """The colour of batch ``batch``'s cloth (appearance variety: any hue, greys to saturated, dark to light), or
+    None: the bare bench."""
+    rng = np.random.default_rng([seed, batch, 11])
+    if rng.uniform() < BARE:
+        return None
+    rgb = colorsys.hsv_to_rgb(rng.uniform(), rng.uniform(0.0, 0.7), rng.uniform(0.2, 0.95))
+    return (*(round(c, 3) for c in rgb), 1.0)
+
+
+def _cloth(rgba: tuple[float, float, float, float]) -> ModelDirective:
+    shape = Shape("cloth", Box(CLOTH), (*np.mean(WORKSPACE_B, axis=1), CLOTH[2] / 2, 0.0, 0.0, 0.0), rgba,
+                  collision=False)
+    model = Model("cloth", links=[Link("cloth", 0.1, [shape])], comment="A cloth on the bench (visual only).")
+    path = Path(_sdf_folder().name) / f"cloth_{'_'.join(f'{c:.3f}' for c in rgba)}.sdf"
+    if not path.is_file():
+        atomic_write_text(path, model.xml())
+    return ModelDirective(add_model=AddModel(name="cloth", file=f"file://{path}"))
+
+
 @lru_cache(maxsize=1)
-def _render_rig(shapes: tuple[ShapeSpec, ...]) -> Rig:
-    """The bench with ``shapes`` loaded and the overhead camera under every light; once a batch a process."""
-    scenario = with_illuminations(_add_shapes(load_scenario(SCENARIO), shapes), CAMERA)
+def _render_rig(shapes: tuple[ShapeSpec, ...], camera: DatasetCamera | None,
+                cloth: tuple[float, float, float, float] | None) -> Rig:
+    """The bench with ``shapes`` loaded, ``cloth`` laid on it, and the overhead camera (or ``camera``) under every
+    light; once a batch a process."""
+    scenario = _add_shapes(load_scenario(SCENARIO), shapes)
+    if cloth is not None:
+        scenario.directives += [_cloth(cloth), ModelDirective(add_weld=AddWeld(parent="bench::top",
+                                                                               child="cloth::cloth"))]
+    if camera is not None:
+        scenario.cameras = {**scenario.cameras, CAMERA: camera.configure(scenario.cameras[CAMERA])}
+    scenario = with_illuminations(scenario, CAMERA)
     station = build_station(scenario, source=f"{SCENARIO} with {len(shapes)} dataset shapes")
     context = station.diagram.CreateDefaultContext()
     return Rig(station, context, bench_top(station, context), _resting(station, context, shapes))
@@ -256,13 +345,13 @@ def _grasp_record(grasp: Grasp) -> dict[str, Any]:
             "opening_m": round(grasp.opening, 5), "reason": grasp.reason}
 
 
-def image_task(spec: ImageSpec, seed: int, objects: int, images: int, folder: str) -> Output:
+def image_task(spec: ImageSpec, seed: int, options: DatasetOptions, images: int, folder: str) -> Output:
     """One image: its scene, render, labels and files (written here, in Cornell's layout under ``folder``) and,
     for a checked image, its sampled labels tried in simulation; returns its record."""
     started = time.perf_counter()
-    shapes = _shapes(seed, objects)
-    batch = tuple(shapes[k] for g in batches(objects)[spec.batch] for k in groups(objects)[g])
-    rig = _render_rig(batch)
+    shapes = _shapes(seed, options)
+    batch = tuple(shapes[k] for g in batches(options)[spec.batch] for k in groups(options)[g])
+    rig = _render_rig(batch, options.camera, cloth_colour(seed, spec.batch))
     rng = np.random.default_rng([seed, spec.trial])
     names = [shapes[k].name for k in spec.shapes]
     label_s = 0.0
@@ -282,13 +371,15 @@ def image_task(spec: ImageSpec, seed: int, objects: int, images: int, folder: st
     depth = kinect_depth(rig.station.render(CAMERA, rig.context, ("depth",))["depth"], rng)
     render_s = time.perf_counter() - t
     camera = rig.station.camera_model(CAMERA, rig.context)
+    if not (Path(folder) / CAMERA_FILE).is_file():
+        atomic_write_text(Path(folder) / CAMERA_FILE, yaml.safe_dump(camera.to_dict(), sort_keys=False))
     positives = [g for g in grasps if g.positive]
     negatives = [g for g in grasps if not g.positive]
     number = FIRST_NUMBER + spec.trial
     subfolder = f"{number // 100:02d}"
     stem = f"{subfolder}/pcd{number:04d}"
     record: dict[str, Any] = {
-        "trial": spec.trial, "seed": seed, "dataset_objects": objects, "dataset_images": images,
+        "trial": spec.trial, "seed": seed, **options.record(), "dataset_images": images,
         "object": f"g{spec.group:03d}", "image": number, "files": stem, "objects": [i.name for i in items],
         "families": [next(s.family for s in batch if s.name == i.name) for i in items],
         "illumination": spec.illumination, "attempts": attempt + 1, "positives": len(positives),
@@ -312,8 +403,8 @@ def image_task(spec: ImageSpec, seed: int, objects: int, images: int, folder: st
     return Output(record, {})
 
 
-def failed_image(spec: ImageSpec, reason: str, seed: int, objects: int, images: int) -> dict[str, Any]:
-    return {"trial": spec.trial, "seed": seed, "dataset_objects": objects, "dataset_images": images,
+def failed_image(spec: ImageSpec, reason: str, seed: int, options: DatasetOptions, images: int) -> dict[str, Any]:
+    return {"trial": spec.trial, "seed": seed, **options.record(), "dataset_images": images,
             "object": f"g{spec.group:03d}", "outcome": "error", "reason": reason, "positives": 0, "negatives": 0,
             "wall_time_s": 0.0}
 
@@ -451,10 +542,13 @@ def _agreement(checks: list[dict[str, Any]]) -> dict[str, Any]:
 
 
 def run_dataset(out: Path, seed: int, *, workers: int = 1, backend: str = "local", resume: bool = False,
-                limit: int | None = None, objects: int = DEFAULT_COUNT, check_every: int = CHECK_EVERY,
+                limit: int | None = None, objects: int = DEFAULT_COUNT, families: Sequence[str] = FAMILIES,
+                paper_objects: bool = True, camera: DatasetCamera | None = None, check_every: int = CHECK_EVERY,
                 fit_dictionary: bool = False) -> tuple[dict[str, Any], str]:
-    """Render and label the dataset (``limit`` images, default 3 a shape; ``objects`` generated shapes plus the
-    paper's five) through the campaign runner, then write ``z.txt`` and ``shapes.json``."""
+    """Render and label the dataset (``limit`` images, default 3 a shape; ``objects`` generated shapes of
+    ``families`` plus, with ``paper_objects``, the paper's five; through ``camera``, default the bench's) through
+    the campaign runner, then write ``z.txt``, ``shapes.json`` and ``camera.yaml`` (the camera's intrinsics, as
+    any Cornell-format folder may carry them)."""
     from drake_grasp.campaigns.campaign import run_campaign
 
     if fit_dictionary:
@@ -465,18 +559,19 @@ def run_dataset(out: Path, seed: int, *, workers: int = 1, backend: str = "local
         raise UserError(f"--images must be at least 1 (got {limit})")
     if check_every < 1:
         raise UserError(f"check_every must be at least 1 (got {check_every})")
-    specs = design(seed, objects, limit, check_every)
+    options = DatasetOptions(objects, tuple(families), paper_objects, camera)
+    shapes = _shapes(seed, options)  # checks the families
+    specs = design(seed, options, limit, check_every)
     images = len(specs)
-    records = run_campaign(partial(image_task, seed=seed, objects=objects, images=images, folder=str(out)), specs,
-                           out, partial(failed_image, seed=seed, objects=objects, images=images), workers=workers,
+    records = run_campaign(partial(image_task, seed=seed, options=options, images=images, folder=str(out)), specs,
+                           out, partial(failed_image, seed=seed, options=options, images=images), workers=workers,
                            backend=backend, resume=resume,
-                           expect={"seed": seed, "dataset_objects": objects, "dataset_images": images},
+                           expect={"seed": seed, **options.record(), "dataset_images": images},
                            desc="images")
-    shapes = _shapes(seed, objects)
     labelled = [r for r in records if r["outcome"] == "labelled"]
     atomic_write_text(out / "z.txt", "".join(f"{r['image']} {r['object']} {'+'.join(r['objects'])}\n"
                                              for r in labelled))
-    group_of = {k: g for g, members in enumerate(groups(objects)) for k in members}
+    group_of = {k: g for g, members in enumerate(groups(options)) for k in members}
     write_json(out / "shapes.json", [{"name": s.name, "family": s.family, "group": f"g{group_of[k]:03d}",
                                       "mass_kg": None if s.file else s.mass, "file": s.file} for k, s in enumerate(shapes)])
     checks = [c for r in records for c in r.get("checks", [])]
@@ -485,6 +580,8 @@ def run_dataset(out: Path, seed: int, *, workers: int = 1, backend: str = "local
         reasons.update(r["negative_reasons"])
     fields = {
         "images": len(labelled), "design_images": images, "objects": len(shapes), "generated_objects": objects,
+        "families": list(options.families), "paper_objects": paper_objects,
+        "camera": None if camera is None else camera.as_dict(),
         "object_ids": len({r["object"] for r in labelled}),
         "outcomes": dict(Counter(r["outcome"] for r in records)),
         "scenes_by_object_count": {str(n): c for n, c in sorted(Counter(len(r["objects"]) for r in labelled).items())},
@@ -501,7 +598,9 @@ def run_dataset(out: Path, seed: int, *, workers: int = 1, backend: str = "local
     }
     check = fields["sim_check"]
     body = (f"grasp-rectangle dataset: {len(labelled)} Cornell-format images ({images} designed; "
-            f"{fields['outcomes']}) of {len(shapes)} objects ({objects} procedural shapes and the paper's five) in "
+            f"{fields['outcomes']}) of {len(shapes)} objects ({objects} procedural shapes of "
+            f"{', '.join(options.families)}{' and the paper five' if paper_objects else ''}) through "
+            f"{'the bench camera' if camera is None else camera.as_dict()} in "
             f"{fields['object_ids']} object ids (`z.txt`), scenes by object count "
             f"{fields['scenes_by_object_count']}.\n\n"
             f"Positives an image {fields['positives_per_image']}, negatives {fields['negatives_per_image']}; "

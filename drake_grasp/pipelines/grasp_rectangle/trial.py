@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 from pydrake.geometry import Meshcat
 from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Context
 
 from drake_grasp.assets.robots import ARM5_GRIPPER
@@ -45,7 +46,7 @@ from drake_grasp.perception.grasp_rectangles import RectangleGraspDetector, Rect
 from drake_grasp.planning.grasp_motion import GraspMotionOptions, gripper_opening
 from drake_grasp.planning.scene import PlanningScene
 from drake_grasp.poses import rest_rotation
-from drake_grasp.scenarios.scenario import load_scenario, with_objects
+from drake_grasp.scenarios.scenario import load_scenario, with_object_files, with_objects
 from drake_grasp.scenarios.station import Station, build_station
 from drake_grasp.trials.rig import TrialRig, build_trial_rig
 from drake_grasp.trials.runner import TrialFigures, TrialRun, conclude, timing_record
@@ -80,12 +81,19 @@ MAX_TIME = 25.0  # s of simulated time a trial may take
 
 
 # ------------------------------------------------------------------------------------------- the station
-def grasp_rectangle_station(sensing: str = "realistic", meshcat: Meshcat | None = None) -> Station:
-    """The 5-DOF arm's bench with the paper's five objects (model instances named as the objects)."""
+def grasp_rectangle_station(sensing: str = "realistic", meshcat: Meshcat | None = None,
+                            files: tuple[str, ...] = (), cameras: bool = True) -> tuple[Station, tuple[str, ...]]:
+    """The 5-DOF arm's bench with the paper's five objects, or a user's object files (model instances named as the
+    objects, a file's by its stem), and their names; without ``cameras``, none rendered."""
     scenario = load_scenario(SCENARIO)
     scenario.sensing = sensing
-    return build_station(with_objects(scenario, TABLE_III_OBJECTS), meshcat=meshcat,
-                         source=f"{SCENARIO} with the grasp-rectangle objects")
+    if not cameras:
+        scenario.cameras = {}
+    if files:
+        scenario, objects = with_object_files(scenario, files)
+    else:
+        scenario, objects = with_objects(scenario, TABLE_III_OBJECTS), TABLE_III_OBJECTS
+    return build_station(scenario, meshcat=meshcat, source=f"{SCENARIO} with {', '.join(objects)}"), objects
 
 
 def bench_top(station: Station, context: Context) -> RigidTransform:
@@ -99,9 +107,50 @@ def resting_pose(X_WB: RigidTransform, name: str, yaw: float, xy: np.ndarray) ->
                                  [xy[0], xy[1], REST_HEIGHT[name]])
 
 
-def set_objects(station: Station, context: Context, poses: dict[str, RigidTransform]) -> None:
-    """Each object of ``poses`` there, the others parked, at rest."""
-    station.place_objects(context, TABLE_III_OBJECTS, poses)
+SETTLE_S = 1.5  # s an object dropped onto the bench is left to settle
+DROP_GAP = 0.005  # m between the bench and a dropped object's lowest point when it is let go
+
+
+@cache
+def _settling(files: tuple[str, ...]) -> tuple[Station, tuple[str, ...], Simulator]:
+    """A station without cameras holding ``files``' objects, and its simulator: where objects are dropped to
+    settle (one a process and object set)."""
+    station, objects = grasp_rectangle_station("ideal", files=files, cameras=False)
+    return station, objects, Simulator(station.diagram)
+
+
+def settled_pose(files: tuple[str, ...], name: str, xy: np.ndarray, yaw: float) -> RigidTransform:
+    """X_WO where object ``name`` (of ``files``) comes to rest after being let go, turned ``yaw`` about the
+    vertical from its file's own orientation, its centre of mass over bench point ``xy``, its lowest point DROP_GAP
+    above the bench (any model works: its stable pose is the physics', not a catalogue's)."""
+    station, objects, simulator = _settling(files)
+    context = simulator.get_mutable_context()
+    context.SetTime(0.0)
+    X_WB = station.fixture_top(context, "bench")
+    plant, plant_context = station.plant, station.plant_context(context)
+    body = station.object_body(name)
+    R_WO = X_WB.rotation() @ RotationMatrix.MakeZRotation(yaw)
+    p_BCm = body.CalcCenterOfMassInBodyFrame(plant_context)
+    p_WO = X_WB @ np.array([xy[0], xy[1], 0.3]) - np.append((R_WO @ p_BCm)[:2], 0.0)
+    station.place_objects(context, objects, {name: RigidTransform(R_WO, p_WO)})
+    query = plant.get_geometry_query_input_port().Eval(plant_context)
+    inspector = query.inspector()
+    bench = set(plant.GetCollisionGeometriesForBody(plant.GetBodyByName("base", plant.GetModelInstanceByName(
+        "bench"))))
+    own = plant.GetCollisionGeometriesForBody(body)
+    gap = min(query.ComputeSignedDistancePairClosestPoints(a, b).distance for a in own for b in bench
+              if inspector.GetProximityProperties(a) is not None)
+    station.place_objects(context, objects, {name: RigidTransform(R_WO, p_WO - [0.0, 0.0, gap - DROP_GAP])})
+    station.initialize(context)
+    simulator.Initialize()
+    simulator.AdvanceTo(SETTLE_S)
+    return body.EvalPoseInWorld(plant_context)
+
+
+def set_objects(station: Station, context: Context, poses: dict[str, RigidTransform],
+                objects: tuple[str, ...] = TABLE_III_OBJECTS) -> None:
+    """Each object of ``poses`` there, the others of ``objects`` parked, at rest."""
+    station.place_objects(context, objects, poses)
 
 
 # ------------------------------------------------------------------------------------------- grasping
@@ -126,9 +175,9 @@ class RectangleGraspTransform:
     top, closing along its theta (either way round: the gripper is symmetric), the gripper opened to its opening
     at PRE-PICK, dropped over the drop place. Rectangles wider than the gripper opens are skipped, and said."""
 
-    def __init__(self, planning: PlanningScene):
+    def __init__(self, planning: PlanningScene, objects: tuple[str, ...]):
         self._planning = planning  # its belief: the robot as measured; no object (the planners leave them be)
-        set_objects(planning.station, planning.belief, {})
+        set_objects(planning.station, planning.belief, {}, objects)
         self._widest = gripper_opening(planning.station, ROBOT, "gripper")
 
     def targets(self, request: PlanRequest, task: RectangleTask) -> GraspTargets | PlanFailure:
@@ -175,6 +224,7 @@ class GraspRectangleRig:
     trial: TrialRig
     detector: RectangleGraspDetector
     X_WB: RigidTransform
+    objects: tuple[str, ...]  # the objects on the rig (model instances)
     streamer: SerialStreamer | None = None  # streams the commanded joint angles over the serial link
     microcontroller: SimulatedMicrocontroller | None = None  # the far end of a simulated link
 
@@ -195,11 +245,12 @@ def shipped_camera() -> CameraModel:
 
 
 def make_rig(predictor: RectanglePredictor, camera: CameraModel, sensing: str = "realistic",
-             meshcat: Meshcat | None = None, serial: str | None = None) -> GraspRectangleRig:
-    """The trial rig: the station, ``predictor`` as the perception block's network, the calibrated ``camera``; with
-    ``serial`` (a port URL, or SIMULATED) the commanded joint angles streamed over the serial link as they are
-    played."""
-    station = grasp_rectangle_station(sensing, meshcat)
+             meshcat: Meshcat | None = None, serial: str | None = None, files: tuple[str, ...] = ()
+             ) -> GraspRectangleRig:
+    """The trial rig: the station (with the paper's objects, or ``files``'), ``predictor`` as the perception
+    block's network, the calibrated ``camera``; with ``serial`` (a port URL, or SIMULATED) the commanded joint
+    angles streamed over the serial link as they are played."""
+    station, objects = grasp_rectangle_station(sensing, meshcat, files)
     X_WB = bench_top(station, station.diagram.CreateDefaultContext())
     detector = RectangleGraspDetector(predictor, roi=plane_region_mask(camera, X_WB, WORKSPACE_B, ROI_MARGIN))
     streamer = microcontroller = None
@@ -211,30 +262,34 @@ def make_rig(predictor: RectanglePredictor, camera: CameraModel, sensing: str = 
                                   STREAM_PERIOD)
     planning = PlanningScene(station)
     rig = build_trial_rig(planning, robot=ROBOT, camera=CAMERA, estimators=[detector],
-                          transform=RectangleGraspTransform(planning), targets=TABLE_III_OBJECTS, motion=MOTION,
+                          transform=RectangleGraspTransform(planning, objects), targets=objects, motion=MOTION,
                           annotators=[annotate], look_timeout=1.0, calibration=camera, streamer=streamer)
-    return GraspRectangleRig(rig, detector, X_WB, streamer, microcontroller)
+    return GraspRectangleRig(rig, detector, X_WB, objects, streamer, microcontroller)
 
 
 @cache
 def grasp_rectangle_rig(sensing: str = "realistic", meshcat: Meshcat | None = None, camera_file: str | None = None,
-                        checkpoint: str | None = None, serial: str | None = None) -> GraspRectangleRig:
-    """The trial rig with the shipped (or given) calibrated camera and network checkpoint (one per process and
-    options: a rig is reused from trial to trial)."""
+                        checkpoint: str | None = None, serial: str | None = None,
+                        files: tuple[str, ...] = ()) -> GraspRectangleRig:
+    """The trial rig with the shipped (or given) calibrated camera and network checkpoint, holding the paper's
+    objects or ``files``' (one per process and options: a rig is reused from trial to trial)."""
     from drake_grasp.learning.models.rectangle_predictor import SHIPPED, load_predictor
 
     camera = CameraModel.from_yaml(camera_file) if camera_file else shipped_camera()
-    return make_rig(load_predictor(checkpoint or SHIPPED), camera, sensing, meshcat, serial)
+    return make_rig(load_predictor(checkpoint or SHIPPED), camera, sensing, meshcat, serial, files)
 
 
 # ------------------------------------------------------------------------------------------- one trial
 @dataclass(frozen=True)
 class RectangleTrialSpec:
-    """One pick of the design: the object and its nominal yaw (deg; the trial adds up to 36 deg more)."""
+    """One pick of the design: the object and its nominal yaw (deg; the trial adds up to 36 deg more); ``files``:
+    a user's object files on the bench this run (the object is one's stem), dropped and left to settle; none: the
+    paper's five, laid in their rest poses."""
 
     trial: int
     object: str
     yaw_deg: float
+    files: tuple[str, ...] = ()
 
     @property
     def scenario(self) -> str:
@@ -272,12 +327,16 @@ def _round(value: float | None, digits: int = 4) -> float | None:
     return None if value is None else round(float(value), digits)
 
 
-def grasp_error(X_WO: RigidTransform, name: str, p_W: np.ndarray, yaw: float) -> tuple[float, float]:
+def grasp_error(X_WO: RigidTransform, name: str, p_W: np.ndarray, yaw: float,
+                p_WCm: np.ndarray | None = None) -> tuple[float, float | None]:
     """How far (mm, on the bench's plane) a grasp centre lies from the object's axis (a long object: any point along
     it is a grasp), its centre (the cap) or its wall's middle circle (the tape roll), and how far (deg, modulo 180)
     its closing direction turns from across that axis (from the radius for the tape roll; the cap: 0, any
-    direction closes across it)."""
+    direction closes across it). A user's object (not one of the paper's): the distance from its centre of mass
+    ``p_WCm``, no angle."""
     offset = (np.asarray(p_W, float) - X_WO.translation())[:2]
+    if name not in TABLE_III_OBJECTS:
+        return float(np.linalg.norm((np.asarray(p_W, float) - p_WCm)[:2]) * 1000.0), None
     if name == "bottle_cap":
         return float(np.linalg.norm(offset) * 1000.0), 0.0
     if name == "tape_roll":  # taken across its wall: from the wall's middle circle, closing along the radius
@@ -297,7 +356,7 @@ def run_trial(spec: RectangleTrialSpec, seed: int, *, keep_frames: bool = False,
     """Run one pick of the design (see the module's docstring) on ``rig`` (default: the shipped one, streaming
     over ``serial`` when given)."""
     start = time.perf_counter()
-    rig = rig or grasp_rectangle_rig(sensing, meshcat, serial=serial)
+    rig = rig or grasp_rectangle_rig(sensing, meshcat, serial=serial, files=spec.files)
     sent_before = rig.serial_counts()
     station, X_WB = rig.station, rig.X_WB
     rng = np.random.default_rng([seed, spec.trial])
@@ -305,8 +364,8 @@ def run_trial(spec: RectangleTrialSpec, seed: int, *, keep_frames: bool = False,
     xy = np.array([rng.uniform(*WORKSPACE_B[0]), rng.uniform(*WORKSPACE_B[1])])
     yaw = np.radians(spec.yaw_deg + rng.uniform(0.0, 36.0))
     xy = xy - PRESENTED_PART_X.get(spec.object, 0.0) * np.array([np.cos(yaw), np.sin(yaw)])
-    X_WO = resting_pose(X_WB, spec.object, yaw, xy)
-    set_objects(station, trial.context, {spec.object: X_WO})
+    X_WO = settled_pose(spec.files, spec.object, xy, yaw) if spec.files else resting_pose(X_WB, spec.object, yaw, xy)
+    set_objects(station, trial.context, {spec.object: X_WO}, rig.objects)
     drop = X_WB @ np.array([*DROP_B, 0.0])
     trial.set_task(RectangleTask(spec.object, drop))
     trial.set_targets([spec.object])
@@ -323,7 +382,9 @@ def run_trial(spec: RectangleTrialSpec, seed: int, *, keep_frames: bool = False,
     if status.plan is not None:
         X_WG = status.plan.info["X_WG"]
         yaw = float(np.arctan2(X_WG.rotation().col(1)[1], X_WG.rotation().col(1)[0]))
-        result.estimate_error_mm, result.estimate_error_deg = grasp_error(X_WO, spec.object, X_WG.translation(), yaw)
+        result.estimate_error_mm, result.estimate_error_deg = grasp_error(
+            X_WO, spec.object, X_WG.translation(), yaw,
+            X_WO @ station.object_body(spec.object).CalcCenterOfMassInBodyFrame(station.plant_context(trial.context)))
         result.open_width_mm = status.plan.open_width * 1000.0
 
     def score() -> dict[str, Any]:
@@ -338,7 +399,7 @@ def drop_distance(station: Station, context: Context, name: str, drop_W: np.ndar
     frame is not where it was held: the screwdriver's lies 5 cm from its handle)."""
     plant = station.plant
     plant_context = station.plant_context(context)
-    body = plant.GetBodyByName("body", plant.GetModelInstanceByName(name))
+    body = station.object_body(name)
     p_WO = body.EvalPoseInWorld(plant_context).translation()
     query = plant.get_geometry_query_input_port().Eval(plant_context)
     own = {g for g in plant.GetCollisionGeometriesForBody(body)}
@@ -353,8 +414,7 @@ def score_drop(station: Station, context: Context, name: str, drop_W: np.ndarray
     """Outcome, reason and the object's distance (mm) from the drop place (:func:`drop_distance`): a ``collision``
     if a robot link touched anything but the object at its fingers; ``success`` when the object rests on the bench
     within DROP_TOLERANCE of the drop place."""
-    plant = station.plant
-    body = plant.GetBodyByName("body", plant.GetModelInstanceByName(name))
+    body = station.object_body(name)
     p_WO = body.EvalPoseInWorld(station.plant_context(context)).translation()
     distance = drop_distance(station, context, name, drop_W)
     if contact is not None:
