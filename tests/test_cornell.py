@@ -218,3 +218,23 @@ def test_malformed_folders_name_the_file(tmp_path):
         read_rgb(image.rgb_path)
     with pytest.raises(UserError, match=r"pcd0005r.png: image 0005 has neither a depth TIFF nor a point cloud"):
         read_depth(image)
+
+
+def test_an_organised_cloud_in_metres_without_index_reads_as_depth(tmp_path):
+    """Another tool's cloud: PCL/Open3D's organised 640x480 layout, NaN where no return, in metres."""
+    from drake_grasp.learning.data.cornell import depth_from_cloud, read_point_cloud
+
+    depth = np.full((480, 640), 0.8)
+    depth[100:200, 300:400] = 0.75
+    depth[0, :5] = np.nan
+    v, u = np.mgrid[0:480, 0:640]
+    xyz = np.dstack([(u - 319.5) * depth / 550.0, (v - 239.5) * depth / 550.0, depth]).reshape(-1, 3)
+    lines = "\n".join(" ".join("nan" if not np.isfinite(c) else f"{c:.5f}" for c in p) for p in xyz)
+    path = tmp_path / "pcd0001.txt"
+    path.write_text("VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 640\nHEIGHT 480\n"
+                    f"POINTS {480 * 640}\nDATA ascii\n{lines}\n")
+    cloud = read_point_cloud(path)
+    assert len(cloud.index) == 480 * 640 - 5 and cloud.index[0] == 5
+    found = depth_from_cloud(cloud)
+    expected = np.linalg.norm(xyz, axis=1).reshape(480, 640)
+    assert np.isnan(found[0, :5]).all() and np.allclose(found[1:], expected[1:], atol=1e-4)

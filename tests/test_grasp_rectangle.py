@@ -104,7 +104,7 @@ class TruthRectangles:
 def truth_rig():
     camera = gr.shipped_camera()
     network = TruthRectangles(camera)
-    return gr.make_rig(network, camera, serial=gr.SIMULATED), network
+    return gr.make_rig(network, camera, gr.measured_bench(), serial=gr.SIMULATED), network
 
 
 def _run(rig_and_network, monkeypatch, name: str, trial: int, offset: float = 0.0):
@@ -217,7 +217,7 @@ def test_a_users_object_file_is_dropped_settles_and_is_picked(tmp_path, monkeypa
     block.write_text(BLOCK)
     camera = gr.shipped_camera()
     network = TruthRectangles(camera)
-    rig = gr.make_rig(network, camera, files=(str(block),))
+    rig = gr.make_rig(network, camera, gr.measured_bench(), files=(str(block),))
     assert rig.objects == ("red_block",) and rig.station.object_body("red_block").name() == "block"
     spec = paper_design((str(block),))[3]
     assert spec.object == "red_block" and spec.files == (str(block),) and len(paper_design((str(block),))) == 10

@@ -392,8 +392,7 @@ def run_calibration(scenario: str | Path, camera_name: str, out: Path, *, views:
                                                                                          sort_keys=False))
     fields["camera_file"] = str(out / "camera.yaml")
     support_md = ""
-    if extrinsics == "hand-eye" and mount_frame is None and _support_pose(station, context, board_frame,
-                                                                          required=False) is not None:
+    if mount_frame is None and _support_pose(station, context, board_frame, required=False) is not None:
         marks, seen, support_name = _support(station, context, truth, lying_board, intrinsics, frame=board_frame,
                                              look=looker(FLOOR_BOARD), out=out)
         if seen:

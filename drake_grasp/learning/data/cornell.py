@@ -32,6 +32,7 @@ from drake_grasp.perception.rectangles import GraspRectangle, rotation_matrix
 
 CORNELL_SHAPE = (480, 640)  # rows, columns of every Cornell image; a cloud's index is row * 640 + column
 CLOUD_UNIT_M = 1e-3  # Cornell's clouds are in millimetres
+METRES_BELOW = 20.0  # a cloud whose median range is under this is in metres, not millimetres
 DEPTH_RANGE_M = (0.5, 2.5)  # the depth the RG-D image spreads over 0-255 (paper sec. V-A)
 CROP_PX = 320  # the centre crop (paper sec. V-A)
 INPUT_PX = 224  # the networks' input size, after the crop is resized
@@ -115,12 +116,15 @@ def write_rectangles(path: Path, rectangles: Sequence[GraspRectangle]) -> Path:
 
 
 def read_point_cloud(path: Path) -> PointCloud:
-    """A PCD v0.7 ASCII file with fields x y z index (rgb optional), each of count 1, as Cornell's are; header
-    lines in any order, comments (#) and blank lines skipped. Indexes must lie in the 640x480 image."""
+    """A PCD v0.7 ASCII file with fields x y z index (rgb optional), each of count 1, as Cornell's are, or an
+    organised cloud without index (WIDTH 640, HEIGHT 480: a point a pixel in row order, NaN where no return, as
+    PCL and Open3D write a depth camera's); header lines in any order, comments (#) and blank lines skipped.
+    Indexes must lie in the 640x480 image."""
     path = Path(path)
     lines = _read_lines(path)
     fields: list[str] | None = None
     points: int | None = None
+    size: dict[str, int] = {}
     data_at = None
     for number, line in enumerate(lines, 1):
         tokens = line.split()
@@ -131,6 +135,8 @@ def read_point_cloud(path: Path) -> PointCloud:
             fields = [t.lower() for t in tokens[1:]]
         elif key == "COUNT" and any(t != "1" for t in tokens[1:]):
             raise UserError(f"{path}: line {number}: COUNT {' '.join(tokens[1:])}: only fields of count 1 are read")
+        elif key in ("WIDTH", "HEIGHT") and len(tokens) > 1 and tokens[1].isdigit():
+            size[key] = int(tokens[1])
         elif key == "POINTS" and len(tokens) > 1:  # some tools write "POINTS" with no number
             if not tokens[1].isdigit():
                 raise UserError(f"{path}: line {number}: POINTS {tokens[1]!r} is not a count")
@@ -146,7 +152,8 @@ def read_point_cloud(path: Path) -> PointCloud:
         raise UserError(f"{path}: no 'DATA ascii' line: not a PCD file")
     if fields is None:
         raise UserError(f"{path}: no FIELDS line before DATA")
-    missing = [f for f in ("x", "y", "z", "index") if f not in fields]
+    organised = "index" not in fields and (size.get("WIDTH"), size.get("HEIGHT")) == CORNELL_SHAPE[::-1]
+    missing = [f for f in ("x", "y", "z", *(() if organised else ("index",))) if f not in fields]
     if missing:
         raise UserError(f"{path}: FIELDS {' '.join(fields)} lacks {' '.join(missing)}")
     rows = [(number, line) for number, line in enumerate(lines[data_at:], data_at + 1) if line.strip()]
@@ -166,6 +173,13 @@ def read_point_cloud(path: Path) -> PointCloud:
         raise UserError(f"{path}: its point lines do not parse as a table of {len(fields)} columns") from None
     if points is not None and points != len(rows):
         raise UserError(f"{path}: POINTS {points} but {len(rows)} point lines")
+    if organised:
+        if len(rows) != CORNELL_SHAPE[0] * CORNELL_SHAPE[1]:
+            raise UserError(f"{path}: an organised {CORNELL_SHAPE[1]}x{CORNELL_SHAPE[0]} cloud with {len(rows)} points")
+        values = np.column_stack([values, np.arange(len(rows))])
+        fields = [*fields, "index"]
+        values = values[np.isfinite(values[:, [fields.index(a) for a in "xyz"]]).all(axis=1)]
+        rows = [rows[int(i)] for i in values[:, -1]]
     index = values[:, fields.index("index")]
     bad = np.flatnonzero((index != np.round(index)) | (index < 0) | (index >= CORNELL_SHAPE[0] * CORNELL_SHAPE[1]))
     if bad.size:
@@ -192,10 +206,14 @@ def write_point_cloud(path: Path, cloud: PointCloud) -> Path:
 def depth_from_cloud(cloud: PointCloud) -> np.ndarray:
     """480x640 float32 depth in metres from a Cornell cloud, NaN where no point fell: each point's range
     sqrt(x^2 + y^2 + z^2) (from the robot's base, where Cornell's coordinates start) at pixel
-    (index // 640, index % 640), as the reference loaders take it (their ``pcdXXXXd.tiff``)."""
+    (index // 640, index % 640), as the reference loaders take it (their ``pcdXXXXd.tiff``). Cornell's clouds
+    are in millimetres; one whose median range is under METRES_BELOW is taken to be in metres (as PCL's and
+    Open3D's are: no depth camera sees a scene 20 mm away)."""
     depth = np.full(CORNELL_SHAPE, np.nan, np.float32)
     rows, cols = np.divmod(cloud.index, CORNELL_SHAPE[1])
-    depth[rows, cols] = np.linalg.norm(cloud.xyz, axis=1) * CLOUD_UNIT_M
+    ranges = np.linalg.norm(cloud.xyz, axis=1)
+    unit = 1.0 if ranges.size and np.median(ranges) < METRES_BELOW else CLOUD_UNIT_M
+    depth[rows, cols] = ranges * unit
     return depth
 
 

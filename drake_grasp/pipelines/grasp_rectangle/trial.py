@@ -14,8 +14,9 @@ HOME -> GET-POSE -> PRE-PICK (5 cm above, the gripper opened to the rectangle's 
 close) -> POST-PICK (lift, check the fingers hold something) -> DROP (carry to the fixed drop place, open) -> HOME
 AGAIN, the planner's modes HOME, GET_POSE, PRE_GRASP, GRASP + CLOSE, LIFT, PLACE + OPEN and RETURN.
 
-The robot knows its bench (the reachable region, the drop place), its calibrated camera and its gripper; nothing of
-the object. The planning scene holds the robot as measured and the bench; the simulator's ground truth only places
+The robot knows its bench as its calibration measured it (``table.json`` beside the camera file: the board laid
+on the bench at ruled marks; the reachable region and the drop place are on it), its calibrated camera and its
+gripper; nothing of the object. The planning scene holds the robot as measured and the bench; the simulator's ground truth only places
 the object and scores the trial: success is the object resting on the bench, its nearest point within DROP_TOLERANCE
 of the drop place.
 """
@@ -25,6 +26,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 from functools import cache
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -40,6 +42,7 @@ from drake_grasp.grasping.deprojection import DeprojectionError, TopDownGrasp, d
 from drake_grasp.grasping.targets import GraspTarget, GraspTargets, PlanFailure, PlanRequest
 from drake_grasp.grasping.transforms import pregrasp_pose, top_down
 from drake_grasp.paths import models_root
+from drake_grasp.perception.calibration import SUPPORT_FILE, read_support
 from drake_grasp.perception.camera import CameraModel, plane_region_mask
 from drake_grasp.perception.detections import RectangleDetection
 from drake_grasp.perception.grasp_rectangles import RectangleGraspDetector, RectanglePredictor, annotate
@@ -223,7 +226,8 @@ STREAM_PERIOD = 0.05  # s of simulation time between the joint angles sent over 
 class GraspRectangleRig:
     trial: TrialRig
     detector: RectangleGraspDetector
-    X_WB: RigidTransform
+    X_WB: RigidTransform  # the bench's top, the truth: where the experimenter lays objects, and the score
+    X_WB_measured: RigidTransform  # as the calibration measured it: what the robot decides on
     objects: tuple[str, ...]  # the objects on the rig (model instances)
     streamer: SerialStreamer | None = None  # streams the commanded joint angles over the serial link
     microcontroller: SimulatedMicrocontroller | None = None  # the far end of a simulated link
@@ -244,15 +248,21 @@ def shipped_camera() -> CameraModel:
     return CameraModel.from_yaml(MODELS / "camera.yaml")
 
 
-def make_rig(predictor: RectanglePredictor, camera: CameraModel, sensing: str = "realistic",
-             meshcat: Meshcat | None = None, serial: str | None = None, files: tuple[str, ...] = ()
-             ) -> GraspRectangleRig:
+def measured_bench(camera_file: str | Path | None = None) -> RigidTransform:
+    """X_WB of the bench's top as the calibration beside ``camera_file`` (the shipped one by default) measured it."""
+    return read_support(Path(camera_file).with_name(SUPPORT_FILE) if camera_file else MODELS / SUPPORT_FILE)
+
+
+def make_rig(predictor: RectanglePredictor, camera: CameraModel, X_WB_measured: RigidTransform,
+             sensing: str = "realistic", meshcat: Meshcat | None = None, serial: str | None = None,
+             files: tuple[str, ...] = ()) -> GraspRectangleRig:
     """The trial rig: the station (with the paper's objects, or ``files``'), ``predictor`` as the perception
-    block's network, the calibrated ``camera``; with ``serial`` (a port URL, or SIMULATED) the commanded joint
-    angles streamed over the serial link as they are played."""
+    block's network, the calibrated ``camera`` and the bench as measured; with ``serial`` (a port URL, or
+    SIMULATED) the commanded joint angles streamed over the serial link as they are played."""
     station, objects = grasp_rectangle_station(sensing, meshcat, files)
     X_WB = bench_top(station, station.diagram.CreateDefaultContext())
-    detector = RectangleGraspDetector(predictor, roi=plane_region_mask(camera, X_WB, WORKSPACE_B, ROI_MARGIN))
+    detector = RectangleGraspDetector(predictor, roi=plane_region_mask(camera, X_WB_measured, WORKSPACE_B,
+                                                                       ROI_MARGIN))
     streamer = microcontroller = None
     if serial is not None:
         limits = arm5_servo_limits()
@@ -264,7 +274,7 @@ def make_rig(predictor: RectanglePredictor, camera: CameraModel, sensing: str = 
     rig = build_trial_rig(planning, robot=ROBOT, camera=CAMERA, estimators=[detector],
                           transform=RectangleGraspTransform(planning, objects), targets=objects, motion=MOTION,
                           annotators=[annotate], look_timeout=1.0, calibration=camera, streamer=streamer)
-    return GraspRectangleRig(rig, detector, X_WB, objects, streamer, microcontroller)
+    return GraspRectangleRig(rig, detector, X_WB, X_WB_measured, objects, streamer, microcontroller)
 
 
 @cache
@@ -276,7 +286,8 @@ def grasp_rectangle_rig(sensing: str = "realistic", meshcat: Meshcat | None = No
     from drake_grasp.learning.models.rectangle_predictor import SHIPPED, load_predictor
 
     camera = CameraModel.from_yaml(camera_file) if camera_file else shipped_camera()
-    return make_rig(load_predictor(checkpoint or SHIPPED), camera, sensing, meshcat, serial, files)
+    return make_rig(load_predictor(checkpoint or SHIPPED), camera, measured_bench(camera_file), sensing, meshcat,
+                    serial, files)
 
 
 # ------------------------------------------------------------------------------------------- one trial
@@ -366,7 +377,7 @@ def run_trial(spec: RectangleTrialSpec, seed: int, *, keep_frames: bool = False,
     xy = xy - PRESENTED_PART_X.get(spec.object, 0.0) * np.array([np.cos(yaw), np.sin(yaw)])
     X_WO = settled_pose(spec.files, spec.object, xy, yaw) if spec.files else resting_pose(X_WB, spec.object, yaw, xy)
     set_objects(station, trial.context, {spec.object: X_WO}, rig.objects)
-    drop = X_WB @ np.array([*DROP_B, 0.0])
+    drop = rig.X_WB_measured @ np.array([*DROP_B, 0.0])  # the robot's drop place, on the bench as measured
     trial.set_task(RectangleTask(spec.object, drop))
     trial.set_targets([spec.object])
     outcome = trial.run(station.robots[ROBOT].home, [], keep_frames, max_time=MAX_TIME)
