@@ -244,3 +244,35 @@ def test_bad_object_files_are_one_line_errors(tmp_path):
             with_object_files(load_scenario(gr.SCENARIO), [file])
     assert main(["reproduce", "pose-class", "--objects", str(tmp_path / "bench.sdf"), "--trials", "1",
                  "--out", str(tmp_path / "r")]) == 2
+
+
+def test_poisoned_truth_the_bench_in_the_plant_moves_no_decision(monkeypatch):
+    """The same frame decided twice, the second time with every reading of the bench's true pose 5 cm off: the
+    region the detector looks in, the grasp and the drop place must come out the same (they rest on the bench as
+    calibrated)."""
+    camera = gr.shipped_camera()
+
+    class Fixed:  # a network that sees one rectangle on the frame, whatever the truth
+        def predict(self, rgb, depth, focal_px=None):
+            return [(_rectangle_across(camera, gr.measured_bench() @ np.array([0.08, 0.0, 0.01]), 0.3, 0.03, 0.016),
+                     0.9)]
+
+    def decide(rig):
+        station = rig.station
+        context = station.diagram.CreateDefaultContext()
+        depth = station.render(gr.CAMERA, context)["depth"]
+        q = station.plant.GetPositions(station.plant_context(context), station.robots[gr.ROBOT].model)
+        detection = rig.detector.estimate(np.zeros((480, 640, 3), np.uint8), depth, camera)
+        drop = rig.X_WB_measured @ np.array([*gr.DROP_B, 0.0])
+        request = PlanRequest([detection], q, station.robots[gr.ROBOT].home, depth, camera, 0.0)
+        targets = rig.trial.grasp_transform.transform.targets(request, gr.RectangleTask("marker", drop))
+        return rig.detector.roi.copy(), [np.vstack([a[gr.ARM].X_WG.GetAsMatrix4(), *(X.GetAsMatrix4() for X in a[gr.ARM].X_WG_places)]) for a in targets.objects[0]], drop
+
+    honest = decide(gr.make_rig(Fixed(), camera, gr.measured_bench()))
+    true_bench = gr.bench_top
+    monkeypatch.setattr(gr, "bench_top", lambda station, context: true_bench(station, context) @ RigidTransform(
+        RollPitchYaw(0.0, 0.0, 0.1), [0.05, -0.05, 0.05]))
+    poisoned = decide(gr.make_rig(Fixed(), camera, gr.measured_bench()))
+    assert (honest[0] == poisoned[0]).all() and honest[0].any()
+    assert len(honest[1]) == len(poisoned[1]) > 0 and all(np.allclose(a, b) for a, b in zip(honest[1], poisoned[1]))
+    assert np.allclose(honest[2], poisoned[2])

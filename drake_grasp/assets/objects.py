@@ -354,11 +354,14 @@ def _glue_stick() -> Model:
 # --------------------------------------------------------------------------------------------- fixtures
 
 
-def _table(name: str, top: tuple[float, float], height: float, top_rgba: Rgba, thickness: float = 0.04) -> Model:
-    """A table: a box top whose surface is ``height`` above the floor origin, on four square legs."""
+def _table(name: str, top: tuple[float, float], height: float, top_rgba: Rgba, thickness: float = 0.04,
+           hydroelastic: Hydroelastic | None = None) -> Model:
+    """A table: a box top whose surface is ``height`` above the floor origin (with ``hydroelastic`` contact
+    properties, else point contact), on four square legs."""
     sx, sy = top
     leg, inset = 0.05, 0.06
-    shapes = [_solid("top", Box((sx, sy, thickness)), _at(z=height - thickness / 2), top_rgba)]
+    shapes = [replace(_solid("top", Box((sx, sy, thickness)), _at(z=height - thickness / 2), top_rgba),
+                      hydroelastic=hydroelastic)]
     for i, (ix, iy) in enumerate(((1, 1), (1, -1), (-1, 1), (-1, -1))):
         pose = _at(ix * (sx / 2 - inset), iy * (sy / 2 - inset), (height - thickness) / 2)
         shapes.append(_solid(f"leg{i}", Box((leg, leg, height - thickness)), pose, DARK))
@@ -470,7 +473,11 @@ MODEL_BUILDERS: dict[str, Callable[[], Model]] = {
 FIXTURES: dict[str, Callable[[], Model]] = {
     "floor": _floor,
     "table": lambda: _table("table", TABLE_TOP[:2], 0.72, (0.62, 0.45, 0.28, 1.0), TABLE_TOP[2]),
-    "bench": lambda: _table("bench", (0.60, 0.90), 0.75, (0.75, 0.75, 0.72, 1.0)),
+    # its top compliant hydroelastic, a rubber mat's modulus: an object with hydroelastic contact (the shipped ones,
+    # rigid; a user's SDF that says so) rests on it with a contact patch; on point contact (box on box, one point a
+    # pair) a user's flat block sank 15 mm into it
+    "bench": lambda: _table("bench", (0.60, 0.90), 0.75, (0.75, 0.75, 0.72, 1.0),
+                            hydroelastic=Hydroelastic(modulus=1e7, dissipation=5.0)),
     "tripod": _tripod,
     "hand": _hand,
 }
