@@ -70,9 +70,9 @@ class GraspRectangleExperiment(TrialExperiment):
 
     def prepare(self, out: Path, seed: int, options: DesignOptions, *, workers: int, backend: str, resume: bool,
                 device: str = "cpu") -> None:
-        """Table II for a whole run (not for ``--trials N``): the dataset from ``seed`` and every shipped model's
-        rectangle-metric accuracy on it."""
-        if options.trials is not None:
+        """Table II for a whole run of the paper's design (not for ``--trials N`` or a user's ``--objects``): the
+        dataset from ``seed`` and every shipped model's rectangle-metric accuracy on it."""
+        if options.trials is not None or options.objects:
             return
         from drake_grasp.pipelines.grasp_rectangle.dataset import run_dataset
 
