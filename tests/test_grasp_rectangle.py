@@ -219,6 +219,8 @@ def test_a_users_object_file_is_dropped_settles_and_is_picked(tmp_path, monkeypa
     network = TruthRectangles(camera)
     rig = gr.make_rig(network, camera, gr.measured_bench(), files=(str(block),))
     assert rig.objects == ("red_block",) and rig.station.object_body("red_block").name() == "block"
+    plant = rig.station.plant  # the user's object alone: none of the scenario's own lies on the bench
+    assert not any(plant.HasModelInstanceNamed(name) for name in gr.TABLE_III_OBJECTS)
     spec = paper_design((str(block),))[3]
     assert spec.object == "red_block" and spec.files == (str(block),) and len(paper_design((str(block),))) == 10
     settled = gr.settled_pose(spec.files, "red_block", np.array([0.08, 0.0]), 0.4)

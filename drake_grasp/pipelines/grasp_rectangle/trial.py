@@ -92,7 +92,9 @@ def grasp_rectangle_station(sensing: str = "realistic", meshcat: Meshcat | None 
     scenario.sensing = sensing
     if not cameras:
         scenario.cameras = {}
-    if files:
+    if files:  # the user's objects alone: the scenario's own (a glue stick for `scene`) left out
+        scenario.directives = [d for d in scenario.directives
+                               if d.add_model is None or d.add_model.name not in TABLE_III_OBJECTS]
         scenario, objects = with_object_files(scenario, files)
     else:
         scenario, objects = with_objects(scenario, TABLE_III_OBJECTS), TABLE_III_OBJECTS
