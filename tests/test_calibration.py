@@ -137,7 +137,9 @@ def test_calibrate_from_a_board_at_measured_poses(tmp_path):
     report = json.loads((out / "report.json").read_text())
     assert report["extrinsics"] == "board" and report["extrinsics_views"] >= 1
     assert report["extrinsics_error"]["translation_mm"] < 10
-    assert not (out / "table.json").exists()  # the board's poses were given: it measures nothing
+    table = json.loads((out / "table.json").read_text())  # the support as the board at the ruled marks shows it
+    assert report["support"]["frame"] == "table::top" and abs(report["support"]["height_error_mm"]) < 2
+    assert abs(table["height_m"] - 0.72) < 0.002
 
 
 @pytest.mark.parametrize("argv, expected", [
