@@ -268,7 +268,9 @@ def test_poisoned_truth_the_bench_in_the_plant_moves_no_decision(monkeypatch):
         drop = rig.X_WB_measured @ np.array([*gr.DROP_B, 0.0])
         request = PlanRequest([detection], q, station.robots[gr.ROBOT].home, depth, camera, 0.0)
         targets = rig.trial.grasp_transform.transform.targets(request, gr.RectangleTask("marker", drop))
-        return rig.detector.roi.copy(), [np.vstack([a[gr.ARM].X_WG.GetAsMatrix4(), *(X.GetAsMatrix4() for X in a[gr.ARM].X_WG_places)]) for a in targets.objects[0]], drop
+        poses = [np.vstack([a[gr.ARM].X_WG.GetAsMatrix4(), *(X.GetAsMatrix4() for X in a[gr.ARM].X_WG_places)])
+                 for a in targets.objects[0]]
+        return rig.detector.roi.copy(), poses, drop
 
     honest = decide(gr.make_rig(Fixed(), camera, gr.measured_bench()))
     true_bench = gr.bench_top

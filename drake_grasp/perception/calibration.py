@@ -307,6 +307,11 @@ def _fit_hand_eye(kinematics: Callable[[np.ndarray], list[RigidTransform]], corn
     return x, np.sqrt(np.mean(np.sum(errors(x) ** 2, axis=2), axis=1))
 
 
+def support_of(camera_file: str | Path) -> RigidTransform:
+    """X_WT of the support measured by the calibration that wrote ``camera_file``: its ``table.json`` beside it."""
+    return read_support(Path(camera_file).with_name(SUPPORT_FILE))
+
+
 def read_support(path: str | Path) -> RigidTransform:
     """X_WT of the support (a table's top) as a calibration measured it (``calibrate``'s ``table.json``)."""
     try:

@@ -168,9 +168,11 @@ def summary(fields: dict[str, Any], checkpoint: Path, data: Path) -> str:
              v["seen_in_training"]] for k, v in fields.items() if k in EVALUATION_SPLITS and "images" in v]
     skipped = "".join(f"\n{k}-wise split skipped: {v['skipped']}\n" for k, v in fields.items()
                       if k in EVALUATION_SPLITS and "skipped" in v)
+    which = ("all of them: the model trained on none" if fields["split"] == "all"
+             else f"the test side of the {fields['split']}-wise split")
     return (f"Checkpoint `{checkpoint}` ({fields['arch']}, trained on the {fields['trained_split']}-wise split) on "
             f"`{data}`: rectangle-metric accuracy (top-1) {fields['accuracy']:.1%} over {fields['images']} test "
-            f"images ({'all of them: the model trained on none' if fields['split'] == 'all' else 'the test side of the ' + fields['split'] + '-wise split'}), mean Jaccard index {fields['mean_iou']:.3f}, forward pass "
+            f"images ({which}), mean Jaccard index {fields['mean_iou']:.3f}, forward pass "
             f"plus decoding {fields['latency_ms']['median']:.1f} ms an image (median, CPU). The paper: 78.2 % "
             "(VGG-16) and 83.3 % (ResNet-50) on Cornell.\n\n"
             + markdown_table(["split", "test images", "objects", "accuracy", "mean IoU", "latency ms",

@@ -217,8 +217,9 @@ def train(data: Path | Sequence[Path], out: Path, *, arch: str = "compact", epoc
     schedule = torch.optim.lr_scheduler.LambdaLR(
         step, lambda i: float(0.5 * (1.0 + np.cos(np.pi * min(i, total_steps) / total_steps))))
     trained_on = [folder_record(f, own) for f, own in zip(folders, hashes)]
-    families = sorted({family for folder, own in zip(folders, by_folder) for families in [image_families(folder)]
-                       for im in own for family in families.get(im.number, [])})
+    shown = [image_families(folder) for folder in folders]  # image -> families, for a drake-grasp dataset
+    families = sorted({f for of_folder, own in zip(shown, by_folder) for im in own
+                       for f in of_folder.get(im.number, [])})
     history: dict[str, list[float]] = {}
     first = 0
     if resume and out.is_file():

@@ -7,7 +7,10 @@ perception looks at (``ROI_MARGIN``), resting on the bench top in their analytic
 pose (no physics), lit by the scenario's light or one of :mod:`drake_grasp.scenarios.illumination`'s, through
 realistic sensing's sensor models (:func:`~drake_grasp.perception.sensing.camera_colour` and
 :func:`~drake_grasp.perception.sensing.kinect_depth`, seeded by the image). The objects are ``--objects``
-procedural shapes (:mod:`drake_grasp.assets.shapes`, default 240) and the paper's five objects.
+procedural shapes (:mod:`drake_grasp.assets.shapes`, default 240, of every family or ``families``) and, unless
+left out, the paper's five objects. Each station's batch of scenes lies on a cloth of a random colour, or on the
+bare bench (a third of them), for appearance variety; the camera is the bench's or a :class:`DatasetCamera` (another
+height, focal length and tilt), its intrinsics written to ``camera.yaml``.
 
 Labels come from the geometry (:mod:`drake_grasp.grasping.rectangle_labels`, with the simulator's truth: the
 objects' collision primitives at their poses, projected with the true camera). A sample of them (every
@@ -24,6 +27,7 @@ id is its group (``g000``, ``g001``, ...), so no shape is on both sides of an ob
 Layout of DIR::
 
     01/pcd0100r.png pcd0100cpos.txt pcd0100cneg.txt pcd0100d.tiff   Cornell's files, 100 images a folder
+    camera.yaml                                                     the camera (intrinsics, pose)
     z.txt                                                           image number, object id (group), shapes
     shapes.json                                                     every shape: name, family, group, mass
     trials.jsonl                                                    one record an image (the campaign's)
@@ -126,8 +130,8 @@ class ImageSpec:
 @dataclass(frozen=True)
 class DatasetCamera:
     """The camera a dataset is rendered through in place of the bench's own overhead one: ``height_m`` above the
-    bench, aimed at the presented area's centre, tilted ``tilt_deg`` from straight down (from the arm's right, about the
-    bench's x, so that the arm does not hide the area), ``focal_px`` on the same 640x480 sensor."""
+    bench, aimed at the presented area's centre, tilted ``tilt_deg`` from straight down (from the arm's right,
+    about the bench's x, so that the arm does not hide the area), ``focal_px`` on the same 640x480 sensor."""
 
     height_m: float
     focal_px: float
@@ -547,8 +551,8 @@ def run_dataset(out: Path, seed: int, *, workers: int = 1, backend: str = "local
                 fit_dictionary: bool = False) -> tuple[dict[str, Any], str]:
     """Render and label the dataset (``limit`` images, default 3 a shape; ``objects`` generated shapes of
     ``families`` plus, with ``paper_objects``, the paper's five; through ``camera``, default the bench's) through
-    the campaign runner, then write ``z.txt``, ``shapes.json`` and ``camera.yaml`` (the camera's intrinsics, as
-    any Cornell-format folder may carry them)."""
+    the campaign runner (the first image writes ``camera.yaml``: the camera's intrinsics and pose, as any
+    Cornell-format folder may carry them), then write ``z.txt`` and ``shapes.json``."""
     from drake_grasp.campaigns.campaign import run_campaign
 
     if fit_dictionary:
@@ -597,9 +601,10 @@ def run_dataset(out: Path, seed: int, *, workers: int = 1, backend: str = "local
                     "friction": round(ARM5.friction, 4)},
     }
     check = fields["sim_check"]
+    made = f"{objects} procedural shapes of {', '.join(options.families)}" + (
+        " and the paper's five" if paper_objects else "")
     body = (f"grasp-rectangle dataset: {len(labelled)} Cornell-format images ({images} designed; "
-            f"{fields['outcomes']}) of {len(shapes)} objects ({objects} procedural shapes of "
-            f"{', '.join(options.families)}{' and the paper five' if paper_objects else ''}) through "
+            f"{fields['outcomes']}) of {len(shapes)} objects ({made}) through "
             f"{'the bench camera' if camera is None else camera.as_dict()} in "
             f"{fields['object_ids']} object ids (`z.txt`), scenes by object count "
             f"{fields['scenes_by_object_count']}.\n\n"

@@ -16,9 +16,9 @@ AGAIN, the planner's modes HOME, GET_POSE, PRE_GRASP, GRASP + CLOSE, LIFT, PLACE
 
 The robot knows its bench as its calibration measured it (``table.json`` beside the camera file: the board laid
 on the bench at ruled marks; the reachable region and the drop place are on it), its calibrated camera and its
-gripper; nothing of the object. The planning scene holds the robot as measured and the bench; the simulator's ground truth only places
-the object and scores the trial: success is the object resting on the bench, its nearest point within DROP_TOLERANCE
-of the drop place.
+gripper; nothing of the object. The planning scene holds the robot as measured and the bench (the robot is
+bolted to it); the simulator's ground truth only places the object and scores the trial: success is the object
+resting on the bench, its nearest point within DROP_TOLERANCE of the drop place.
 """
 
 from __future__ import annotations
@@ -42,7 +42,7 @@ from drake_grasp.grasping.deprojection import DeprojectionError, TopDownGrasp, d
 from drake_grasp.grasping.targets import GraspTarget, GraspTargets, PlanFailure, PlanRequest
 from drake_grasp.grasping.transforms import pregrasp_pose, top_down
 from drake_grasp.paths import models_root
-from drake_grasp.perception.calibration import SUPPORT_FILE, read_support
+from drake_grasp.perception.calibration import support_of
 from drake_grasp.perception.camera import CameraModel, plane_region_mask
 from drake_grasp.perception.detections import RectangleDetection
 from drake_grasp.perception.grasp_rectangles import RectangleGraspDetector, RectanglePredictor, annotate
@@ -252,7 +252,7 @@ def shipped_camera() -> CameraModel:
 
 def measured_bench(camera_file: str | Path | None = None) -> RigidTransform:
     """X_WB of the bench's top as the calibration beside ``camera_file`` (the shipped one by default) measured it."""
-    return read_support(Path(camera_file).with_name(SUPPORT_FILE) if camera_file else MODELS / SUPPORT_FILE)
+    return support_of(camera_file or MODELS / "camera.yaml")
 
 
 def make_rig(predictor: RectanglePredictor, camera: CameraModel, X_WB_measured: RigidTransform,

@@ -45,7 +45,7 @@ from drake_grasp.catalogue import (
 from drake_grasp.grasping.targets import GraspTarget, GraspTargets, PlanFailure, PlanRequest
 from drake_grasp.grasping.transforms import pregrasp_pose, top_down
 from drake_grasp.paths import models_root
-from drake_grasp.perception.calibration import SUPPORT_FILE, read_support
+from drake_grasp.perception.calibration import support_of
 from drake_grasp.perception.camera import CameraModel, plane_region_mask
 from drake_grasp.perception.detections import PoseClassDetection, SceneDetection
 from drake_grasp.perception.obstacles import ObstacleBox, PerceivedWorld
@@ -154,7 +154,7 @@ def shipped_camera() -> CameraModel:
 def measured_table(camera_file: str | Path | None = None) -> RigidTransform:
     """X_WT of the table's top as the calibration of ``camera_file`` (default: the shipped one) measured it: its
     ``table.json``."""
-    return read_support(Path(camera_file).with_name(SUPPORT_FILE) if camera_file else MODELS / SUPPORT_FILE)
+    return support_of(camera_file or MODELS / "camera.yaml")
 
 
 def free_area_roi(camera: CameraModel, X_WT: RigidTransform, margin: float = 0.06) -> np.ndarray:
