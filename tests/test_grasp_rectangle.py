@@ -233,7 +233,7 @@ def test_a_users_object_file_is_dropped_settles_and_is_picked(tmp_path, monkeypa
     assert result.estimate_error_mm < 3.0 and result.estimate_error_deg is None  # from its centre of mass
 
 
-def test_bad_object_files_are_one_line_errors(tmp_path):
+def test_bad_object_files_are_one_line_errors(tmp_path, capsys):
     from drake_grasp.scenarios.scenario import load_scenario, with_object_files
 
     (tmp_path / "bench.sdf").write_text(BLOCK)
@@ -246,6 +246,15 @@ def test_bad_object_files_are_one_line_errors(tmp_path):
             with_object_files(load_scenario(gr.SCENARIO), [file])
     assert main(["reproduce", "pose-class", "--objects", str(tmp_path / "bench.sdf"), "--trials", "1",
                  "--out", str(tmp_path / "r")]) == 2
+    (tmp_path / "tet.obj").write_text("v 0 0 0\nv 0.02 0 0\nv 0 0.02 0\nv 0 0 0.02\nf 1 2 3\nf 1 2 4\nf 1 3 4\n"
+                                      "f 2 3 4\n")
+    (tmp_path / "tet.sdf").write_text(BLOCK.replace("<box><size>0.07 0.022 0.02</size></box>",
+                                                    "<mesh><uri>tet.obj</uri></mesh>"))
+    capsys.readouterr()
+    assert main(["reproduce", "grasp-rectangle", "--objects", str(tmp_path / "tet.sdf"), "--trials", "1",
+                 "--out", str(tmp_path / "r")]) == 2  # said before any trial runs
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "tet.obj: an OBJ mesh without vertex normals" in err[0]
 
 
 def test_poisoned_truth_the_bench_in_the_plant_moves_no_decision(monkeypatch):

@@ -50,12 +50,8 @@ def run_reproduce(name: str, out: Path, *, trials: int | None = None, seed: int 
         if name != "pose-class":
             raise UserError(f"--test-lights is pose-class's (got {name})")
         lights = tuple(read_light_set(test_lights).items())
-    if objects:
-        if name != "grasp-rectangle":
-            raise UserError(f"--objects is grasp-rectangle's (got {name})")
-        from drake_grasp.scenarios.scenario import load_scenario, with_object_files
-
-        with_object_files(load_scenario("arm5_bench"), objects)  # the files' one-line errors before any work
+    if objects and name != "grasp-rectangle":
+        raise UserError(f"--objects is grasp-rectangle's (got {name})")
     options = DesignOptions(trials=trials, dual_arm=dual_arm, presentations=presentations, test_lights=lights,
                             objects=tuple(str(Path(f).resolve()) for f in objects))
     design = experiment.design(options)

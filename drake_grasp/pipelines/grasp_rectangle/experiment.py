@@ -31,6 +31,7 @@ from drake_grasp.pipelines.grasp_rectangle.trial import (
     RectangleTrialResult,
     RectangleTrialSpec,
     grasp_rectangle_rig,
+    grasp_rectangle_station,
     run_trial,
 )
 from drake_grasp.trials.experiment import DesignOptions
@@ -65,7 +66,10 @@ class GraspRectangleExperiment(TrialExperiment):
         return paper_design()
 
     def design(self, options: DesignOptions) -> list[RectangleTrialSpec]:
-        design = paper_design(tuple(str(Path(f).resolve()) for f in options.objects))
+        files = tuple(str(Path(f).resolve()) for f in options.objects)
+        if files:  # the files' one-line errors (a missing file, a clashing name, an OBJ without normals) up front
+            grasp_rectangle_station("ideal", files=files)
+        design = paper_design(files)
         return design if options.trials is None else design[:options.trials]
 
     def prepare(self, out: Path, seed: int, options: DesignOptions, *, workers: int, backend: str, resume: bool,
