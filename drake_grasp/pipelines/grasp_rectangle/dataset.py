@@ -93,6 +93,7 @@ from drake_grasp.pipelines.grasp_rectangle.trial import (
     TABLE_III_OBJECTS,
     WORKSPACE_B,
     bench_top,
+    without_own_objects,
 )
 from drake_grasp.poses import rest_rotation
 from drake_grasp.scenarios.illumination import ILLUMINATIONS, illuminated, with_illuminations
@@ -237,7 +238,7 @@ def _model_file(shape: ShapeSpec) -> str:
 
 
 def _add_shapes(scenario: Scenario, shapes: tuple[ShapeSpec, ...]) -> Scenario:
-    scenario.directives = [d for d in scenario.directives if d.add_model is None or d.add_model.name != "glue_stick"]
+    scenario = without_own_objects(scenario)
     scenario.directives += [ModelDirective(add_model=AddModel(name=s.name, file=_model_file(s))) for s in shapes]
     return scenario
 

@@ -49,7 +49,7 @@ from drake_grasp.perception.grasp_rectangles import RectangleGraspDetector, Rect
 from drake_grasp.planning.grasp_motion import GraspMotionOptions, gripper_opening
 from drake_grasp.planning.scene import PlanningScene
 from drake_grasp.poses import rest_rotation
-from drake_grasp.scenarios.scenario import load_scenario, with_object_files, with_objects
+from drake_grasp.scenarios.scenario import Scenario, load_scenario, with_object_files, with_objects
 from drake_grasp.scenarios.station import Station, build_station
 from drake_grasp.trials.rig import TrialRig, build_trial_rig
 from drake_grasp.trials.runner import TrialFigures, TrialRun, conclude, timing_record
@@ -92,13 +92,19 @@ def grasp_rectangle_station(sensing: str = "realistic", meshcat: Meshcat | None 
     scenario.sensing = sensing
     if not cameras:
         scenario.cameras = {}
-    if files:  # the user's objects alone: the scenario's own (a glue stick for `scene`) left out
-        scenario.directives = [d for d in scenario.directives
-                               if d.add_model is None or d.add_model.name not in TABLE_III_OBJECTS]
-        scenario, objects = with_object_files(scenario, files)
+    if files:
+        scenario, objects = with_object_files(without_own_objects(scenario), files)
     else:
         scenario, objects = with_objects(scenario, TABLE_III_OBJECTS), TABLE_III_OBJECTS
     return build_station(scenario, meshcat=meshcat, source=f"{SCENARIO} with {', '.join(objects)}"), objects
+
+
+def without_own_objects(scenario: Scenario) -> Scenario:
+    """``scenario`` without the paper's objects its file lays on the bench (a glue stick, for ``scene``): for a
+    bench that holds other objects alone (a user's, the dataset's shapes)."""
+    scenario.directives = [d for d in scenario.directives
+                           if d.add_model is None or d.add_model.name not in TABLE_III_OBJECTS]
+    return scenario
 
 
 def bench_top(station: Station, context: Context) -> RigidTransform:
