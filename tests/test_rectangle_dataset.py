@@ -177,11 +177,10 @@ def test_a_training_set_leaves_out_families_and_the_paper_objects():
 
 
 def test_a_dataset_camera_looks_at_the_presented_area_from_its_height():
-    from pydrake.systems.sensors import CameraConfig
+    from drake_grasp.pipelines.grasp_rectangle.trial import CAMERA, SCENARIO, WORKSPACE_B
+    from drake_grasp.scenarios.scenario import load_scenario
 
-    from drake_grasp.pipelines.grasp_rectangle.trial import WORKSPACE_B
-
-    config = DatasetCamera(0.8, 500.0, 20.0).configure(CameraConfig())
+    config = DatasetCamera(0.8, 500.0, 20.0).configure(load_scenario(SCENARIO).cameras[CAMERA])
     X_TC = config.X_PB.GetDeterministicValue()
     assert config.X_PB.base_frame == "bench::top" and X_TC.translation()[2] == pytest.approx(0.8)
     axis = X_TC.rotation().col(2)  # the optical axis meets the bench at the area's centre

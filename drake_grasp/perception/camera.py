@@ -93,6 +93,11 @@ class CameraModel:
                 "cy": self.cy, "skew": self.skew, "X_WC": self.X_WC.GetAsMatrix4().tolist(), **mount}
 
     @property
+    def focal_px(self) -> float:
+        """The focal length in pixels: the geometric mean of fx and fy."""
+        return float(np.sqrt(self.fx * self.fy))
+
+    @property
     def K(self) -> np.ndarray:
         return np.array([[self.fx, self.skew, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
 

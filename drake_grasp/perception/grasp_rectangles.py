@@ -42,7 +42,7 @@ class RectangleGraspDetector:
 
     def estimate(self, rgb: np.ndarray, depth: np.ndarray, camera: CameraModel) -> RectangleDetection:
         predicted = self.predictor.predict(np.ascontiguousarray(rgb[:, :, :3]), depth,
-                                           focal_px=float(np.sqrt(camera.fx * camera.fy)))
+                                           focal_px=camera.focal_px)
         kept = [(r, s) for r, s in predicted if s >= self.min_score and self._inside(r)][:self.top_k]
         if not kept:
             best = f" (best score {predicted[0][1]:.2f})" if predicted else ""

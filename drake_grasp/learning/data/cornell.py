@@ -342,8 +342,7 @@ def folder_focal(root: Path) -> float:
     path = Path(root) / CAMERA_FILE
     if not path.is_file():
         return CORNELL_FOCAL_PX
-    camera = CameraModel.from_yaml(path)
-    return float(np.sqrt(camera.fx * camera.fy))
+    return CameraModel.from_yaml(path).focal_px
 
 
 def write_cornell_image(folder: Path, number: int, rgb: np.ndarray, positives: Sequence[GraspRectangle],

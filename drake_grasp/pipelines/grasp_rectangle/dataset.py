@@ -55,7 +55,7 @@ import numpy as np
 import yaml
 from pydrake.common.schema import Transform
 from pydrake.geometry import CollisionFilterDeclaration, GeometrySet
-from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
+from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.parsing import AddModel, AddWeld, ModelDirective
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Context
@@ -147,10 +147,10 @@ class DatasetCamera:
             raise UserError(f"--tilt must be 0-40 deg (got {self.tilt_deg})")
 
     def configure(self, config: CameraConfig) -> CameraConfig:
-        """``config`` (the overhead camera's) moved and refocused."""
+        """``config`` (the overhead camera's, looking straight down) moved and refocused."""
         t = np.radians(self.tilt_deg)
         centre = np.mean(WORKSPACE_B, axis=1)
-        R_TB = RotationMatrix.MakeXRotation(t) @ RotationMatrix(RollPitchYaw(np.radians([180.0, 0.0, -90.0])))
+        R_TB = RotationMatrix.MakeXRotation(t) @ config.X_PB.GetDeterministicValue().rotation()
         p_TB = [centre[0], centre[1] - self.height_m * np.tan(t), self.height_m]
         moved = copy.deepcopy(config)
         moved.X_PB = Transform(RigidTransform(R_TB, p_TB))
