@@ -94,3 +94,52 @@ def test_the_floor_corrects_the_believed_cameras_tilt_and_height(stations):
                    - (heading_before.axis() * heading_before.angle())[2]) < np.radians(0.02)
     nothing = np.full_like(depth, np.nan)
     assert not refine_camera_pose(nothing, camera.with_pose(X_measured), ReferencePlane()).refined
+
+
+def test_the_arms_encoders_read_off_and_the_pd_servos_the_reading(stations):
+    """Realistic sensing puts every posture joint's reading off by the trial's offset (the same offset the camera's
+    kinematics reads); the joint settles off its command by it while the robot reads its command. Ideal: exact."""
+    from drake_grasp.perception.sensing import ENCODER_SIGMA, encoder_offset
+
+    readings = {}
+    for sensing, seed in (("ideal", (0, 0)), ("realistic", (3, 1)), ("realistic", (3, 2))):
+        station = stations[sensing]
+        layout = station.robots["pr2"]
+        simulator = Simulator(station.diagram)
+        context = simulator.get_mutable_context()
+        station.initialize(context)
+        station.set_sensing_seed(context, seed)
+        simulator.AdvanceTo(1.0)
+        measured = station.diagram.GetOutputPort("pr2.position_measured").Eval(context).copy()
+        state = station.diagram.GetOutputPort("pr2.state").Eval(context)
+        q_true = station.plant.GetPositions(station.plant_context(context), layout.model)
+        posture = layout.position_slices[layout.posture_actuator_indices()]
+        assert np.allclose(state[posture], measured)
+        assert np.allclose(measured, layout.home, atol=2e-4), sensing  # the robot reads what it commanded
+        offsets = measured - q_true[posture]
+        readings[(sensing, seed)] = offsets
+        if sensing == "ideal":
+            assert np.allclose(offsets, 0.0, atol=2e-4)
+            continue
+        joints = [station.plant.GetJointByName(j, layout.model) for j in layout.posture_joints]
+        expected = np.array([encoder_offset(np.array(seed), j) for j in joints])
+        assert np.allclose(offsets, expected, atol=2e-4)
+        arm = [k for k, j in enumerate(joints) if j.name().startswith("r_")]
+        assert np.abs(offsets[arm]).max() > 0.2 * ENCODER_SIGMA["revolute"]  # the arm's joints too
+    assert not np.allclose(readings[("realistic", (3, 1))], readings[("realistic", (3, 2))])
+
+
+def test_a_depth_image_through_a_believed_camera(stations):
+    """The station renders through any camera model: through its own camera the image is the sensor's; moved
+    1 cm along its optical axis, the depth at the principal point shrinks by 1 cm."""
+    from pydrake.math import RigidTransform
+
+    station = stations["ideal"]
+    context = station.diagram.CreateDefaultContext()
+    station.initialize(context)
+    camera = station.camera_model("head", context)
+    rendered = station.render("head", context, ("depth",))["depth"]
+    assert np.array_equal(station.render_depth_as("head", context, camera), rendered, equal_nan=True)
+    nearer = station.render_depth_as("head", context, camera.with_pose(camera.X_WC @ RigidTransform([0, 0, 0.01])))
+    centre = int(camera.cy), int(camera.cx)  # the pixel on the optical axis (OpenCV's centres)
+    assert rendered[centre] - nearer[centre] == pytest.approx(0.01, abs=2e-4)

@@ -29,7 +29,8 @@ class RobotDriver:
     Every actuated joint of the model that is not a gripper finger takes a position command. ``kp``/``kd``
     apply to all of them, ``gains`` overrides them per joint (``[kp, kd]``). With ``gravity_compensated``
     the robot's own links feel no gravity (a perfectly gravity-compensating controller); payloads and
-    contacts still load the joints.
+    contacts still load the joints. With ``encoder_offsets``, under realistic sensing each posture joint's
+    encoder reads off by a per-trial offset (:mod:`drake_grasp.perception.sensing`), and the PD servos the reading.
     """
 
     model: str = ""
@@ -37,5 +38,6 @@ class RobotDriver:
     kd: float = 60.0
     gains: dict[str, list[float]] = dc.field(default_factory=dict)
     gravity_compensated: bool = True
+    encoder_offsets: bool = False
     arms: dict[str, ArmDriver] = dc.field(default_factory=dict)
     grippers: dict[str, GripperDriver] = dc.field(default_factory=dict)

@@ -45,6 +45,10 @@ class CameraModel:
         return cls(info.width(), info.height(), info.focal_x(), info.focal_y(), info.center_x() - 0.5,
                    info.center_y() - 0.5, 0.0, X_WC if X_WC is not None else RigidTransform())
 
+    def camera_info(self) -> CameraInfo:
+        """Drake's ``CameraInfo`` of these intrinsics (its centre measured from the top-left corner; no skew)."""
+        return CameraInfo(self.width, self.height, self.fx, self.fy, self.cx + 0.5, self.cy + 0.5)
+
     @classmethod
     def from_dict(cls, data: dict[str, Any], source: str = "camera") -> CameraModel:
         """From ``{width, height, fx, fy, cx, cy[, skew][, X_WC: 4x4][, mount_frame, X_MC: 4x4]}``; errors name

@@ -15,7 +15,8 @@ Exported ports (``name`` is a robot, gripper or camera name from the scenario):
   ``<robot>.<gripper>_opening_command`` (in, metres); :meth:`Station.initialize` holds home on those nothing
   drives,
   ``<robot>.position_measured``, ``<robot>.velocity_estimated``, ``<robot>.<gripper>_opening_measured``,
-  ``<robot>.state``
+  ``<robot>.state`` (as its encoders read them: a driver's ``encoder_offsets`` under realistic sensing puts each
+  posture joint's reading off by the trial's offset; the truth otherwise)
 * ``body_poses``, ``query_object``, ``contact_results``
 """
 
@@ -28,11 +29,13 @@ import numpy as np
 from pydrake.common.value import AbstractValue, Value
 from pydrake.geometry import (
     CollisionFilterDeclaration,
+    DepthRenderCamera,
     GeometrySet,
     MakeRenderEngineVtk,
     Meshcat,
     MeshcatVisualizer,
     MeshcatVisualizerParams,
+    RenderCameraCore,
     RenderEngineVtkParams,
     SceneGraph,
 )
@@ -42,8 +45,8 @@ from pydrake.multibody.parsing import ModelDirectives, Parser, ProcessModelDirec
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant
 from pydrake.multibody.tree import Body, Frame, ModelInstanceIndex, MultibodyConstraintId
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import Context, Diagram, DiagramBuilder, LeafSystem
-from pydrake.systems.primitives import ZeroOrderHold
+from pydrake.systems.framework import Context, Diagram, DiagramBuilder, InputPort, LeafSystem, OutputPort
+from pydrake.systems.primitives import Adder, ZeroOrderHold
 from pydrake.systems.sensors import CameraConfig, RgbdSensor
 
 from drake_grasp.control.joint_pd import (
@@ -55,7 +58,7 @@ from drake_grasp.control.joint_pd import (
 )
 from drake_grasp.errors import UserError
 from drake_grasp.perception.camera import CameraModel
-from drake_grasp.perception.sensing import KinematicCameraPose, NoisyImage, set_sensing_seed
+from drake_grasp.perception.sensing import EncoderOffsets, KinematicCameraPose, NoisyImage, set_sensing_seed
 from drake_grasp.profiling import Stopwatch
 from drake_grasp.scenarios.scenario import Hold, Scenario, package_map
 
@@ -158,6 +161,17 @@ class Station:
             images["label"] = sensor.label_image_output_port().Eval(sensor_context).data[:, :, 0].copy()
         return images
 
+    def render_depth_as(self, name: str, context: Context, camera: CameraModel) -> np.ndarray:
+        """A depth image (HxW float32 metres) of ``context``'s scene through ``camera`` (intrinsics and X_WC: a
+        camera as believed, not the simulator's), with camera ``name``'s renderer and depth range."""
+        _, depth = self.cameras[name].MakeCameras()
+        core = depth.core()
+        believed = DepthRenderCamera(RenderCameraCore(core.renderer_name(), camera.camera_info(), core.clipping(),
+                                                      RigidTransform()),
+                                     depth.depth_range())
+        query = self.scene_graph.get_query_output_port().Eval(self.diagram.GetSubsystemContext(self.scene_graph, context))
+        return query.RenderDepthImage(believed, self.scene_graph.world_frame_id(), camera.X_WC).data[:, :, 0].copy()
+
     def fixture_top(self, context: Context, fixture: str) -> RigidTransform:
         """X_WT of a fixture's ``top`` frame (a table's or bench's top surface) in the plant: the truth, for laying
         a scene and scoring (pose-class decides on a measured table; grasp-rectangle still reads its bench here)."""
@@ -258,18 +272,22 @@ def build_station(scenario: Scenario, *, meshcat: Meshcat | None = None, source:
     for name, driver in scenario.robots.items():
         layout = configure_robot(plant, name, driver, source)
         robots[name] = layout
-        for suffix, port in add_robot_drivers(builder, plant, layout).items():
+        commands = add_robot_drivers(builder, plant, layout)
+        state = plant.get_state_output_port(layout.model)
+        if driver.encoder_offsets and scenario.sensing == "realistic":
+            commands["position_command"], state = _add_encoders(builder, plant, layout, commands["position_command"])
+        for suffix, port in commands.items():
             builder.ExportInput(port, f"{name}.{suffix}")
         demux = builder.AddNamedSystem(
             f"{name}_state",
             RobotStateDemux(layout, plant.num_positions(layout.model), plant.num_velocities(layout.model)),
         )
-        builder.Connect(plant.get_state_output_port(layout.model), demux.get_input_port())
+        builder.Connect(state, demux.get_input_port())
         builder.ExportOutput(demux.GetOutputPort("position"), f"{name}.position_measured")
         builder.ExportOutput(demux.GetOutputPort("velocity"), f"{name}.velocity_estimated")
         for gripper in layout.grippers:
             builder.ExportOutput(demux.GetOutputPort(f"{gripper}_opening"), f"{name}.{gripper}_opening_measured")
-        builder.ExportOutput(plant.get_state_output_port(layout.model), f"{name}.state")
+        builder.ExportOutput(state, f"{name}.state")
 
     cameras: dict[str, CameraConfig] = {}
     stopwatch = Stopwatch()
@@ -289,6 +307,25 @@ def build_station(scenario: Scenario, *, meshcat: Meshcat | None = None, source:
     diagram = builder.Build()
     diagram.set_name("station")
     return Station(diagram, plant, scene_graph, scenario, robots, cameras, holds, meshcat, visualizer, stopwatch)
+
+
+def _add_encoders(builder: DiagramBuilder, plant: MultibodyPlant, layout: RobotLayout, position_command: InputPort
+                  ) -> tuple[InputPort, OutputPort]:
+    """A robot's encoders off by the trial's offsets (:class:`~drake_grasp.perception.sensing.EncoderOffsets`),
+    between the plant and the robot's command and readings: the posture command goes to the drivers'
+    ``position_command`` less the offsets (the PD servos what the encoders read), and the model's state is read
+    plus them. Returns the command input and the measured state."""
+    joints = [plant.GetJointByName(j, layout.model) for j in layout.posture_joints]
+    nq, nv = plant.num_positions(layout.model), plant.num_velocities(layout.model)
+    offsets = builder.AddNamedSystem(f"{layout.name}_encoder_offsets", EncoderOffsets(
+        joints, layout.position_slices[layout.posture_actuator_indices()], nq + nv))
+    command = builder.AddNamedSystem(f"{layout.name}_encoder_command", Adder(2, len(joints)))
+    builder.Connect(offsets.GetOutputPort("correction"), command.get_input_port(1))
+    builder.Connect(command.get_output_port(), position_command)
+    reading = builder.AddNamedSystem(f"{layout.name}_encoder_reading", Adder(2, nq + nv))
+    builder.Connect(plant.get_state_output_port(layout.model), reading.get_input_port(0))
+    builder.Connect(offsets.GetOutputPort("state"), reading.get_input_port(1))
+    return command.get_input_port(0), reading.get_output_port()
 
 
 def _add_camera(builder: DiagramBuilder, plant: MultibodyPlant, scene_graph: SceneGraph, name: str,

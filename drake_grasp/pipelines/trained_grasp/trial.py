@@ -531,14 +531,15 @@ def _best_roll(station: Station, context: Context, index: int, candidates: list[
     """Which of the poses ``candidates`` of held object ``index`` the camera's held depth image matches best,
     the object alone: over the pixels where some candidate puts the object, the mean depth difference, each
     pixel's clipped at SCENE_DEPTH_CLIP; a pixel seen nearer than every candidate puts the object (a holder's
-    fingers in front of it) is left out."""
+    fingers in front of it) is left out. Each is rendered through the camera the robot believes in
+    (``request.camera``: its calibrated intrinsics, its pose from the encoders), as it does everything else."""
     window = _window(request.camera, candidates[0].translation())
     _place(station, context, index, RigidTransform([0.0, 0.0, -10.0]))  # out of view: the background
-    background = station.render(CAMERA, context, ("depth",))["depth"][window]
+    background = station.render_depth_as(CAMERA, context, request.camera)[window]
     predicted = []
     for X_WO in candidates:
         _place(station, context, index, X_WO)
-        predicted.append(station.render(CAMERA, context, ("depth",))["depth"][window])
+        predicted.append(station.render_depth_as(CAMERA, context, request.camera)[window])
     predicted = np.nan_to_num(np.array(predicted), nan=np.inf, posinf=np.inf)
     background = np.nan_to_num(background, nan=np.inf, posinf=np.inf)
     seen = np.nan_to_num(request.depth[window], nan=np.inf)

@@ -70,6 +70,7 @@ robots:
     model: pr2
     kp: 3000.0
     kd: 150.0
+    encoder_offsets: true  # under realistic sensing every posture joint reads off (perception/sensing.py)
     gains: {torso_lift_joint: [200000.0, 20000.0]}
     arms:
       right:
