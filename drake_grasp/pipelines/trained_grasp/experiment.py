@@ -112,6 +112,28 @@ def _setting(record: dict[str, Any]) -> str:
     return record.get("setting") or record["scenario"]
 
 
+def recognition_fields(records: list[dict[str, Any]]) -> dict[str, Any]:
+    """How often perception named the presented object (records that name one: 0.6.1 on; ``None`` as the name
+    when it saw nothing): ``{"trials", "correct", "confusion": {presented: {named: count}}}``."""
+    named = [r for r in records if "recognised" in r]
+    confusion: dict[str, dict[str, int]] = {}
+    for r in named:
+        row = confusion.setdefault(r["object"], {})
+        row[str(r["recognised"])] = row.get(str(r["recognised"]), 0) + 1
+    return {"trials": len(named), "correct": sum(r["recognised"] == r["object"] for r in named),
+            "confusion": {o: dict(sorted(row.items())) for o, row in sorted(confusion.items())}}
+
+
+def recognition_line(recognition: dict[str, Any]) -> str:
+    """The report's sentence on recognition (empty for records from before the robot recognised)."""
+    if not recognition["trials"]:
+        return ""
+    wrong = {o: {n: c for n, c in row.items() if n != o} for o, row in recognition["confusion"].items()}
+    wrong = {o: row for o, row in wrong.items() if row}
+    return (f"Objects recognised among the known ones, not told: **{recognition['correct']}/{recognition['trials']}** "
+            f"named right" + (f" (confused: {wrong})." if wrong else "."))
+
+
 def summarise(records: list[dict[str, Any]], out: Path) -> tuple[dict[str, Any], str]:
     """The report from the records alone: the paper's design (or, in a wide run, the wide design's rows),
     the dual-arm trials apart, and the wide design's counts, claim check and heat map."""
@@ -159,6 +181,7 @@ def summarise(records: list[dict[str, Any]], out: Path) -> tuple[dict[str, Any],
                      "planning_median_s": median([r["planning_s"] for r in dual]),
                      "trials_waited": sum(1 for w in waits if w), "waits": sum(len(w) for w in waits)},
     }
+    fields["recognition"] = recognition_fields(records)
     if wide:
         fields["wide"] = wide_fields(wide, out)
     labels = [f"{r['setting']}: {r['object']} {r['grasp']} ({r['arm']})" for r in rows]
@@ -174,7 +197,7 @@ def summarise(records: list[dict[str, Any]], out: Path) -> tuple[dict[str, Any],
             f"**{fields['planning_scene']}**. "
             f"Presentations: **{fields['presentations']}**. "
             f"**{len(successes)}/{len(records)}** successful grasps (paper: 72/75 with its own presentations). Outcomes: {fields['outcomes']}; "
-            f"arms used: {fields['arms']}.\n\n" + table
+            f"arms used: {fields['arms']}. " + recognition_line(fields["recognition"]) + "\n\n" + table
             + f"\nPerception error against the truth over the {error['trials']} trials that detected: "
               f"{error['translation_mm_median']} mm median ({error['translation_mm_p95']} mm p95), "
               f"{error['rotation_deg_median']} deg median ({error['rotation_deg_p95']} deg p95).\n"

@@ -26,6 +26,7 @@ from pydrake.common.eigen_geometry import AngleAxis, Quaternion
 from pydrake.common.schema import Rotation, Transform
 from pydrake.geometry import Meshcat
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
+from pydrake.multibody.parsing import AddModel, ModelDirective
 from pydrake.systems.framework import Context
 
 from drake_grasp.catalogue import ARMS, OBJECTS, Symmetry
@@ -38,6 +39,7 @@ from drake_grasp.perception.camera import CameraModel
 from drake_grasp.perception.camera_pose import ReferencePlane
 from drake_grasp.perception.methods import PoseMethod, make_method
 from drake_grasp.perception.obstacles import ObstacleBox, OccupancyOptions, PerceivedWorld, obstacle_boxes
+from drake_grasp.perception.recognition import Recogniser
 from drake_grasp.pipelines.trained_grasp.demonstrations import DEMONSTRATIONS, HOLD_POINTS
 from drake_grasp.planning.grasp_motion import GraspMotionOptions
 from drake_grasp.planning.planner import Mode
@@ -120,6 +122,7 @@ class TrialResult(TrialFigures):
     looks: int | None = None  # search looks after the home posture before every object was seen
     planning_scene_s: float | None = None  # wall time to build the planning scene's obstacles from depth
     obstacles: int | None = None  # boxes in it
+    recognised: str | None = None  # the object perception named (None: it saw none)
     X_WO: RigidTransform | None = None  # the presented pose (ground truth), recorded for wide presentations
     approach_W: np.ndarray | None = None  # the taught grasp's approach axis there (see presented_approach)
 
@@ -133,7 +136,8 @@ class TrialResult(TrialFigures):
         return {"trial": self.spec.trial, "seed": self.seed, "object": self.spec.object, "grasp": self.spec.grasp,
                 "scenario": self.spec.scenario, "setting": self.spec.setting, "holder": self.spec.holder,
                 "sensing": self.sensing, "presentation": self.spec.presentation, **presented,
-                "side": side, "arm": self.arm, "outcome": self.outcome, "reason": self.reason,
+                "side": side, "arm": self.arm, "recognised": self.recognised, "outcome": self.outcome,
+                "reason": self.reason,
                 "perception_s": _round(self.perception_s), "planning_s": _round(self.planning_s),
                 "grasp_done_after_pose_s": _round(self.grasp_done_after_pose_s),
                 "translation_error_mm": _round(self.translation_error_mm),
@@ -222,9 +226,10 @@ class HeldObjectsRig:
     """The shared trial rig with what this pipeline adds: the held objects, their pose methods and holders."""
 
     trial: TrialRig
-    methods: list[PoseMethod]  # per hold
+    methods: list[PoseMethod]  # per hold: the presented objects' (for presenting, teaching and scoring)
     instances: list[str]  # the held objects' model instance names, per hold
     holders: list[str]
+    recogniser: Recogniser | None = None  # a single hold's perception: every known object's method
 
     @property
     def station(self) -> Station:
@@ -238,7 +243,8 @@ class HeldObjectsRig:
 def trial_rig(holder: str, object_name: str, meshcat: Meshcat | None = None, sensing: str = "realistic", *,
               lift_height: float = LIFT_HEIGHT) -> HeldObjectsRig:
     """The rig of one object held by ``holder`` ("tripod" or "hand") in front of the PR2, lifting it by
-    ``lift_height`` (m) after the grasp."""
+    ``lift_height`` (m) after the grasp; the robot recognises it among the known objects (:func:`known_objects`,
+    the others parked in its station: its planning scene can put any of them where it saw one)."""
     return held_objects_rig((holder,), (object_name,), SCENARIOS[holder], meshcat, sensing, lift_height=lift_height)
 
 
@@ -247,7 +253,9 @@ def held_objects_rig(holders: tuple[str, ...], objects: tuple[str, ...], scenari
                      meshcat: Meshcat | None = None, sensing: str = "realistic", *,
                      lift_height: float = LIFT_HEIGHT) -> HeldObjectsRig:
     """A rig from a shipped scenario whose holds (in order) are by ``holders``: hold i takes ``objects[i]``
-    (at its hold point) in place of the scenario's object, and the planner plans with every estimate."""
+    (at its hold point) in place of the scenario's object, and the planner plans with every estimate. One hold:
+    its perception recognises the object among the known ones. Two (dual-arm): each hold's object has its own
+    method, which finds it by its own markers (the pair is told, which is where is seen)."""
     scenario = load_scenario(scenario_name)
     scenario.sensing = sensing
     scenario.cameras[CAMERA].label = False  # perception and scoring never read labels; rendering them costs
@@ -266,15 +274,30 @@ def held_objects_rig(holders: tuple[str, ...], objects: tuple[str, ...], scenari
         hold.object_frame = f"{instance}::body"
         hold.X_HO = Transform(translation=X_HO.translation(), rotation=Rotation(X_HO.rotation()))
         instances.append(instance)
+    recognising = len(objects) == 1
+    others = [name for name in known_objects() if recognising and name not in objects]
+    for name in others:
+        scenario.directives.append(ModelDirective(add_model=AddModel(file=held_object(name).file, name=name)))
     station = build_station(scenario, meshcat=meshcat, source=f"{scenario_name} holding {', '.join(objects)}")
     methods = [obj.method() for obj in held]
+    recogniser = None
+    estimators, annotators = [m.estimator for m in methods], [m.annotate for m in methods]
+    if recognising:
+        recogniser = Recogniser([methods[0]] + [held_object(name).method() for name in others])
+        estimators, annotators = [recogniser], [recogniser.annotate]
     planning = PlanningScene(station)
-    rig = build_trial_rig(planning, robot=ROBOT, camera=CAMERA, estimators=[m.estimator for m in methods],
-                          transform=TaughtGraspTransform(planning), targets=instances,
-                          motion=replace(MOTION, lift_height=lift_height),
-                          annotators=[m.annotate for m in methods], look_timeout=LOOK_TIMEOUT,
-                          reference_plane=FLOOR, calibration=CameraModel.from_yaml(HEAD_CAMERA))
-    return HeldObjectsRig(rig, methods, instances, list(holders))
+    rig = build_trial_rig(planning, robot=ROBOT, camera=CAMERA, estimators=estimators,
+                          transform=TaughtGraspTransform(planning, known=tuple(instances + others) if recognising
+                                                         else ()), targets=instances,
+                          motion=replace(MOTION, lift_height=lift_height), annotators=annotators,
+                          look_timeout=LOOK_TIMEOUT, reference_plane=FLOOR,
+                          calibration=CameraModel.from_yaml(HEAD_CAMERA))
+    return HeldObjectsRig(rig, methods, instances, list(holders), recogniser)
+
+
+def known_objects() -> list[str]:
+    """The objects the robot has pose methods and taught grasps for: the catalogue's and a user's registered."""
+    return [name for name, spec in OBJECTS.items() if spec.method is not None] + list(_USER_OBJECTS)
 
 
 def present(rig: HeldObjectsRig, trial: TrialRun, index: int, rng: np.random.Generator, object_name: str,
@@ -294,6 +317,9 @@ def present(rig: HeldObjectsRig, trial: TrialRun, index: int, rng: np.random.Gen
         X_WO = sample_object_pose(rng, object_name, side, X_OG, rig.methods[index].symmetry, p_WC, X_OH, p_OB,
                                   rig.holders[index], lateral)
     pose_holder(station, station.plant_context(trial.context), X_WO, index)
+    parked = [name for name in known_objects() if name not in rig.instances
+              and station.plant.HasModelInstanceNamed(name)]
+    station.place_objects(trial.context, tuple(parked), {})  # known objects not presented: out of view
     return X_WO
 
 
@@ -444,12 +470,13 @@ def _approach_score(X_WG: RigidTransform) -> float:
     return float(approach[0] - max(0.0, approach[2]))
 
 
-def planning_scene(station: Station, context: Context, request: PlanRequest, symmetries: list[Symmetry],
-                   instances: list[str]) -> tuple[list[RigidTransform], PerceivedWorld]:
+def planning_scene(station: Station, context: Context, request: PlanRequest, seen: list[TaughtObject],
+                   known: tuple[str, ...] = ()) -> tuple[list[RigidTransform], PerceivedWorld]:
     """The planning scene in station context ``context`` (:func:`leave_unknown_out_of_renders` applied), the held objects'
     poses X_WO in it and the world the planners check: the robot as it stands (its joint measurements), each
-    held object (model instance ``instances[i]``) where vision puts it, and everything else as obstacles
-    from the depth of every frame the head camera took (:func:`perceived_world`). Nothing of the holders is
+    object seen (``seen[i]``, as recognised: its model instance and symmetry) where vision puts it, the other
+    ``known`` objects out of view (the robot did not see them), and everything else as obstacles from
+    the depth of every frame the head camera took (:func:`perceived_world`). Nothing of the holders is
     known: not their shape, their grip or where they stand.
 
     A tool's roll about its axis is what vision knows least (the wrench's face from its depth points; the
@@ -457,17 +484,19 @@ def planning_scene(station: Station, context: Context, request: PlanRequest, sym
     whose depth best matches the camera's held depth image where the object would be is taken."""
     plant, scene = station.plant, station.plant_context(context)
     plant.SetPositions(scene, station.robots[ROBOT].model, request.q_robot)
+    unseen = tuple(name for name in known if name not in {o.instance for o in seen})
+    station.place_objects(context, unseen, {})
     poses = []
-    for index, (estimate, symmetry) in enumerate(zip(request.detections, symmetries)):
-        steps = ROLL_HYPOTHESES[symmetry]
+    for estimate, obj in zip(request.detections, seen):
+        steps = ROLL_HYPOTHESES[obj.symmetry]
         candidates = [estimate.X_WO @ RigidTransform(RotationMatrix.MakeXRotation(2 * np.pi * k / steps))
                       for k in range(steps)]
         X_WO = candidates[0]
         if steps > 1 and request.depth is not None:
-            X_WO = candidates[_best_roll(station, context, index, candidates, request)]
-        _place(station, context, index, X_WO)
+            X_WO = candidates[_best_roll(station, context, obj.instance, candidates, request)]
+        _place(station, context, obj.instance, X_WO)
         poses.append(X_WO)
-    return poses, perceived_world(station, context, request, instances)
+    return poses, perceived_world(station, context, request, [o.instance for o in seen])
 
 
 def leave_unknown_out_of_renders(station: Station, context: Context) -> None:
@@ -510,11 +539,12 @@ def perceived_world(station: Station, context: Context, request: PlanRequest, in
                           {"views": len(request.views)})
 
 
-def _place(station: Station, context: Context, index: int, X_WO: RigidTransform) -> None:
-    """Held object ``index`` at X_WO in a station context."""
-    hold = station.holds[index]
-    station.plant.SetFreeBodyPose(station.plant_context(context), hold.object.body(),
-                                  X_WO @ hold.object.GetFixedPoseInBodyFrame().inverse())
+def _place(station: Station, context: Context, instance: str, X_WO: RigidTransform) -> None:
+    """Object ``instance``'s frame O (its body's, or its hold's object frame) at X_WO in a station context."""
+    body = station.object_body(instance)
+    X_BO = next((h.object.GetFixedPoseInBodyFrame() for h in station.holds if h.object.body() == body),
+                RigidTransform())
+    station.plant.SetFreeBodyPose(station.plant_context(context), body, X_WO @ X_BO.inverse())
 
 
 def _window(camera: CameraModel, p_WO: np.ndarray) -> tuple[slice, slice]:
@@ -526,19 +556,19 @@ def _window(camera: CameraModel, p_WO: np.ndarray) -> tuple[slice, slice]:
     return slice(lo[1], hi[1] + 1), slice(lo[0], hi[0] + 1)
 
 
-def _best_roll(station: Station, context: Context, index: int, candidates: list[RigidTransform],
+def _best_roll(station: Station, context: Context, instance: str, candidates: list[RigidTransform],
                request: PlanRequest) -> int:
-    """Which of the poses ``candidates`` of held object ``index`` the camera's held depth image matches best,
+    """Which of the poses ``candidates`` of object ``instance`` the camera's held depth image matches best,
     the object alone: over the pixels where some candidate puts the object, the mean depth difference, each
     pixel's clipped at SCENE_DEPTH_CLIP; a pixel seen nearer than every candidate puts the object (a holder's
     fingers in front of it) is left out. Each is rendered through the camera the robot believes in
     (``request.camera``: its calibrated intrinsics, its pose from the encoders), as it does everything else."""
     window = _window(request.camera, candidates[0].translation())
-    _place(station, context, index, RigidTransform([0.0, 0.0, -10.0]))  # out of view: the background
+    _place(station, context, instance, RigidTransform([0.0, 0.0, -10.0]))  # out of view: the background
     background = station.render_depth_as(CAMERA, context, request.camera)[window]
     predicted = []
     for X_WO in candidates:
-        _place(station, context, index, X_WO)
+        _place(station, context, instance, X_WO)
         predicted.append(station.render_depth_as(CAMERA, context, request.camera)[window])
     predicted = np.nan_to_num(np.array(predicted), nan=np.inf, posinf=np.inf)
     background = np.nan_to_num(background, nan=np.inf, posinf=np.inf)
@@ -551,36 +581,59 @@ def _best_roll(station: Station, context: Context, index: int, candidates: list[
     return int(np.argmin(difference[:, somewhere].mean(axis=1)))
 
 
+@dataclass(frozen=True)
+class TaughtObject:
+    """What the robot was taught about one object: its grasps (arm -> grasp; only those arms take it), its
+    symmetry and its model instance in the station."""
+
+    grasps: Mapping[str, TaughtGrasp]
+    symmetry: Symmetry
+    instance: str
+
+
 @dataclass
 class TaughtTask:
-    """A trial's task for :class:`TaughtGraspTransform`: per held object, its taught grasps (arm -> grasp;
-    only those arms take it), its symmetry and model instance."""
+    """A trial's task for :class:`TaughtGraspTransform`: per estimate, the objects it may be by name (one: the
+    object is told; several: the estimate's recognised ``details["object"]`` picks)."""
 
-    grasps: list[dict[str, TaughtGrasp]]
-    symmetries: list[Symmetry]
-    instances: list[str]
+    objects: list[Mapping[str, TaughtObject]]
+
+    def seen(self, request: PlanRequest) -> list[TaughtObject] | PlanFailure:
+        """The taught object each estimate of ``request`` is."""
+        seen = []
+        for estimate, candidates in zip(request.detections, self.objects):
+            name = estimate.details.get("object") if len(candidates) > 1 else next(iter(candidates))
+            if name not in candidates:
+                return PlanFailure("planning_failed", f"recognised '{name}', which has no taught grasp for the task")
+            seen.append(candidates[name])
+        return seen
 
 
 class TaughtGraspTransform:
     """Trained-grasp's grasp-transform block: the planning scene from the request, then for each held object
     X_WG = X_WO X_OG (eq. 4) for each grasp equivalent to the taught one under the object's symmetry (the ones
     approaching from the robot's side first), with its pre-grasp ``MOTION.pregrasp_distance`` back along the
-    approach; the arm on the side the object was seen is tried first."""
+    approach; the arm on the side the object was seen is tried first. ``known``: the model instances of every
+    object the station holds that the robot could recognise (the planning scene puts those it did not see out
+    of view); none where the objects are told."""
 
-    def __init__(self, planning: PlanningScene):
+    def __init__(self, planning: PlanningScene, known: tuple[str, ...] = ()):
         self._planning = planning  # its belief: the world as believed, rebuilt for each request
+        self._known = known
         leave_unknown_out_of_renders(planning.station, planning.belief)
 
     def targets(self, request: PlanRequest, task: TaughtTask) -> GraspTargets | PlanFailure:
         if task is None:
             return PlanFailure("planning_failed", "no task: set one with TrialRun.set_task")
-        poses, world = planning_scene(self._planning.station, self._planning.belief, request, task.symmetries,
-                                      task.instances)
+        seen = task.seen(request)
+        if isinstance(seen, PlanFailure):
+            return seen
+        poses, world = planning_scene(self._planning.station, self._planning.belief, request, seen, self._known)
         objects = []
-        for X_WO, grasps, symmetry, instance in zip(poses, task.grasps, task.symmetries, task.instances):
+        for X_WO, obj in zip(poses, seen):
             withdraw_W = withdrawal(X_WO.translation(), world.boxes)
-            variants = {arm: sorted(symmetric_variants(g.X_OG, symmetry), key=lambda X: -_approach_score(X_WO @ X))
-                        for arm, g in grasps.items()}
+            variants = {arm: sorted(symmetric_variants(g.X_OG, obj.symmetry),
+                                    key=lambda X: -_approach_score(X_WO @ X)) for arm, g in obj.grasps.items()}
             alternatives = []
             for k in range(max((len(v) for v in variants.values()), default=0)):
                 alternative = {}
@@ -588,7 +641,7 @@ class TaughtGraspTransform:
                     if k < len(v):
                         X_WG = grasp_pose(X_WO, v[k])
                         alternative[arm] = GraspTarget(arm, X_WG, pregrasp_pose(X_WG, MOTION.pregrasp_distance),
-                                                       instance, withdraw_W=withdraw_W)
+                                                       obj.instance, withdraw_W=withdraw_W)
                 alternatives.append(alternative)
             objects.append(alternatives)
         seen_on = side_of(poses[0].translation())
@@ -616,19 +669,22 @@ def withdrawal(p_WO: np.ndarray, boxes: list[ObstacleBox], distance: float = WIT
 # ------------------------------------------------------------------------------------------- one trial
 def run_trial(spec: TrialSpec, seed: int, grasps: dict[tuple[str, str, str], TaughtGrasp], *,
               keep_frames: bool = False, meshcat: Meshcat | None = None, sensing: str = "realistic") -> TrialResult:
-    """Run one trial of the experiment design; ``grasps`` keyed by (object, grasp, arm). With ``meshcat``
-    the trial is drawn there and recorded (publish the recording afterwards)."""
+    """Run one trial of the experiment design; ``grasps`` keyed by (object, grasp, arm). The robot is told the
+    grasp (``spec.grasp``), not the object: it recognises which known object it sees (:func:`taught_objects`),
+    and a wrong name is the trial's failure (``misrecognised``). With ``meshcat`` the trial is drawn there and
+    recorded (publish the recording afterwards)."""
     start = time.perf_counter()
     rig = trial_rig(spec.holder, spec.object, meshcat, sensing)
     station = rig.station
     rng = np.random.default_rng([seed, spec.trial])
-    arm_grasps = {arm: grasps[(spec.object, spec.grasp, arm)] for arm in ARMS if (spec.object, spec.grasp, arm) in grasps}
-    if not arm_grasps:
+    taught = taught_objects(rig.recogniser, grasps, spec.grasp)
+    if spec.object not in taught:
         return TrialResult(spec, seed, "no_taught_grasp", sensing, reason=f"no taught {spec.grasp} grasp for {spec.object}")
+    arm_grasps = taught[spec.object].grasps
     trial = TrialRun(rig.trial, (seed, spec.trial))
     side_grasp = arm_grasps.get(spec.side) or next(iter(arm_grasps.values()))
     X_WO_true0 = present(rig, trial, 0, rng, spec.object, spec.side, side_grasp.X_OG, presentation=spec.presentation)
-    trial.set_task(TaughtTask([arm_grasps], [rig.method.symmetry], [rig.instances[0]]))
+    trial.set_task(TaughtTask([taught]))
     outcome = trial.run(station.robots[ROBOT].home, search_looks(station), keep_frames)
     result = TrialResult(spec, seed, "planning_failed", sensing)
     if spec.presentation == "wide":
@@ -644,7 +700,25 @@ def run_trial(spec: TrialSpec, seed: int, grasps: dict[tuple[str, str, str], Tau
                         (arm, *score_hold(station, trial.context, 0, arm, X_WO_true0, arm_grasps[arm].X_OG,
                                           rig.method.symmetry, outcome))))
 
-    return conclude(result, outcome, score, started=start, keep_frames=keep_frames)
+    result = conclude(result, outcome, score, started=start, keep_frames=keep_frames)
+    estimate = outcome.status.estimate
+    result.recognised = None if estimate is None or not estimate.valid else estimate.details.get("object")
+    if result.recognised not in (None, spec.object):
+        result.outcome, result.reason = "misrecognised", f"{spec.object} taken for the {result.recognised}"
+    return result
+
+
+def taught_objects(recogniser: Recogniser, grasps: dict[tuple[str, str, str], TaughtGrasp], grasp: str
+                   ) -> dict[str, TaughtObject]:
+    """Every object ``recogniser`` knows with what the robot was taught for a ``grasp`` (kind) task: its grasps
+    of that kind (arm -> grasp), else of its first kind taught (a book has only side grasps)."""
+    taught = {}
+    for name, method in recogniser.methods.items():
+        kinds = sorted({g for (o, g, _) in grasps if o == name}, key=lambda g: (g != grasp, g))
+        if kinds:
+            arms = {arm: grasps[(name, kinds[0], arm)] for arm in ARMS if (name, kinds[0], arm) in grasps}
+            taught[name] = TaughtObject(arms, method.symmetry, name)
+    return taught
 
 
 def fill_common(result: TrialResult, outcome: TrialOutcome, X_WO_true0: list[RigidTransform],
