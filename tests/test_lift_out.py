@@ -104,6 +104,7 @@ def test_a_screwdriver_pinched_from_above_comes_out_of_the_fingers_aligned():
 
     from drake_grasp.pipelines.trained_grasp.experiment import shipped_grasps
     from drake_grasp.pipelines.trained_grasp.trial import (
+        TaughtObject,
         TaughtTask,
         TrialRun,
         pose_holder,
@@ -120,7 +121,7 @@ def test_a_screwdriver_pinched_from_above_comes_out_of_the_fingers_aligned():
     X_WO = RigidTransform(RotationMatrix(u @ vt), [0.577, 0.139, 1.048]) @ hold.X_HO
     trial = TrialRun(rig.trial, (271828, 79))
     pose_holder(station, station.plant_context(trial.context), X_WO)
-    trial.set_task(TaughtTask([{"left": taught}], [rig.method.symmetry], [rig.instances[0]]))
+    trial.set_task(TaughtTask.told([TaughtObject({"left": taught}, rig.method.symmetry, rig.instances[0])]))
     outcome = trial.run(station.robots["pr2"].home, search_looks(station))
     assert outcome.status.mode == Mode.DONE, outcome.unfinished()
     result, reason, *_ = score_hold(station, trial.context, 0, "left", X_WO, taught.X_OG, rig.method.symmetry,

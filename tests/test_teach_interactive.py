@@ -48,10 +48,15 @@ def taught():
     return teach("wrench", "top", "right")
 
 
+def _tool_pose(scene):
+    """Where the tool frame is (the truth; the scene's X_BG is the encoders' reading of it)."""
+    return scene.tool.CalcPoseInWorld(scene.station.plant_context(scene.context))
+
+
 def test_starts_at_the_demonstration_backed_off(teacher):
     assert teacher.last_ik.success and np.array_equal(teacher.sliders(), np.zeros(6))
     X_WS = pregrasp_pose(teacher.scene.X_WG_demo, 0.10)
-    translation, rotation = pose_error(teacher.scene.X_BG(), X_WS)
+    translation, rotation = pose_error(_tool_pose(teacher.scene), X_WS)
     assert translation < IK_TOLERANCE[0] and rotation < IK_TOLERANCE[1]
 
 
@@ -66,7 +71,7 @@ def test_jogging_moves_the_tool_frame_by_the_slider_offsets(teacher):
         _drag(teacher, slider, value)
     assert teacher.step() is None
     assert teacher.last_ik.success, teacher.last_ik.reason
-    X_SG = teacher.X_WS.inverse() @ teacher.scene.X_BG()
+    X_SG = teacher.X_WS.inverse() @ _tool_pose(teacher.scene)
     translation, rotation = pose_error(X_SG, RigidTransform(RollPitchYaw(0.0, 0.0, np.radians(10.0)), [0.05, 0, -0.02]))
     assert translation < IK_TOLERANCE[0] and rotation < IK_TOLERANCE[1]
 

@@ -24,10 +24,14 @@ def wrench_side_grasps():
 
 
 def test_teaching_records_the_demonstrated_grasp(wrench_side_grasps):
+    """Taught as the trials sense: the demonstration with the errors of vision, the believed camera and the arm's
+    encoders (a few mm), and another teaching session's errors are others."""
     taught = wrench_side_grasps[("wrench", "side", "right")]
     translation, rotation = pose_error(taught.X_OG, DEMONSTRATIONS[("wrench", "side")])
-    assert translation < 0.002 and np.degrees(rotation) < 2.0  # IK tolerance plus vision error
+    assert 0.0005 < translation < 0.015 and np.degrees(rotation) < 5.0
     assert taught.vision_method == "color-markers" and taught.arm == "right"
+    again = teach("wrench", "side", "right", seed=1)
+    assert pose_error(again.X_OG, taught.X_OG)[0] > 0.0005
 
 
 def test_symmetric_variants_are_the_same_grasp_of_a_symmetric_object():
@@ -69,7 +73,12 @@ def _seen_tripod_scene(roll: float):
     from pydrake.systems.analysis import Simulator
 
     from drake_grasp.grasping.targets import PlanRequest
-    from drake_grasp.pipelines.trained_grasp.trial import leave_unknown_out_of_renders, look_at, planning_scene
+    from drake_grasp.pipelines.trained_grasp.trial import (
+        TaughtObject,
+        leave_unknown_out_of_renders,
+        look_at,
+        planning_scene,
+    )
 
     rig = trial_rig("tripod", "wrench")
     station = rig.station
@@ -88,7 +97,7 @@ def _seen_tripod_scene(roll: float):
                           station.robots["pr2"].home, depth, camera, 0.15, [(depth, camera)])
     scene = station.diagram.CreateDefaultContext()
     leave_unknown_out_of_renders(station, scene)
-    poses, world = planning_scene(station, scene, request, [rig.method.symmetry], [rig.instances[0]])
+    poses, world = planning_scene(station, scene, request, [TaughtObject({}, rig.method.symmetry, rig.instances[0])])
     return station, X_WO, context, scene, poses, world
 
 
@@ -160,12 +169,12 @@ def test_presentations_follow_the_experimenters_rules(holder, wrench_side_grasps
 def _run_taught(rig, grasps: dict, side: str, seed: int, lateral=None):
     """Present the wrench to ``side`` (as a trial does), run the trial from home with the search looks, and
     return (outcome, the presented pose X_WO)."""
-    from drake_grasp.pipelines.trained_grasp.trial import LATERAL, TaughtTask, TrialRun, search_looks
+    from drake_grasp.pipelines.trained_grasp.trial import LATERAL, TaughtObject, TaughtTask, TrialRun, search_looks
 
     trial = TrialRun(rig.trial, (seed, 0))
     X_WO = present(rig, trial, 0, np.random.default_rng([seed, 0]), "wrench", side, grasps[side].X_OG,
                    lateral or LATERAL)
-    trial.set_task(TaughtTask([grasps], [rig.method.symmetry], [rig.instances[0]]))
+    trial.set_task(TaughtTask.told([TaughtObject(grasps, rig.method.symmetry, rig.instances[0])]))
     return trial, trial.run(rig.station.robots["pr2"].home, search_looks(rig.station)), X_WO
 
 

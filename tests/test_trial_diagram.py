@@ -114,7 +114,7 @@ def test_the_blocks_plan_in_turn_from_a_request():
     transform -> IK (its solutions, solved in its own block) -> trajectory optimisation, for the rig's own task."""
     from drake_grasp.grasping.targets import PlanRequest
     from drake_grasp.pipelines.trained_grasp.experiment import shipped_grasps
-    from drake_grasp.pipelines.trained_grasp.trial import TaughtTask, look_at, present
+    from drake_grasp.pipelines.trained_grasp.trial import TaughtObject, TaughtTask, look_at, present
     from drake_grasp.planning.motion_systems import IkSolutions
     from drake_grasp.planning.planner import GraspPlan
 
@@ -138,8 +138,8 @@ def test_the_blocks_plan_in_turn_from_a_request():
     def plan_of(task):
         return motion.plan(ik.solutions(transform.targets(request, task), request), request)
 
-    solutions = ik.solutions(transform.targets(request, TaughtTask([grasps], [rig.method.symmetry],
-                                                                   [rig.instances[0]])), request)
+    solutions = ik.solutions(transform.targets(request, TaughtTask.told(
+        [TaughtObject(grasps, rig.method.symmetry, rig.instances[0])])), request)
     assert isinstance(solutions, IkSolutions) and solutions.candidates[0]  # the first candidate solved when read
     plan = motion.plan(solutions, request)
     assert isinstance(plan, GraspPlan) and plan.info["arm"] in ("right", "left") and plan.release_hold

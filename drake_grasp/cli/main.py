@@ -130,7 +130,7 @@ def cmd_teach(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     out = _out(args, "teach")
     if args.interactive:
-        teacher = InteractiveTeacher(args.object, args.grasp, args.arm, _live_meshcat(args.meshcat_host))
+        teacher = InteractiveTeacher(args.object, args.grasp, args.arm, _live_meshcat(args.meshcat_host), seed=args.seed)
         print("Jog the wrist with the sliders, then press 'Record grasp' ('Snap to demonstration' goes to the "
               "demonstrated grasp, 'Quit' leaves without recording).", flush=True)
         grasp = teacher.run(timeout_s=args.timeout)
@@ -138,7 +138,7 @@ def cmd_teach(args: argparse.Namespace) -> int:
             print("teach: quit; no grasp recorded, nothing written", file=sys.stderr)
             return 0
     else:
-        grasp = teach(args.object, args.grasp, args.arm)
+        grasp = teach(args.object, args.grasp, args.arm, seed=args.seed)
     folder = Path(args.grasps) if args.grasps else out
     path = save_taught_grasp(grasp, default_grasp_path(folder, args.object, args.grasp, args.arm))
     fields = {"object": args.object, "grasp": args.grasp, "arm": args.arm, "file": str(path),
@@ -358,6 +358,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="jog the wrist with Meshcat sliders and press 'Record grasp' (prints the Meshcat URL)")
     p.add_argument("--timeout", type=float, metavar="S", help="--interactive: give up after S seconds unrecorded")
     p.add_argument("--grasps", help="folder for the taught-grasp file (default: --out)")
+    p.add_argument("--seed", type=int, default=0,
+                   help="the teaching session's sensor noise and encoder offsets (default 0)")
 
     p = command("reproduce", cmd_reproduce, "a paper's experiment, its tables rebuilt from measurement ('all': each "
                 "pipeline's in turn, into OUT/<pipeline>, and a table of their headline figures)")

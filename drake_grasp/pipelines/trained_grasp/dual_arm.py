@@ -78,8 +78,8 @@ def run_dual_trial(spec: TrialSpec, seed: int, grasps: dict[tuple[str, str, str]
     trial = TrialRun(rig.trial, (seed, spec.trial))
     X_WO_true0 = [present(rig, trial, i, rng, objects[i], ARMS[i], taught[i].X_OG, LATERAL) for i in range(2)]
     # Each object by its own arm; the trajectory block plans them in turn and runs them together.
-    trial.set_task(TaughtTask([{rig.instances[i]: TaughtObject({ARMS[i]: taught[i]}, rig.methods[i].symmetry,
-                                                               rig.instances[i])} for i in range(2)]))
+    trial.set_task(TaughtTask.told([TaughtObject({ARMS[i]: taught[i]}, rig.methods[i].symmetry, rig.instances[i])
+                                    for i in range(2)]))
     outcome = trial.run(rig.station.robots[ROBOT].home, search_looks(rig.station), keep_frames)
     result = DualTrialResult(spec, seed, "planning_failed", sensing)
     fill_common(result, outcome, X_WO_true0, [m.symmetry for m in rig.methods])

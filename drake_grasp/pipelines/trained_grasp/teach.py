@@ -3,6 +3,10 @@
 The object sits on the tripod in front of the arm; the teacher's demonstrated gripper placement
 (:mod:`drake_grasp.pipelines.trained_grasp.demonstrations`) is reached by IK, as a person would jog the arm there; the
 system then records X_BO from vision and X_BG from the arm's forward kinematics, and X_OG = X_BO^-1 X_BG.
+Teaching senses as the trials do (realistic sensing, a teaching session's ``seed``): the head camera's noisy
+frame, seen through the camera the robot believes in (its calibration on the head as its encoders put it,
+refined from the floor), and X_BG from the arm's encoders, each off by the session's offset; so a taught grasp
+carries the errors of real teaching.
 
 With ``--interactive`` (:class:`InteractiveTeacher`) the teacher jogs the wrist there with Meshcat sliders
 instead and presses a button to record.
@@ -25,8 +29,13 @@ from drake_grasp.catalogue import ARMS
 from drake_grasp.errors import UserError
 from drake_grasp.grasping.taught import TaughtGrasp
 from drake_grasp.grasping.transforms import grasp_pose, pregrasp_pose, taught_relative_grasp
+from drake_grasp.perception.camera import CameraModel
+from drake_grasp.perception.camera_pose import refine_camera_pose
+from drake_grasp.perception.sensing import EXPOSURE_RANGE, camera_colour, encoder_offset, has_encoder, kinect_depth
 from drake_grasp.pipelines.trained_grasp.trial import (
     CAMERA,
+    FLOOR,
+    HEAD_CAMERA,
     PREGRASP_DISTANCE,
     ROBOT,
     held_object,
@@ -39,6 +48,8 @@ from drake_grasp.planning.ik import IkOptions, IkResult, plant_positions, postur
 from drake_grasp.planning.scene import PlanningScene
 from drake_grasp.scenarios.station import Station
 from drake_grasp.visualization.meshcat import draw_triad
+
+TEACHING_STREAM = 7  # a teaching session's random stream beside its seed (trials draw theirs by (seed, trial))
 
 
 def teaching_pose(object_name: str, arm: str) -> RigidTransform:
@@ -67,6 +78,7 @@ class TeachingScene:
     X_BO: RigidTransform  # where vision puts it
     X_OG_demo: RigidTransform  # the demonstrated grasp
     options: IkOptions
+    seed: int = 0  # the teaching session's: its sensor noise and encoder offsets
 
     @property
     def X_WG_demo(self) -> RigidTransform:
@@ -89,8 +101,8 @@ class TeachingScene:
         return ik
 
     def X_BG(self) -> RigidTransform:
-        """The tool frame's pose by forward kinematics of the current posture."""
-        return self.tool.CalcPoseInWorld(self.station.plant_context(self.context))
+        """The tool frame's pose by forward kinematics of the current posture as the encoders read it."""
+        return self.tool.CalcPoseInWorld(read_encoders(self.station, self.context, self.seed))
 
     def record(self, how: str) -> TaughtGrasp:
         """Eq. 3 at the current posture: X_OG = X_BO^-1 X_BG."""
@@ -100,9 +112,41 @@ class TeachingScene:
                            ROBOT, "pr2_tripod", f"{how}; vision error at teaching {error_mm:.2f} mm")
 
 
-def set_up_teaching(object_name: str, grasp: str, arm: str, meshcat: Meshcat | None = None) -> TeachingScene:
+def read_encoders(station: Station, context: Context, seed: int) -> Context:
+    """A plant context at the robot's posture in station ``context`` as its encoders read it in teaching session
+    ``seed`` (every posture joint off by :func:`~drake_grasp.perception.sensing.encoder_offset`, as the station's
+    encoders read in a trial)."""
+    plant = station.plant
+    reading = plant.CreateDefaultContext()
+    q = plant.GetPositions(station.plant_context(context)).copy()
+    layout = station.robots[ROBOT]
+    for joint in (plant.GetJointByName(name, layout.model) for name in layout.posture_joints):
+        if has_encoder(joint):
+            q[joint.position_start()] += encoder_offset(np.array([seed, TEACHING_STREAM]), joint)
+    plant.SetPositions(reading, q)
+    return reading
+
+
+def sensed_view(station: Station, context: Context, seed: int) -> tuple[np.ndarray, np.ndarray, CameraModel]:
+    """The head camera's frame in station ``context`` through realistic sensing's models (colour exposure and
+    read noise, Kinect-like depth) and the camera the robot believes took it: the shipped calibration on the
+    head as the encoders put it (:func:`read_encoders`), refined from the floor."""
+    images = station.render(CAMERA, context)
+    rng = np.random.default_rng([seed, TEACHING_STREAM])
+    rgb = camera_colour(images["rgb"], rng, rng.uniform(*EXPOSURE_RANGE))
+    depth = kinect_depth(images["depth"], rng)
+    calibration = CameraModel.from_yaml(HEAD_CAMERA)
+    X_WM = station.camera_body(CAMERA).EvalPoseInWorld(read_encoders(station, context, seed))
+    camera = calibration.with_pose(X_WM @ calibration.X_MC)
+    refined = refine_camera_pose(depth, camera, FLOOR)
+    return rgb, np.nan_to_num(depth, nan=0.0), camera.with_pose(refined.X_WC) if refined.refined else camera
+
+
+def set_up_teaching(object_name: str, grasp: str, arm: str, meshcat: Meshcat | None = None, *,
+                    seed: int = 0) -> TeachingScene:
     """Put the object on the tripod in front of ``arm``, the head looking at it, and estimate X_BO from the
-    head camera; with ``meshcat``, the station draws there."""
+    head camera as teaching session ``seed`` senses it (:func:`sensed_view`); with ``meshcat``, the station
+    draws there."""
     demonstrations = held_object(object_name).demonstrations
     if arm not in ARMS:
         raise UserError(f"--arm must be {' or '.join(ARMS)} (got '{arm}')")
@@ -115,19 +159,19 @@ def set_up_teaching(object_name: str, grasp: str, arm: str, meshcat: Meshcat | N
     look_at(station, context, arm)
     X_WO = teaching_pose(object_name, arm)
     place_object(station, context, X_WO)
-    camera = station.camera_model(CAMERA, context)
-    images = station.render(CAMERA, context)
-    estimate = rig.method.estimator.estimate(images["rgb"], images["depth"], camera)
+    rgb, depth, camera = sensed_view(station, context, seed)
+    estimate = rig.method.estimator.estimate(rgb, depth, camera)
     if not estimate.valid:
         raise UserError(f"teaching {object_name}: the camera does not see it ({estimate.reason})")
     options = IkOptions(position_tolerance=5e-4, orientation_tolerance=np.radians(0.5), allow_contact=(object_name,))
     return TeachingScene(object_name, grasp, arm, station, rig.trial.planning, context, X_WO, estimate.X_WO, X_OG_demo,
-                         options)
+                         options, seed)
 
 
-def teach(object_name: str, grasp: str, arm: str) -> TaughtGrasp:
-    """The teacher puts the gripper on the real object at the demonstrated grasp (the arm gets there by IK)."""
-    scene = set_up_teaching(object_name, grasp, arm)
+def teach(object_name: str, grasp: str, arm: str, *, seed: int = 0) -> TaughtGrasp:
+    """The teacher puts the gripper on the real object at the demonstrated grasp (the arm gets there by IK); the
+    robot senses as in teaching session ``seed``."""
+    scene = set_up_teaching(object_name, grasp, arm, seed=seed)
     ik = scene.reach(scene.X_WG_demo)
     if not ik.success:
         raise UserError(f"teaching {object_name} {grasp}: the demonstrated grasp is out of the {arm} arm's reach "
@@ -155,9 +199,9 @@ class InteractiveTeacher:
     X_BG), snap the sliders to the demonstration, quit.
     """
 
-    def __init__(self, object_name: str, grasp: str, arm: str, meshcat: Meshcat):
+    def __init__(self, object_name: str, grasp: str, arm: str, meshcat: Meshcat, *, seed: int = 0):
         self.meshcat = meshcat
-        self.scene = set_up_teaching(object_name, grasp, arm, meshcat)
+        self.scene = set_up_teaching(object_name, grasp, arm, meshcat, seed=seed)
         self.X_WS = pregrasp_pose(self.scene.X_WG_demo, PREGRASP_DISTANCE)
         for name in SLIDERS[:3]:
             meshcat.AddSlider(name, -TRANSLATION_RANGE, TRANSLATION_RANGE, TRANSLATION_STEP, 0.0)

@@ -47,7 +47,7 @@ from drake_grasp.planning.scene import PlanningScene
 from drake_grasp.planning.world import leave_out_of_renders, unknown_models
 from drake_grasp.poses import pose_error
 from drake_grasp.scenarios.scenario import load_scenario
-from drake_grasp.scenarios.station import Station, build_station
+from drake_grasp.scenarios.station import PARKING, Station, build_station
 from drake_grasp.trials.rig import TrialRig, build_trial_rig
 from drake_grasp.trials.runner import TrialFigures, TrialOutcome, TrialRun, conclude, timing_record
 
@@ -279,6 +279,8 @@ def held_objects_rig(holders: tuple[str, ...], objects: tuple[str, ...], scenari
     for name in others:
         scenario.directives.append(ModelDirective(add_model=AddModel(file=held_object(name).file, name=name)))
     station = build_station(scenario, meshcat=meshcat, source=f"{scenario_name} holding {', '.join(objects)}")
+    for k, name in enumerate(others):  # the known objects not presented, parked out of view
+        station.plant.SetDefaultFloatingBaseBodyPose(station.object_body(name), RigidTransform(PARKING + [0.3 * k, 0.0, 0.0]))
     methods = [obj.method() for obj in held]
     recogniser = None
     estimators, annotators = [m.estimator for m in methods], [m.annotate for m in methods]
@@ -317,9 +319,6 @@ def present(rig: HeldObjectsRig, trial: TrialRun, index: int, rng: np.random.Gen
         X_WO = sample_object_pose(rng, object_name, side, X_OG, rig.methods[index].symmetry, p_WC, X_OH, p_OB,
                                   rig.holders[index], lateral)
     pose_holder(station, station.plant_context(trial.context), X_WO, index)
-    parked = [name for name in known_objects() if name not in rig.instances
-              and station.plant.HasModelInstanceNamed(name)]
-    station.place_objects(trial.context, tuple(parked), {})  # known objects not presented: out of view
     return X_WO
 
 
@@ -597,6 +596,11 @@ class TaughtTask:
     object is told; several: the estimate's recognised ``details["object"]`` picks)."""
 
     objects: list[Mapping[str, TaughtObject]]
+
+    @classmethod
+    def told(cls, objects: list[TaughtObject]) -> TaughtTask:
+        """A task whose estimates are ``objects`` in order (no recognition)."""
+        return cls([{o.instance: o} for o in objects])
 
     def seen(self, request: PlanRequest) -> list[TaughtObject] | PlanFailure:
         """The taught object each estimate of ``request`` is."""
