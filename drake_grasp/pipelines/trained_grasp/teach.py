@@ -46,6 +46,7 @@ from drake_grasp.pipelines.trained_grasp.trial import (
 )
 from drake_grasp.planning.ik import IkOptions, IkResult, plant_positions, posture_indices, solve_arm_ik
 from drake_grasp.planning.scene import PlanningScene
+from drake_grasp.poses import pose_error
 from drake_grasp.scenarios.station import Station
 from drake_grasp.visualization.meshcat import draw_triad
 
@@ -105,11 +106,15 @@ class TeachingScene:
         return self.tool.CalcPoseInWorld(read_encoders(self.station, self.context, self.seed))
 
     def record(self, how: str) -> TaughtGrasp:
-        """Eq. 3 at the current posture: X_OG = X_BO^-1 X_BG."""
-        error_mm = np.linalg.norm(self.X_BO.translation() - self.X_WO.translation()) * 1000
-        return TaughtGrasp(self.object_name, self.grasp, self.arm, taught_relative_grasp(self.X_BO, self.X_BG()),
-                           held_object(self.object_name).method_name, datetime.now(UTC).isoformat(timespec="seconds"),
-                           ROBOT, "pr2_tripod", f"{how}; vision error at teaching {error_mm:.2f} mm")
+        """Eq. 3 at the current posture: X_OG = X_BO^-1 X_BG. The note gives, for the reader only, how far vision
+        and the taught grasp are from the truth."""
+        X_OG = taught_relative_grasp(self.X_BO, self.X_BG())
+        vision_mm = np.linalg.norm(self.X_BO.translation() - self.X_WO.translation()) * 1000
+        taught_mm = pose_error(X_OG, self.X_OG_demo)[0] * 1000
+        return TaughtGrasp(self.object_name, self.grasp, self.arm, X_OG, held_object(self.object_name).method_name,
+                           datetime.now(UTC).isoformat(timespec="seconds"), ROBOT, "pr2_tripod",
+                           f"{how}, realistic sensing (teaching session {self.seed}); vision error at teaching "
+                           f"{vision_mm:.2f} mm, the taught grasp {taught_mm:.2f} mm from the demonstration")
 
 
 def read_encoders(station: Station, context: Context, seed: int) -> Context:
