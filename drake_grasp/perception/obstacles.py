@@ -3,10 +3,13 @@ checks against (the planning scene of a robot that knows nothing of what stands 
 
 Each frame's valid pixels are deprojected through the camera the robot believes in (its intrinsics and pose),
 counted into voxels of a grid over the robot's workspace, and a voxel seen by at least ``min_points`` points
-is occupied (isolated flying pixels are not). Space no frame saw into is free: the planner plans in what the
-camera saw. A caller removes the voxels that are not obstacles (the robot itself, the objects it is about to
-grasp: ``keep``), and the rest merge greedily into axis-aligned boxes (runs along x, then rows along y, then
-slabs along z), far fewer than voxels for the distance queries.
+is occupied (isolated flying pixels are not). A caller removes the voxels that are not obstacles (the robot
+itself, the objects it is about to grasp: ``keep``). What no frame saw is not taken as free where it lies
+beneath an obstacle (``unseen_below``, an elevation map's assumption: a surface seen stands on something): each
+obstacle voxel is extended down through the voxels no frame saw through (:func:`observed_free`, the rays from
+the camera to the surfaces it hit) to the floor or to space seen free, so a tripod whose ball head the camera
+saw is a column to the floor even below the bottom of its view. The rest merge greedily into axis-aligned boxes
+(runs along x, then rows along y, then slabs along z), far fewer than voxels for the distance queries.
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ class OccupancyOptions:
     voxel: float = 0.02
     min_points: int = 4
     stride: int = 2
+    unseen_below: bool = False  # the unseen space beneath an obstacle is solid (see the module's docstring)
 
 
 @dataclass(frozen=True)
@@ -58,6 +62,48 @@ def occupancy(views: Sequence[tuple[np.ndarray, CameraModel]], options: Occupanc
         inside = np.all((index >= 0) & (index < shape), axis=1)
         counts += np.bincount(np.ravel_multi_index(index[inside].T, shape), minlength=counts.size).astype(np.int32)
     return (counts >= options.min_points).reshape(shape)
+
+
+def observed_free(views: Sequence[tuple[np.ndarray, CameraModel]], options: OccupancyOptions,
+                  stride: int = 6, near: float = 0.2) -> np.ndarray:
+    """Boolean grid (nx, ny, nz) of the voxels some frame of ``views`` saw through: on a ray of a pixel with a
+    return (every ``stride``-th), from ``near`` m to one voxel short of the surface it hit. A pixel without a
+    return (too far, a dropout, a shadow) tells nothing."""
+    lower, upper = np.asarray(options.lower, float), np.asarray(options.upper, float)
+    shape = np.maximum(np.ceil((upper - lower) / options.voxel).astype(int), 1)
+    free = np.zeros(int(np.prod(shape)), bool)
+    for depth, camera in views:
+        rows, cols = np.mgrid[stride // 2:depth.shape[0]:stride, stride // 2:depth.shape[1]:stride]
+        z = depth[rows, cols]
+        valid = np.isfinite(z) & (z > near)
+        uv = np.column_stack([cols[valid], rows[valid]]).astype(float)
+        p_W = np.asarray(camera.deproject(uv, z[valid]), float).reshape(-1, 3)
+        p_WC = camera.X_WC.translation()
+        # Points along each ray a voxel apart, from ``near`` of the camera to a voxel before the surface (or the
+        # grid's farthest corner).
+        lengths = np.linalg.norm(p_W - p_WC, axis=1)
+        corners = np.array(np.meshgrid(*zip(lower, upper))).reshape(3, -1).T
+        reach = min(float(lengths.max(initial=0.0)), float(np.linalg.norm(corners - p_WC, axis=1).max()))
+        steps = np.arange(near, max(reach, near), options.voxel)
+        if not len(steps):
+            continue
+        direction = (p_W - p_WC) / lengths[:, None]
+        short = steps[None, :] < (lengths - options.voxel)[:, None]  # (rays, steps)
+        ray, step = np.nonzero(short)
+        points = p_WC + direction[ray] * steps[step, None]
+        index = np.floor((points - lower) / options.voxel).astype(int)
+        inside = np.all((index >= 0) & (index < shape), axis=1)
+        free[np.ravel_multi_index(index[inside].T, shape)] = True
+    return free.reshape(shape)
+
+
+def solid_below(obstacles: np.ndarray, free: np.ndarray) -> np.ndarray:
+    """``obstacles`` (nx, ny, nz; z up) with each obstacle voxel extended down through the voxels not seen
+    ``free`` until one was (or the grid's floor)."""
+    solid = obstacles.copy()
+    for k in range(solid.shape[2] - 2, -1, -1):
+        solid[:, :, k] |= solid[:, :, k + 1] & ~free[:, :, k]
+    return solid
 
 
 def voxel_centres(grid: np.ndarray, options: OccupancyOptions) -> tuple[np.ndarray, np.ndarray]:
@@ -99,6 +145,8 @@ def obstacle_boxes(views: Sequence[tuple[np.ndarray, CameraModel]], options: Occ
         index, p_W = voxel_centres(grid, options)
         dropped = index[~np.asarray(keep(p_W), bool)]
         grid[tuple(dropped.T)] = False
+    if options.unseen_below and grid.any():
+        grid = solid_below(grid, observed_free(views, options))
     lower = np.asarray(options.lower, float)
     return [ObstacleBox(lower + (first + last + 1) * options.voxel / 2, (last - first + 1) * options.voxel)
             for first, last in merge_boxes(grid)]

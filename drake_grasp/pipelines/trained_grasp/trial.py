@@ -62,8 +62,9 @@ SUCCESS_TOLERANCE = (0.01, np.radians(10.0))  # achieved vs taught object-to-wri
 ROLL_HYPOTHESES: dict[Symmetry, int] = {"none": 1, "x_half_turn": 4, "x_axis": 12}
 SCENE_WINDOW_M = 0.12  # m about the estimated object, in the depth comparison
 KNOWN_MODELS = (ROBOT, "floor")  # what the robot models of its world: itself and the floor it stands on
-# The planning scene's obstacles: 2 cm voxels of the head camera's points in front of the robot, above the floor.
-WORKSPACE = OccupancyOptions(lower=(0.1, -1.0, 0.05), upper=(1.3, 1.0, 1.9))
+# The planning scene's obstacles: 2 cm voxels of the head camera's points in front of the robot, above the floor;
+# what the camera did not see beneath an obstacle is solid.
+WORKSPACE = OccupancyOptions(lower=(0.1, -1.0, 0.05), upper=(1.3, 1.0, 1.9), unseen_below=True)
 ROBOT_MARGIN = 0.04  # m: points this near the robot's own links (at its measured posture) are its own
 TARGET_MARGIN = 0.025  # m: points this near a held object's estimate are the object's (with perception's error)
 SCENE_DEPTH_CLIP = 0.05  # m: a pixel's depth difference counts at most this much
