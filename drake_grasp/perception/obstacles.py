@@ -4,11 +4,12 @@ checks against (the planning scene of a robot that knows nothing of what stands 
 Each frame's valid pixels are deprojected through the camera the robot believes in (its intrinsics and pose),
 counted into voxels of a grid over the robot's workspace, and a voxel seen by at least ``min_points`` points
 is occupied (isolated flying pixels are not). A caller removes the voxels that are not obstacles (the robot
-itself, the objects it is about to grasp: ``keep``). What no frame saw is not taken as free where it lies
-beneath an obstacle (``unseen_below``, an elevation map's assumption: a surface seen stands on something): each
-obstacle voxel is extended down through the voxels no frame saw through (:func:`observed_free`, the rays from
-the camera to the surfaces it hit) to the floor or to space seen free, so a tripod whose ball head the camera
-saw is a column to the floor even below the bottom of its view. The rest merge greedily into axis-aligned boxes
+itself, the objects it is about to grasp: ``keep``). What no frame had in view is not taken as free where it
+lies beneath an obstacle (``unseen_below``: what the camera saw stands on something): each obstacle voxel is
+extended down through the voxels outside every frame's field of view (:func:`in_view`) to the floor or to the
+view, so a tripod whose column leaves the bottom of the view is a column to the floor. (Space in view but hidden
+behind something, a shadow, is still free: it is the space beneath a holder's ball head and beside the object,
+where the fingers go.) The rest merge greedily into axis-aligned boxes
 (runs along x, then rows along y, then slabs along z), far fewer than voxels for the distance queries.
 """
 
@@ -64,45 +65,28 @@ def occupancy(views: Sequence[tuple[np.ndarray, CameraModel]], options: Occupanc
     return (counts >= options.min_points).reshape(shape)
 
 
-def observed_free(views: Sequence[tuple[np.ndarray, CameraModel]], options: OccupancyOptions,
-                  stride: int = 6, near: float = 0.2) -> np.ndarray:
-    """Boolean grid (nx, ny, nz) of the voxels some frame of ``views`` saw through: on a ray of a pixel with a
-    return (every ``stride``-th), from ``near`` m to one voxel short of the surface it hit. A pixel without a
-    return (too far, a dropout, a shadow) tells nothing."""
+def in_view(views: Sequence[tuple[np.ndarray, CameraModel]], options: OccupancyOptions, near: float = 0.2
+            ) -> np.ndarray:
+    """Boolean grid (nx, ny, nz) of the voxels whose centres some frame of ``views`` had in its field of view
+    (in front of the camera by ``near`` m or more, inside its image), whether it saw them or something in front."""
     lower, upper = np.asarray(options.lower, float), np.asarray(options.upper, float)
     shape = np.maximum(np.ceil((upper - lower) / options.voxel).astype(int), 1)
-    free = np.zeros(int(np.prod(shape)), bool)
-    for depth, camera in views:
-        rows, cols = np.mgrid[stride // 2:depth.shape[0]:stride, stride // 2:depth.shape[1]:stride]
-        z = depth[rows, cols]
-        valid = np.isfinite(z) & (z > near)
-        uv = np.column_stack([cols[valid], rows[valid]]).astype(float)
-        p_W = np.asarray(camera.deproject(uv, z[valid]), float).reshape(-1, 3)
-        p_WC = camera.X_WC.translation()
-        # Points along each ray a voxel apart, from ``near`` of the camera to a voxel before the surface (or the
-        # grid's farthest corner).
-        lengths = np.linalg.norm(p_W - p_WC, axis=1)
-        corners = np.array(np.meshgrid(*zip(lower, upper))).reshape(3, -1).T
-        reach = min(float(lengths.max(initial=0.0)), float(np.linalg.norm(corners - p_WC, axis=1).max()))
-        steps = np.arange(near, max(reach, near), options.voxel)
-        if not len(steps):
-            continue
-        direction = (p_W - p_WC) / lengths[:, None]
-        short = steps[None, :] < (lengths - options.voxel)[:, None]  # (rays, steps)
-        ray, step = np.nonzero(short)
-        points = p_WC + direction[ray] * steps[step, None]
-        index = np.floor((points - lower) / options.voxel).astype(int)
-        inside = np.all((index >= 0) & (index < shape), axis=1)
-        free[np.ravel_multi_index(index[inside].T, shape)] = True
-    return free.reshape(shape)
+    index = np.indices(shape).reshape(3, -1).T
+    p_W = lower + (index + 0.5) * options.voxel
+    seen = np.zeros(len(p_W), bool)
+    for _, camera in views:
+        uv, z = camera.project(p_W)
+        seen |= (z > near) & (uv[:, 0] >= -0.5) & (uv[:, 0] < camera.width - 0.5) & (uv[:, 1] >= -0.5) & (
+            uv[:, 1] < camera.height - 0.5)
+    return seen.reshape(shape)
 
 
-def solid_below(obstacles: np.ndarray, free: np.ndarray) -> np.ndarray:
-    """``obstacles`` (nx, ny, nz; z up) with each obstacle voxel extended down through the voxels not seen
-    ``free`` until one was (or the grid's floor)."""
+def solid_below(obstacles: np.ndarray, viewed: np.ndarray) -> np.ndarray:
+    """``obstacles`` (nx, ny, nz; z up) with each obstacle voxel extended down through the voxels no frame had
+    in view (``viewed`` False) until one had (or the grid's floor)."""
     solid = obstacles.copy()
     for k in range(solid.shape[2] - 2, -1, -1):
-        solid[:, :, k] |= solid[:, :, k + 1] & ~free[:, :, k]
+        solid[:, :, k] |= solid[:, :, k + 1] & ~viewed[:, :, k]
     return solid
 
 
@@ -146,7 +130,7 @@ def obstacle_boxes(views: Sequence[tuple[np.ndarray, CameraModel]], options: Occ
         dropped = index[~np.asarray(keep(p_W), bool)]
         grid[tuple(dropped.T)] = False
     if options.unseen_below and grid.any():
-        grid = solid_below(grid, observed_free(views, options))
+        grid = solid_below(grid, in_view(views, options))
     lower = np.asarray(options.lower, float)
     return [ObstacleBox(lower + (first + last + 1) * options.voxel / 2, (last - first + 1) * options.voxel)
             for first, last in merge_boxes(grid)]

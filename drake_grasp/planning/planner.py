@@ -223,7 +223,9 @@ class GraspPlanner(LeafSystem):
         """The held depth frame (NaN: no return) and the camera as the robot believes it took it, if connected."""
         if not self._depth.HasValue(context) or self._camera is None:
             return None
-        return depth_with_gaps(self._depth.Eval(context).data[:, :, 0]), self._camera.with_pose(self._X_WC.Eval(context))
+        # A copy of the pose: Eval hands back the port's cache entry, which the next look's frame rewrites.
+        X_WC = RigidTransform(self._X_WC.Eval(context))
+        return depth_with_gaps(self._depth.Eval(context).data[:, :, 0]), self._camera.with_pose(X_WC)
 
     # ------------------------------------------------------------------ the state machine
     def _update(self, context: Context, state: State) -> None:

@@ -67,6 +67,7 @@ KNOWN_MODELS = (ROBOT, "floor")  # what the robot models of its world: itself an
 WORKSPACE = OccupancyOptions(lower=(0.1, -1.0, 0.05), upper=(1.3, 1.0, 1.9), unseen_below=True)
 ROBOT_MARGIN = 0.04  # m: points this near the robot's own links (at its measured posture) are its own
 TARGET_MARGIN = 0.025  # m: points this near a held object's estimate are the object's (with perception's error)
+EXPLAINED = 0.03  # m: a depth this near the belief's rendering of the robot and objects is theirs
 SCENE_DEPTH_CLIP = 0.05  # m: a pixel's depth difference counts at most this much
 LOOK_TIMEOUT = 1.0  # s of simulated time a look may take to find every object
 # rad (pan, tilt) from the home posture of the search looks: the right and left of the workspace, then lower.
@@ -509,9 +510,11 @@ def leave_unknown_out_of_renders(station: Station, context: Context) -> None:
 
 def perceived_world(station: Station, context: Context, request: PlanRequest, instances: list[str]
                     ) -> PerceivedWorld:
-    """The obstacles every frame of the search (``request.views``) sees in the workspace, less the robot's
-    own points (within ROBOT_MARGIN of its links, at its measured posture) and the held objects' (within
-    TARGET_MARGIN of their estimates, which also takes perception's error), as boxes."""
+    """The obstacles every frame of the search (``request.views``) sees in the workspace, less what the belief
+    in station context ``context`` explains (:func:`unexplained`: the robot at its measured posture and the
+    held objects where vision put them, rendered through the believed camera, with their visual geometry),
+    the robot's own points (within ROBOT_MARGIN of its links' collision geometry) and the held objects'
+    (within TARGET_MARGIN of their estimates, which also takes perception's error), as boxes."""
     start = time.perf_counter()
     plant = station.plant
     query = station.scene_graph.get_query_output_port().Eval(
@@ -534,9 +537,19 @@ def perceived_world(station: Station, context: Context, request: PlanRequest, in
                     break
         return kept
 
-    boxes = obstacle_boxes(request.views, WORKSPACE, keep)
+    views = [(unexplained(station, context, depth, camera), camera) for depth, camera in request.views]
+    boxes = obstacle_boxes(views, WORKSPACE, keep)
     return PerceivedWorld(boxes, frozenset((*KNOWN_MODELS, *instances)), time.perf_counter() - start,
                           {"views": len(request.views)})
+
+
+def unexplained(station: Station, context: Context, depth: np.ndarray, camera: CameraModel) -> np.ndarray:
+    """``depth`` (NaN: no return) less the pixels within EXPLAINED of what station context ``context`` (a belief)
+    renders through ``camera``: the robot's own arms (their visual meshes, larger than the collision geometry
+    the margins measure from), the objects where it believes them, the floor."""
+    expected = station.render_depth_as(CAMERA, context, camera)
+    explained = np.isfinite(expected) & (expected > 0) & (np.abs(depth - expected) < EXPLAINED)
+    return np.where(explained, np.nan, depth).astype(np.float32)
 
 
 def _place(station: Station, context: Context, instance: str, X_WO: RigidTransform) -> None:
