@@ -94,7 +94,8 @@ class MountedCamera(LeafSystem):
         self._X_MC = X_MC
         self._X_WM = self.DeclareAbstractInputPort("X_WM", Value(RigidTransform()))
         self.DeclareAbstractOutputPort("X_WC", lambda: AbstractValue.Make(RigidTransform()),
-                                       lambda context, output: output.set_value(self._X_WM.Eval(context) @ self._X_MC))
+                                       lambda context, output: output.set_value(self._X_WM.Eval(context) @ self._X_MC),
+                                       prerequisites_of_calc={self.all_input_ports_ticket()})
 
 
 class CameraPoseRefinement(LeafSystem):
@@ -106,7 +107,9 @@ class CameraPoseRefinement(LeafSystem):
         self._camera, self._plane = camera, plane
         self._depth = self.DeclareAbstractInputPort("depth_image", Value(ImageDepth32F(camera.width, camera.height)))
         self._X_WC = self.DeclareAbstractInputPort("X_WC", Value(RigidTransform()))
-        self.DeclareAbstractOutputPort("X_WC", lambda: AbstractValue.Make(RigidTransform()), self._calc)
+        # Recomputed when a frame or the belief changes, not at every step.
+        self.DeclareAbstractOutputPort("X_WC", lambda: AbstractValue.Make(RigidTransform()), self._calc,
+                                       prerequisites_of_calc={self.all_input_ports_ticket()})
 
     def refinement(self, context: Context) -> Refinement:
         return refine_camera_pose(depth_with_gaps(self._depth.Eval(context).data[:, :, 0]),

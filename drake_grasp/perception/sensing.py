@@ -205,8 +205,11 @@ class KinematicCameraPose(_SeededSystem):
         self._context = plant.CreateDefaultContext()
         self._joints = [j for j in joint_chain(plant, body) if encoders and has_encoder(j)]
         self._state = self.DeclareVectorInputPort("state", plant.num_multibody_states())
-        self.DeclareAbstractOutputPort("X_WC", lambda: Value(RigidTransform()), self._calc)
-        self.DeclareAbstractOutputPort("X_WB", lambda: Value(RigidTransform()), self._calc_body)
+        # Recomputed when the held encoders or the trial's seed change, not at every step.
+        depends = {self.input_port_ticket(self._state.get_index()), self.all_parameters_ticket()}
+        self.DeclareAbstractOutputPort("X_WC", lambda: Value(RigidTransform()), self._calc, prerequisites_of_calc=depends)
+        self.DeclareAbstractOutputPort("X_WB", lambda: Value(RigidTransform()), self._calc_body,
+                                       prerequisites_of_calc=depends)
 
     @property
     def encoder_joints(self) -> list[str]:
