@@ -96,7 +96,7 @@ def _seen_tripod_scene(roll: float):
                                                                  station.robots["pr2"].model),
                           station.robots["pr2"].home, depth, camera, 0.15, [(depth, camera)])
     scene = station.diagram.CreateDefaultContext()
-    leave_unknown_out_of_renders(station, scene)
+    leave_unknown_out_of_renders(station, scene, tuple(rig.instances))
     poses, world = planning_scene(station, scene, request, [TaughtObject({}, rig.method.symmetry, rig.instances[0])])
     return station, X_WO, context, scene, poses, world
 

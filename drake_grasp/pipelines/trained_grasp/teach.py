@@ -6,7 +6,8 @@ system then records X_BO from vision and X_BG from the arm's forward kinematics,
 Teaching senses as the trials do (realistic sensing, a teaching session's ``seed``): the head camera's noisy
 frame, seen through the camera the robot believes in (its calibration on the head as its encoders put it,
 refined from the floor), and X_BG from the arm's encoders, each off by the session's offset; so a taught grasp
-carries the errors of real teaching.
+carries the errors of real teaching (the shipped ones 4-8 mm from the demonstrations; those errors are the
+session's camera and encoders, not noise: averaging five frames moved them by 0.4 mm at most).
 
 With ``--interactive`` (:class:`InteractiveTeacher`) the teacher jogs the wrist there with Meshcat sliders
 instead and presses a button to record.

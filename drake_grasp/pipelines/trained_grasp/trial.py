@@ -500,12 +500,11 @@ def planning_scene(station: Station, context: Context, request: PlanRequest, see
     return poses, perceived_world(station, context, request, [o.instance for o in seen])
 
 
-def leave_unknown_out_of_renders(station: Station, context: Context) -> None:
-    """Leave every model the robot does not know (not KNOWN_MODELS, not a held object) out of the renders of
-    station context ``context`` (a planning scene's belief: the roll hypotheses show the object alone)."""
-    held = {hold.object.model_instance() for hold in station.holds}
-    known = set(KNOWN_MODELS) | {station.plant.GetModelInstanceName(m) for m in held}
-    leave_out_of_renders(station, context, unknown_models(station, frozenset(known)))
+def leave_unknown_out_of_renders(station: Station, context: Context, objects: tuple[str, ...]) -> None:
+    """Leave every model the robot does not know (not KNOWN_MODELS, not one of the ``objects`` it knows, by model
+    instance) out of the renders of station context ``context`` (a planning scene's belief: the roll hypotheses
+    show the object alone)."""
+    leave_out_of_renders(station, context, unknown_models(station, frozenset((*KNOWN_MODELS, *objects))))
 
 
 def perceived_world(station: Station, context: Context, request: PlanRequest, instances: list[str]
@@ -638,7 +637,9 @@ class TaughtGraspTransform:
     def __init__(self, planning: PlanningScene, known: tuple[str, ...] = ()):
         self._planning = planning  # its belief: the world as believed, rebuilt for each request
         self._known = known
-        leave_unknown_out_of_renders(planning.station, planning.belief)
+        station = planning.station
+        told = tuple(station.plant.GetModelInstanceName(h.object.model_instance()) for h in station.holds)
+        leave_unknown_out_of_renders(station, planning.belief, known or told)
 
     def targets(self, request: PlanRequest, task: TaughtTask) -> GraspTargets | PlanFailure:
         if task is None:
