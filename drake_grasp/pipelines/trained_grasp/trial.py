@@ -282,7 +282,8 @@ def held_objects_rig(holders: tuple[str, ...], objects: tuple[str, ...], scenari
         scenario.directives.append(ModelDirective(add_model=AddModel(file=held_object(name).file, name=name)))
     station = build_station(scenario, meshcat=meshcat, source=f"{scenario_name} holding {', '.join(objects)}")
     for k, name in enumerate(others):  # the known objects not presented, parked out of view
-        station.plant.SetDefaultFloatingBaseBodyPose(station.object_body(name), RigidTransform(PARKING + [0.3 * k, 0.0, 0.0]))
+        X_WB = RigidTransform(PARKING + [0.3 * k, 0.0, 0.0])
+        station.plant.SetDefaultFloatingBaseBodyPose(station.object_body(name), X_WB)
     methods = [obj.method() for obj in held]
     recogniser = None
     estimators, annotators = [m.estimator for m in methods], [m.annotate for m in methods]
