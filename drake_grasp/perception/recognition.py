@@ -38,7 +38,8 @@ class Recogniser:
         best = valid[name]
         return PoseEstimate(True, best.quality, "", {**best.details, "object": name, "recognition": said}, best.X_WO)
 
-    def annotate(self, rgb: np.ndarray, estimate: PoseEstimate, camera: CameraModel) -> np.ndarray:
-        """The recognised object's method's drawing (the first method's when nothing was recognised)."""
+    def annotate(self, rgb: np.ndarray, estimate: PoseEstimate, camera: CameraModel, *, row: int = 0) -> np.ndarray:
+        """The recognised object's method's drawing, captioned on ``row`` (the first method's when nothing was
+        recognised)."""
         method = self.methods.get(estimate.details.get("object"), next(iter(self.methods.values())))
-        return method.annotate(rgb, estimate, camera)
+        return method.annotate(rgb, estimate, camera, row=row)
