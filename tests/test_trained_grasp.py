@@ -25,13 +25,13 @@ def wrench_side_grasps():
 
 def test_teaching_records_the_demonstrated_grasp(wrench_side_grasps):
     """Taught as the trials sense: the demonstration with the errors of vision, the believed camera and the arm's
-    encoders (a few mm), and another teaching session's errors are others."""
+    encoders (a few mm); another teaching session on the same robot differs by its sensor noise alone."""
     taught = wrench_side_grasps[("wrench", "side", "right")]
     translation, rotation = pose_error(taught.X_OG, DEMONSTRATIONS[("wrench", "side")])
     assert 0.0005 < translation < 0.015 and np.degrees(rotation) < 5.0
     assert taught.vision_method == "color-markers" and taught.arm == "right"
     again = teach("wrench", "side", "right", seed=1)
-    assert pose_error(again.X_OG, taught.X_OG)[0] > 0.0005
+    assert 0.0 < pose_error(again.X_OG, taught.X_OG)[0] < 0.002
 
 
 def test_symmetric_variants_are_the_same_grasp_of_a_symmetric_object():

@@ -359,7 +359,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--timeout", type=float, metavar="S", help="--interactive: give up after S seconds unrecorded")
     p.add_argument("--grasps", help="folder for the taught-grasp file (default: --out)")
     p.add_argument("--seed", type=int, default=0,
-                   help="the teaching session's sensor noise and encoder offsets (default 0)")
+                   help="the teaching session's sensor noise (default 0; the encoders are the robot's own)")
 
     p = command("reproduce", cmd_reproduce, "a paper's experiment, its tables rebuilt from measurement ('all': each "
                 "pipeline's in turn, into OUT/<pipeline>, and a table of their headline figures)")

@@ -30,7 +30,8 @@ class RobotDriver:
     apply to all of them, ``gains`` overrides them per joint (``[kp, kd]``). With ``gravity_compensated``
     the robot's own links feel no gravity (a perfectly gravity-compensating controller); payloads and
     contacts still load the joints. With ``encoder_offsets``, under realistic sensing each posture joint's
-    encoder reads off by a per-trial offset (:mod:`drake_grasp.perception.sensing`), and the PD servos the reading.
+    encoder reads off by the robot's own fixed offset, drawn from ``encoder_seed``
+    (:mod:`drake_grasp.perception.sensing`), and the PD servos the reading.
     """
 
     model: str = ""
@@ -39,5 +40,6 @@ class RobotDriver:
     gains: dict[str, list[float]] = dc.field(default_factory=dict)
     gravity_compensated: bool = True
     encoder_offsets: bool = False
+    encoder_seed: int = 0  # which robot: its encoders' offsets
     arms: dict[str, ArmDriver] = dc.field(default_factory=dict)
     grippers: dict[str, GripperDriver] = dc.field(default_factory=dict)

@@ -12,11 +12,12 @@ A scenario's ``sensing`` is ``"ideal"`` (rendered images and the camera's true p
   (a step of z^2 / (8 f b), f b = 43.5 px m: 2.9 mm at 1 m).
 * **Colour** (:func:`camera_colour`): an exposure gain per trial (0.85-1.15, auto-exposure settling
   differently each time) and per frame (+-2 %), and Gaussian read noise of 2 grey levels.
-* **Encoders** (:func:`encoder_offset`): each joint's encoder reads off by an offset per trial (standard
-  deviation 0.2 deg for a revolute joint; 0.5 mm for a prismatic one: the PR2's torso lift). A robot whose
-  scenario driver says ``encoder_offsets`` reads every posture joint so (:class:`EncoderOffsets`: its
-  ``position_measured`` and ``state``), and its PD servos the reading, so each joint settles off its command
-  by the offset while the robot believes it there.
+* **Encoders** (:func:`encoder_offsets`): a robot's encoders each read off by a fixed offset, the robot's own
+  (drawn once from its driver's ``encoder_seed``: standard deviation 0.2 deg for a revolute joint, 0.5 mm for a
+  prismatic one such as the PR2's torso lift). A robot whose scenario driver says ``encoder_offsets`` reads every
+  posture joint so (its ``position_measured`` and ``state``), and its PD servos the reading, so each joint
+  settles off its command by its offset while the robot believes it there. The offsets belong to the robot, not
+  to a trial: what it is taught on it carries the same errors it grasps with (the paper's relative grasps).
 * **Camera pose** (:class:`KinematicCameraPose`): the camera's pose as the robot knows it, forward kinematics
   of its measured joint positions (the same offsets on the joints from the world to the camera: the PR2
   head's torso lift, pan and tilt), and a mounting calibration error of the camera's position (2 mm) per
@@ -152,11 +153,11 @@ def joint_chain(plant: MultibodyPlant, body: Body) -> list[Joint]:
     return joints[::-1]
 
 
-def encoder_offset(seed: np.ndarray, joint: Joint) -> float:
-    """How far one-degree-of-freedom ``joint``'s encoder reads off in the trial of ``seed`` (rad or m): one draw
-    per joint name, so every system reading that joint reads the same."""
-    draw = _trial_rng(seed, 4, zlib.crc32(joint.name().encode())).standard_normal()
-    return float(ENCODER_SIGMA[joint.type_name()] * draw)
+def encoder_offsets(joints: list[Joint], seed: int) -> dict[str, float]:
+    """How far each one-degree-of-freedom joint's encoder of a robot reads off (rad or m, by joint name): the
+    robot's own offsets, one draw per joint name from the robot's ``seed``."""
+    return {joint.name(): float(ENCODER_SIGMA[joint.type_name()] * np.random.default_rng(
+        [seed, zlib.crc32(joint.name().encode())]).standard_normal()) for joint in joints if has_encoder(joint)}
 
 
 def has_encoder(joint: Joint) -> bool:
@@ -164,63 +165,30 @@ def has_encoder(joint: Joint) -> bool:
     return joint.num_positions() == 1 and joint.type_name() in ENCODER_SIGMA
 
 
-class EncoderOffsets(_SeededSystem):
-    """A robot's encoder offsets in a trial (:func:`encoder_offset` of each of ``joints``, its posture joints):
-    ``posture`` (the offsets in the posture's order), ``state`` (laid into the robot model's state vector of
-    ``num_states``, the joints at ``position_index``, its velocities untouched) and ``correction`` (minus
-    ``posture``: added to the command, the PD that servos the reading puts the joint there). Computed once a
-    trial: the outputs depend on the seed parameter alone."""
-
-    def __init__(self, joints: list[Joint], position_index: np.ndarray, num_states: int):
-        super().__init__()
-        self._joints, self._index = joints, np.asarray(position_index, int)
-        n, depends = len(joints), {self.all_parameters_ticket()}
-        self.DeclareVectorOutputPort("posture", n, self._calc_posture, prerequisites_of_calc=depends)
-        self.DeclareVectorOutputPort("state", num_states, self._calc_state, prerequisites_of_calc=depends)
-        self.DeclareVectorOutputPort("correction", n, lambda context, output: output.SetFromVector(
-            -self._offsets(context)), prerequisites_of_calc=depends)
-
-    def _offsets(self, context: Context) -> np.ndarray:
-        seed = self.seed(context)
-        return np.array([encoder_offset(seed, joint) for joint in self._joints])
-
-    def _calc_posture(self, context: Context, output: BasicVector) -> None:
-        output.SetFromVector(self._offsets(context))
-
-    def _calc_state(self, context: Context, output: BasicVector) -> None:
-        state = np.zeros(output.size())
-        state[self._index] = self._offsets(context)
-        output.SetFromVector(state)
-
-
 class KinematicCameraPose(_SeededSystem):
     """``X_WC`` as the robot knows it: forward kinematics of the measured plant positions (``state`` in, the
-    whole plant's, held with the frames) with the trial's offset on each encoder between the world and the
-    camera body (:func:`encoder_offset`), times a per-trial mounting error of X_BC; ``X_WB``, the camera body's
-    pose from the same encoders (for a camera whose mount on it was calibrated)."""
+    whole plant's, held with the frames) with its encoders' ``offsets`` (by joint name: :func:`encoder_offsets`)
+    on the joints between the world and the camera body, times a per-trial mounting error of X_BC; ``X_WB``,
+    the camera body's pose from the same encoders (for a camera whose mount on it was calibrated)."""
 
-    def __init__(self, plant: MultibodyPlant, body: Body, X_BC: RigidTransform, encoders: bool = True):
+    def __init__(self, plant: MultibodyPlant, body: Body, X_BC: RigidTransform, offsets: dict[str, float]):
         super().__init__()
         self._plant, self._body, self._X_BC = plant, body, X_BC
         self._context = plant.CreateDefaultContext()
-        self._joints = [j for j in joint_chain(plant, body) if encoders and has_encoder(j)]
+        self._offsets = {j.position_start(): offsets[j.name()] for j in joint_chain(plant, body) if j.name() in offsets}
         self._state = self.DeclareVectorInputPort("state", plant.num_multibody_states())
         # Recomputed when the held encoders or the trial's seed change, not at every step.
         depends = {self.input_port_ticket(self._state.get_index()), self.all_parameters_ticket()}
-        self.DeclareAbstractOutputPort("X_WC", lambda: Value(RigidTransform()), self._calc, prerequisites_of_calc=depends)
+        self.DeclareAbstractOutputPort("X_WC", lambda: Value(RigidTransform()), self._calc,
+                                       prerequisites_of_calc=depends)
         self.DeclareAbstractOutputPort("X_WB", lambda: Value(RigidTransform()), self._calc_body,
                                        prerequisites_of_calc=depends)
 
-    @property
-    def encoder_joints(self) -> list[str]:
-        return [j.name() for j in self._joints]
-
     def _measured_body(self, context: Context) -> RigidTransform:
         """X_WB from the encoders as read."""
-        seed = self.seed(context)
         q = self._state.Eval(context)[:self._plant.num_positions()].copy()
-        for joint in self._joints:
-            q[joint.position_start()] += encoder_offset(seed, joint)
+        for start, offset in self._offsets.items():
+            q[start] += offset
         self._plant.SetPositions(self._context, q)
         return self._body.EvalPoseInWorld(self._context)
 

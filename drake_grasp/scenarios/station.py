@@ -16,7 +16,7 @@ Exported ports (``name`` is a robot, gripper or camera name from the scenario):
   drives,
   ``<robot>.position_measured``, ``<robot>.velocity_estimated``, ``<robot>.<gripper>_opening_measured``,
   ``<robot>.state`` (as its encoders read them: a driver's ``encoder_offsets`` under realistic sensing puts each
-  posture joint's reading off by the trial's offset; the truth otherwise)
+  posture joint's reading off by the robot's own offset, ``Station.encoder_offsets``; the truth otherwise)
 * ``body_poses``, ``query_object``, ``contact_results``
 """
 
@@ -46,7 +46,7 @@ from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant
 from pydrake.multibody.tree import Body, Frame, ModelInstanceIndex, MultibodyConstraintId
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Context, Diagram, DiagramBuilder, InputPort, LeafSystem, OutputPort
-from pydrake.systems.primitives import Adder, ZeroOrderHold
+from pydrake.systems.primitives import Adder, ConstantVectorSource, ZeroOrderHold
 from pydrake.systems.sensors import CameraConfig, RgbdSensor
 
 from drake_grasp.control.joint_pd import (
@@ -58,7 +58,7 @@ from drake_grasp.control.joint_pd import (
 )
 from drake_grasp.errors import UserError
 from drake_grasp.perception.camera import CameraModel
-from drake_grasp.perception.sensing import EncoderOffsets, KinematicCameraPose, NoisyImage, set_sensing_seed
+from drake_grasp.perception.sensing import KinematicCameraPose, NoisyImage, encoder_offsets, set_sensing_seed
 from drake_grasp.profiling import Stopwatch
 from drake_grasp.scenarios.scenario import Hold, Scenario, package_map
 
@@ -88,6 +88,8 @@ class Station:
     meshcat: Meshcat | None = None
     visualizer: MeshcatVisualizer | None = None
     stopwatch: Stopwatch = field(default_factory=Stopwatch)  # its cameras' and sensor models' seconds
+    # How far each joint's encoder of its robots reads off (by name; the readings carry it under realistic sensing).
+    encoder_offsets: dict[str, float] = field(default_factory=dict)
 
     # Every method takes the station diagram's own context: the root context when the station is simulated
     # alone, ``station.diagram.GetMyMutableContextFromRoot(root)`` when it is part of a larger diagram.
@@ -169,7 +171,8 @@ class Station:
         believed = DepthRenderCamera(RenderCameraCore(core.renderer_name(), camera.camera_info(), core.clipping(),
                                                       RigidTransform()),
                                      depth.depth_range())
-        query = self.scene_graph.get_query_output_port().Eval(self.diagram.GetSubsystemContext(self.scene_graph, context))
+        scene_graph_context = self.diagram.GetSubsystemContext(self.scene_graph, context)
+        query = self.scene_graph.get_query_output_port().Eval(scene_graph_context)
         return query.RenderDepthImage(believed, self.scene_graph.world_frame_id(), camera.X_WC).data[:, :, 0].copy()
 
     def fixture_top(self, context: Context, fixture: str) -> RigidTransform:
@@ -269,13 +272,18 @@ def build_station(scenario: Scenario, *, meshcat: Meshcat | None = None, source:
         _exclude_collisions(plant, scene_graph, hold.holder.model_instance(), hold.object.body())
 
     robots: dict[str, RobotLayout] = {}
+    encoders: dict[str, float] = {}  # the robots' encoder offsets by joint name (read under realistic sensing)
     for name, driver in scenario.robots.items():
         layout = configure_robot(plant, name, driver, source)
         robots[name] = layout
         commands = add_robot_drivers(builder, plant, layout)
         state = plant.get_state_output_port(layout.model)
-        if driver.encoder_offsets and scenario.sensing == "realistic":
-            commands["position_command"], state = _add_encoders(builder, plant, layout, commands["position_command"])
+        offsets = encoder_offsets([plant.GetJointByName(j, layout.model) for j in layout.posture_joints],
+                                  driver.encoder_seed) if driver.encoder_offsets else {}
+        encoders.update(offsets)
+        if offsets and scenario.sensing == "realistic":
+            commands["position_command"], state = _add_encoders(builder, plant, layout, offsets,
+                                                                commands["position_command"])
         for suffix, port in commands.items():
             builder.ExportInput(port, f"{name}.{suffix}")
         demux = builder.AddNamedSystem(
@@ -293,7 +301,8 @@ def build_station(scenario: Scenario, *, meshcat: Meshcat | None = None, source:
     stopwatch = Stopwatch()
     for name, config in scenario.cameras.items():
         config.name = name
-        _add_camera(builder, plant, scene_graph, name, config, source, scenario.sensing == "realistic", stopwatch)
+        _add_camera(builder, plant, scene_graph, name, config, source, scenario.sensing == "realistic", stopwatch,
+                    encoders)
         cameras[name] = config
 
     builder.ExportOutput(plant.get_body_poses_output_port(), "body_poses")
@@ -306,30 +315,33 @@ def build_station(scenario: Scenario, *, meshcat: Meshcat | None = None, source:
         )
     diagram = builder.Build()
     diagram.set_name("station")
-    return Station(diagram, plant, scene_graph, scenario, robots, cameras, holds, meshcat, visualizer, stopwatch)
+    return Station(diagram, plant, scene_graph, scenario, robots, cameras, holds, meshcat, visualizer, stopwatch,
+                   encoders)
 
 
-def _add_encoders(builder: DiagramBuilder, plant: MultibodyPlant, layout: RobotLayout, position_command: InputPort
-                  ) -> tuple[InputPort, OutputPort]:
-    """A robot's encoders off by the trial's offsets (:class:`~drake_grasp.perception.sensing.EncoderOffsets`),
-    between the plant and the robot's command and readings: the posture command goes to the drivers'
+def _add_encoders(builder: DiagramBuilder, plant: MultibodyPlant, layout: RobotLayout, offsets: dict[str, float],
+                  position_command: InputPort) -> tuple[InputPort, OutputPort]:
+    """A robot's encoders off by its ``offsets`` (by joint name: ``perception.sensing.encoder_offsets``), between
+    the plant and the robot's command and readings: the posture command goes to the drivers'
     ``position_command`` less the offsets (the PD servos what the encoders read), and the model's state is read
     plus them. Returns the command input and the measured state."""
-    joints = [plant.GetJointByName(j, layout.model) for j in layout.posture_joints]
-    nq, nv = plant.num_positions(layout.model), plant.num_velocities(layout.model)
-    offsets = builder.AddNamedSystem(f"{layout.name}_encoder_offsets", EncoderOffsets(
-        joints, layout.position_slices[layout.posture_actuator_indices()], nq + nv))
-    command = builder.AddNamedSystem(f"{layout.name}_encoder_command", Adder(2, len(joints)))
-    builder.Connect(offsets.GetOutputPort("correction"), command.get_input_port(1))
+    posture = np.array([offsets.get(j, 0.0) for j in layout.posture_joints])
+    state = np.zeros(plant.num_positions(layout.model) + plant.num_velocities(layout.model))
+    state[layout.position_slices[layout.posture_actuator_indices()]] = posture
+    command = builder.AddNamedSystem(f"{layout.name}_encoder_command", Adder(2, len(posture)))
+    builder.Connect(builder.AddNamedSystem(f"{layout.name}_encoder_correction", ConstantVectorSource(-posture))
+                    .get_output_port(), command.get_input_port(1))
     builder.Connect(command.get_output_port(), position_command)
-    reading = builder.AddNamedSystem(f"{layout.name}_encoder_reading", Adder(2, nq + nv))
+    reading = builder.AddNamedSystem(f"{layout.name}_encoder_reading", Adder(2, len(state)))
     builder.Connect(plant.get_state_output_port(layout.model), reading.get_input_port(0))
-    builder.Connect(offsets.GetOutputPort("state"), reading.get_input_port(1))
+    builder.Connect(builder.AddNamedSystem(f"{layout.name}_encoder_offsets", ConstantVectorSource(state))
+                    .get_output_port(), reading.get_input_port(1))
     return command.get_input_port(0), reading.get_output_port()
 
 
 def _add_camera(builder: DiagramBuilder, plant: MultibodyPlant, scene_graph: SceneGraph, name: str,
-                config: CameraConfig, source: str, realistic: bool, stopwatch: Stopwatch) -> None:
+                config: CameraConfig, source: str, realistic: bool, stopwatch: Stopwatch,
+                encoders: dict[str, float]) -> None:
     """An RgbdSensor for ``config`` (rendered by RenderEngineVtk) whose images are sampled and held at
     ``config.fps``, as a real camera's frames are (ApplyCameraConfig would also publish them over LCM);
     exported as ``<name>.rgb_image`` / ``.depth_image`` / ``.label_image``, its pose as ``<name>.X_WC`` (live)
@@ -415,7 +427,7 @@ def _add_camera(builder: DiagramBuilder, plant: MultibodyPlant, scene_graph: Sce
         period_sec=1.0 / config.fps, vector_size=plant.num_multibody_states(), offset_sec=config.capture_offset))
     builder.Connect(plant.get_state_output_port(), held_state.get_input_port())
     measured = builder.AddNamedSystem(f"{name}_kinematic_pose", KinematicCameraPose(
-        plant, frame.body(), X_BodyS @ config.X_BC.GetDeterministicValue(), encoders=base != "world"))
+        plant, frame.body(), X_BodyS @ config.X_BC.GetDeterministicValue(), encoders))
     builder.Connect(held_state.get_output_port(), measured.get_input_port())
     builder.ExportOutput(measured.GetOutputPort("X_WC"), f"{name}.X_WC_measured")
     builder.ExportOutput(measured.GetOutputPort("X_WB"), f"{name}.X_WB_measured")

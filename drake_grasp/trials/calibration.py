@@ -49,7 +49,7 @@ from drake_grasp.perception.calibration import (
 )
 from drake_grasp.perception.camera import CameraModel
 from drake_grasp.perception.drawing import draw_text
-from drake_grasp.perception.sensing import ENCODER_SIGMA, EXPOSURE_RANGE, camera_colour, joint_chain
+from drake_grasp.perception.sensing import ENCODER_SIGMA, EXPOSURE_RANGE, camera_colour, has_encoder, joint_chain
 from drake_grasp.planning.ik import IkOptions, solve_arm_ik
 from drake_grasp.planning.scene import PlanningScene
 from drake_grasp.poses import pose_error
@@ -161,7 +161,8 @@ def _hand_eye(station: Station, context, camera_name: str, truth: CameraModel, b
               out: Path) -> tuple[HandEye, dict[str, Any]]:
     """The robot holds ``board`` in its gripper and shows it to the camera at ``views`` poses its arm reaches
     (Drake IK to a pose facing the camera; a camera on a head turns it too, up to MOUNT_TURN a joint). Its
-    encoders are each off by a fixed offset (realistic sensing's ENCODER_SIGMA); :func:`solve_hand_eye` fits
+    encoders are each off by a fixed offset (the robot's own where the station models its encoders, else drawn
+    with realistic sensing's ENCODER_SIGMA); :func:`solve_hand_eye` fits
     the camera in its mount frame (the world for a fixed camera), the board in the gripper and the offsets of
     the joints between them."""
     plant, plant_context = station.plant, station.plant_context(context)
@@ -173,11 +174,13 @@ def _hand_eye(station: Station, context, camera_name: str, truth: CameraModel, b
     arm_joints = [j for j in joint_chain(plant, scene.G.body()) if j.num_positions() == 1]
     # The joints whose offsets the views tell apart: those between the camera and the gripper (the torso, in
     # both chains, cancels).
-    fitted = [j for j in arm_joints + mount_joints if (j in arm_joints) != (j in mount_joints)
-              and j.type_name() in ENCODER_SIGMA]
+    fitted = [j for j in arm_joints + mount_joints if (j in arm_joints) != (j in mount_joints) and has_encoder(j)]
     every = [plant.get_joint(i) for i in plant.GetJointIndices()]
     offsets = {j.position_start(): ENCODER_SIGMA[j.type_name()] * rng.standard_normal()
-               for j in every if j.num_positions() == 1 and j.type_name() in ENCODER_SIGMA}
+               for j in every if has_encoder(j)}
+    # A robot whose encoders its scenario models reads off by its own offsets (the ones its trials read).
+    offsets |= {j.position_start(): station.encoder_offsets[j.name()] for j in every
+                if j.name() in station.encoder_offsets}
     height = board.size[1]
     # The board clamped by its edge between the fingers (they close along y_G): its face along y_G, its printed
     # top away from the palm along x_G. Unknown to the fit.

@@ -5,9 +5,8 @@ The object sits on the tripod in front of the arm; the teacher's demonstrated gr
 system then records X_BO from vision and X_BG from the arm's forward kinematics, and X_OG = X_BO^-1 X_BG.
 Teaching senses as the trials do (realistic sensing, a teaching session's ``seed``): the head camera's noisy
 frame, seen through the camera the robot believes in (its calibration on the head as its encoders put it,
-refined from the floor), and X_BG from the arm's encoders, each off by the session's offset; so a taught grasp
-carries the errors of real teaching (the shipped ones 4-8 mm from the demonstrations; those errors are the
-session's camera and encoders, not noise: averaging five frames moved them by 0.4 mm at most).
+refined from the floor), and X_BG from the arm's encoders, each off by the robot's own offset; so a taught grasp
+carries the errors of real teaching, and the robot grasps with the encoders it was taught with.
 
 With ``--interactive`` (:class:`InteractiveTeacher`) the teacher jogs the wrist there with Meshcat sliders
 instead and presses a button to record.
@@ -32,7 +31,7 @@ from drake_grasp.grasping.taught import TaughtGrasp
 from drake_grasp.grasping.transforms import grasp_pose, pregrasp_pose, taught_relative_grasp
 from drake_grasp.perception.camera import CameraModel
 from drake_grasp.perception.camera_pose import refine_camera_pose
-from drake_grasp.perception.sensing import EXPOSURE_RANGE, camera_colour, encoder_offset, has_encoder, kinect_depth
+from drake_grasp.perception.sensing import EXPOSURE_RANGE, camera_colour, kinect_depth
 from drake_grasp.pipelines.trained_grasp.trial import (
     CAMERA,
     FLOOR,
@@ -80,7 +79,7 @@ class TeachingScene:
     X_BO: RigidTransform  # where vision puts it
     X_OG_demo: RigidTransform  # the demonstrated grasp
     options: IkOptions
-    seed: int = 0  # the teaching session's: its sensor noise and encoder offsets
+    seed: int = 0  # the teaching session's: its sensor noise
 
     @property
     def X_WG_demo(self) -> RigidTransform:
@@ -104,7 +103,7 @@ class TeachingScene:
 
     def X_BG(self) -> RigidTransform:
         """The tool frame's pose by forward kinematics of the current posture as the encoders read it."""
-        return self.tool.CalcPoseInWorld(read_encoders(self.station, self.context, self.seed))
+        return self.tool.CalcPoseInWorld(read_encoders(self.station, self.context))
 
     def record(self, how: str) -> TaughtGrasp:
         """Eq. 3 at the current posture: X_OG = X_BO^-1 X_BG. The note gives, for the reader only, how far vision
@@ -118,17 +117,14 @@ class TeachingScene:
                            f"{vision_mm:.2f} mm, the taught grasp {taught_mm:.2f} mm from the demonstration")
 
 
-def read_encoders(station: Station, context: Context, seed: int) -> Context:
-    """A plant context at the robot's posture in station ``context`` as its encoders read it in teaching session
-    ``seed`` (every posture joint off by :func:`~drake_grasp.perception.sensing.encoder_offset`, as the station's
-    encoders read in a trial)."""
+def read_encoders(station: Station, context: Context) -> Context:
+    """A plant context at the robot's posture in station ``context`` as its encoders read it (every posture joint
+    off by the robot's own offset, ``station.encoder_offsets``, as in a trial)."""
     plant = station.plant
     reading = plant.CreateDefaultContext()
     q = plant.GetPositions(station.plant_context(context)).copy()
-    layout = station.robots[ROBOT]
-    for joint in (plant.GetJointByName(name, layout.model) for name in layout.posture_joints):
-        if has_encoder(joint):
-            q[joint.position_start()] += encoder_offset(np.array([seed, TEACHING_STREAM]), joint)
+    for name, offset in station.encoder_offsets.items():
+        q[plant.GetJointByName(name, station.robots[ROBOT].model).position_start()] += offset
     plant.SetPositions(reading, q)
     return reading
 
@@ -142,7 +138,7 @@ def sensed_view(station: Station, context: Context, seed: int) -> tuple[np.ndarr
     rgb = camera_colour(images["rgb"], rng, rng.uniform(*EXPOSURE_RANGE))
     depth = kinect_depth(images["depth"], rng)
     calibration = CameraModel.from_yaml(HEAD_CAMERA)
-    X_WM = station.camera_body(CAMERA).EvalPoseInWorld(read_encoders(station, context, seed))
+    X_WM = station.camera_body(CAMERA).EvalPoseInWorld(read_encoders(station, context))
     camera = calibration.with_pose(X_WM @ calibration.X_MC)
     refined = refine_camera_pose(depth, camera, FLOOR)
     return rgb, np.nan_to_num(depth, nan=0.0), camera.with_pose(refined.X_WC) if refined.refined else camera
@@ -159,7 +155,7 @@ def set_up_teaching(object_name: str, grasp: str, arm: str, meshcat: Meshcat | N
     if grasp not in demonstrations:
         raise UserError(f"no {grasp} grasp is demonstrated for '{object_name}' (it has: {', '.join(demonstrations)})")
     X_OG_demo = demonstrations[grasp]
-    rig = trial_rig("tripod", object_name, meshcat, sensing="ideal")  # teaching renders the sensor directly
+    rig = trial_rig("tripod", object_name, meshcat)  # realistic sensing's robot; teaching renders the sensor directly
     station = rig.station
     context = station.diagram.CreateDefaultContext()
     look_at(station, context, arm)
