@@ -160,6 +160,14 @@ def encoder_offsets(joints: list[Joint], seed: int) -> dict[str, float]:
         [seed, zlib.crc32(joint.name().encode())]).standard_normal()) for joint in joints if has_encoder(joint)}
 
 
+def encoder_reading(plant: MultibodyPlant, q: np.ndarray, offsets: dict[str, float]) -> np.ndarray:
+    """The plant's positions ``q`` as encoders off by ``offsets`` (by joint name) read them."""
+    q_read = np.array(q, float)
+    for name, offset in offsets.items():
+        q_read[plant.GetJointByName(name).position_start()] += offset
+    return q_read
+
+
 def has_encoder(joint: Joint) -> bool:
     """Whether ``joint`` is read by one encoder (revolute or prismatic)."""
     return joint.num_positions() == 1 and joint.type_name() in ENCODER_SIGMA
@@ -175,7 +183,7 @@ class KinematicCameraPose(_SeededSystem):
         super().__init__()
         self._plant, self._body, self._X_BC = plant, body, X_BC
         self._context = plant.CreateDefaultContext()
-        self._offsets = {j.position_start(): offsets[j.name()] for j in joint_chain(plant, body) if j.name() in offsets}
+        self._offsets = {j.name(): offsets[j.name()] for j in joint_chain(plant, body) if j.name() in offsets}
         self._state = self.DeclareVectorInputPort("state", plant.num_multibody_states())
         # Recomputed when the held encoders or the trial's seed change, not at every step.
         depends = {self.input_port_ticket(self._state.get_index()), self.all_parameters_ticket()}
@@ -186,10 +194,8 @@ class KinematicCameraPose(_SeededSystem):
 
     def _measured_body(self, context: Context) -> RigidTransform:
         """X_WB from the encoders as read."""
-        q = self._state.Eval(context)[:self._plant.num_positions()].copy()
-        for start, offset in self._offsets.items():
-            q[start] += offset
-        self._plant.SetPositions(self._context, q)
+        q = self._state.Eval(context)[:self._plant.num_positions()]
+        self._plant.SetPositions(self._context, encoder_reading(self._plant, q, self._offsets))
         return self._body.EvalPoseInWorld(self._context)
 
     def _calc(self, context: Context, output: AbstractValue) -> None:

@@ -31,7 +31,7 @@ from drake_grasp.grasping.taught import TaughtGrasp
 from drake_grasp.grasping.transforms import grasp_pose, pregrasp_pose, taught_relative_grasp
 from drake_grasp.perception.camera import CameraModel
 from drake_grasp.perception.camera_pose import refine_camera_pose
-from drake_grasp.perception.sensing import EXPOSURE_RANGE, camera_colour, kinect_depth
+from drake_grasp.perception.sensing import EXPOSURE_RANGE, camera_colour, encoder_reading, kinect_depth
 from drake_grasp.pipelines.trained_grasp.trial import (
     CAMERA,
     FLOOR,
@@ -122,10 +122,8 @@ def read_encoders(station: Station, context: Context) -> Context:
     off by the robot's own offset, ``station.encoder_offsets``, as in a trial)."""
     plant = station.plant
     reading = plant.CreateDefaultContext()
-    q = plant.GetPositions(station.plant_context(context)).copy()
-    for name, offset in station.encoder_offsets.items():
-        q[plant.GetJointByName(name, station.robots[ROBOT].model).position_start()] += offset
-    plant.SetPositions(reading, q)
+    plant.SetPositions(reading, encoder_reading(plant, plant.GetPositions(station.plant_context(context)),
+                                                station.encoder_offsets))
     return reading
 
 
