@@ -201,7 +201,7 @@ class Station:
         plant, plant_context = self.plant, self.plant_context(context)
         for k, name in enumerate(names):
             body = self.object_body(name)
-            plant.SetFreeBodyPose(plant_context, body, poses.get(name, RigidTransform(PARKING + [0.3 * k, 0.0, 0.0])))
+            plant.SetFreeBodyPose(plant_context, body, poses.get(name, parking(k)))
             plant.SetFreeBodySpatialVelocity(plant_context, body, SpatialVelocity(np.zeros(3), np.zeros(3)))
 
     def set_sensing_seed(self, context: Context, seed: tuple[int, int]) -> None:
@@ -249,6 +249,11 @@ class _Shutter(LeafSystem):
             return
         with self._stopwatch.measure("render"):  # the camera renders when its image is pulled (less a sensor model's own)
             output.SetFrom(self._image.EvalAbstract(context))
+
+
+def parking(k: int) -> RigidTransform:
+    """The ``k``-th spot where a free object waits out of the scene: on the floor, 0.3 m apart from PARKING."""
+    return RigidTransform(PARKING + [0.3 * k, 0.0, 0.0])
 
 
 def build_station(scenario: Scenario, *, meshcat: Meshcat | None = None, source: str = "scenario") -> Station:

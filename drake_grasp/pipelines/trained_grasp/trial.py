@@ -47,7 +47,7 @@ from drake_grasp.planning.scene import PlanningScene
 from drake_grasp.planning.world import leave_out_of_renders, unknown_models
 from drake_grasp.poses import pose_error
 from drake_grasp.scenarios.scenario import load_scenario
-from drake_grasp.scenarios.station import PARKING, Station, build_station
+from drake_grasp.scenarios.station import Station, build_station, parking
 from drake_grasp.trials.rig import TrialRig, build_trial_rig
 from drake_grasp.trials.runner import TrialFigures, TrialOutcome, TrialRun, conclude, timing_record
 
@@ -282,8 +282,7 @@ def held_objects_rig(holders: tuple[str, ...], objects: tuple[str, ...], scenari
         scenario.directives.append(ModelDirective(add_model=AddModel(file=held_object(name).file, name=name)))
     station = build_station(scenario, meshcat=meshcat, source=f"{scenario_name} holding {', '.join(objects)}")
     for k, name in enumerate(others):  # the known objects not presented, parked out of view
-        X_WB = RigidTransform(PARKING + [0.3 * k, 0.0, 0.0])
-        station.plant.SetDefaultFloatingBaseBodyPose(station.object_body(name), X_WB)
+        station.plant.SetDefaultFloatingBaseBodyPose(station.object_body(name), parking(k))
     methods = [obj.method() for obj in held]
     recogniser = None
     estimators, annotators = [m.estimator for m in methods], [m.annotate for m in methods]
