@@ -109,3 +109,24 @@ def test_dual_arm_records_and_the_report_carry_the_waits(tmp_path):
     fields, body = summarise(records, tmp_path)
     assert fields["dual_arm"]["trials_waited"] == 1 and fields["dual_arm"]["waits"] == 2
     assert "an arm waited for the other in 1 trials (2 waits)" in body
+
+
+def test_an_object_an_arm_carries_moves_with_it_in_the_check(pr2):
+    """The together check moves each carried object with its arm's tool frame: the left arm carrying the left
+    object where the right hand stands is a collision, though the object at its own place is clear of it."""
+    station, context, home, postures = pr2
+    planning = planning_for(station)
+    q_plant = plant_positions(station, context)
+    q = home.copy()
+    right, left = (planning.arm("pr2", arm) for arm in ARMS)
+    q[right.arm_in_posture] = postures["right"][1][right.arm_in_posture]  # the right hand out at y = -0.3
+    standing = _still(q)
+    body = station.object_body("left_object")
+    q_check = q_plant.copy()
+    q_check[planning.arm("pr2", "right").posture_indices] = q
+    X_WG_left, X_WG_right = left.X_WG(q_check), right.X_WG(q_check)
+    X_GB = X_WG_left.inverse() @ X_WG_right  # carried by the left arm into the right hand
+    clear = check_arms_trajectory(planning, q_plant, "pr2", list(ARMS), standing, 0.0)[0]
+    carried = check_arms_trajectory(planning, q_plant, "pr2", list(ARMS), standing, 0.0,
+                                    carried=[("left", body, X_GB)])
+    assert clear > 0.02 and carried[0] < 0.0 and "left_object" in carried[1]

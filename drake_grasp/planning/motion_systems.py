@@ -33,6 +33,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
+from pydrake.multibody.tree import Body
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
 from drake_grasp.grasping.targets import GraspTarget, GraspTargets, PlanFailure, PlanRequest
@@ -280,17 +281,20 @@ class TrajectoryOptimizationSystem(LeafSystem):
 def run_together(planning: PlanningScene, q_plant: np.ndarray, robot: str, plans: list[GraspPlan],
                  allowed: tuple[str, ...] = ()) -> GraspPlan | PlanFailure:
     """``plans`` (each moving its ``info["arm"]``) merged into one and checked phase by phase against
-    TOGETHER_CLEARANCE (approach and lift may touch the ``allowed`` objects). Where a phase fails, one arm waits:
-    held at its start for WAIT_FRACTIONS of the longest other arm's phase, the shortest wait first, until the
-    phase is clear; ``info["waits"]`` lists each wait (phase, arm, delay_s)."""
+    TOGETHER_CLEARANCE (approach and lift may touch the ``allowed`` objects, one per plan: the one it grasps, which
+    its arm carries in the lift, where the other arms must keep clear of it). Where a phase fails, one arm
+    waits: held at its start for WAIT_FRACTIONS of the longest other arm's phase, the shortest wait first, until
+    the phase is clear; ``info["waits"]`` lists each wait (phase, arm, delay_s)."""
     moving = [p.info["arm"] for p in plans]
     rows = [planning.arm(robot, arm).arm_in_posture for arm in moving]
+    carried = _carried(planning, q_plant, robot, plans, allowed)
 
     def short(plan: GraspPlan, phase: str) -> tuple[float, str] | None:
         """The first clearance of ``plan``'s ``phase`` found short of TOGETHER_CLEARANCE and its pair, else None."""
         clearance = TOGETHER_CLEARANCE[phase]
         distance, pair = check_arms_trajectory(planning, q_plant, robot, moving, getattr(plan, phase), clearance,
-                                               () if phase == "to_pregrasp" else allowed, stop_short=True)
+                                               () if phase == "to_pregrasp" else allowed, stop_short=True,
+                                               carried=carried if phase == "lift" else ())
         return (distance, pair) if distance < clearance - DISTANCE_SLACK else None
 
     delays: dict[str, list[float]] = {}
@@ -317,6 +321,27 @@ def run_together(planning: PlanningScene, q_plant: np.ndarray, robot: str, plans
                                {"arm": "both"})
     both.info["waits"] = waits
     return both
+
+
+def _carried(planning: PlanningScene, q_plant: np.ndarray, robot: str, plans: list[GraspPlan],
+             objects: tuple[str, ...]) -> list[tuple[str, Body, RigidTransform]]:
+    """(arm, body, X_GB) of each plan's object (``objects[i]``, a free body of the planning scene at its pose in
+    ``q_plant``) in its arm's tool frame G at the end of the approach, where the gripper closes on it."""
+    if len(objects) != len(plans):
+        return []
+    station = planning.station
+    carried = []
+    for plan, name in zip(plans, objects):
+        body = station.object_body(name)
+        if not body.is_floating_base_body():
+            continue
+        scene = planning.arm(robot, plan.info["arm"])
+        q_grasp = np.array(q_plant, dtype=float)
+        q_grasp[posture_indices(station, robot)] = plan.approach.value(plan.approach.end_time()).ravel()
+        station.plant.SetPositions(scene.plant_context, np.array(q_plant, dtype=float))
+        X_WB = body.EvalPoseInWorld(scene.plant_context)
+        carried.append((plan.info["arm"], body, scene.X_WG(q_grasp).inverse() @ X_WB))
+    return carried
 
 
 class TrajectorySource(LeafSystem):

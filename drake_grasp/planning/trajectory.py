@@ -11,13 +11,14 @@ from __future__ import annotations
 
 import itertools
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
 from pydrake.math import BsplineBasis, RigidTransform
 from pydrake.multibody.inverse_kinematics import MinimumDistanceLowerBoundConstraint
+from pydrake.multibody.tree import Body
 from pydrake.planning import KinematicTrajectoryOptimization
 from pydrake.solvers import MathematicalProgram, MathematicalProgramResult, SnoptSolver, SolutionResult, SolverOptions
 from pydrake.trajectories import BsplineTrajectory, PiecewisePolynomial, Trajectory
@@ -102,7 +103,8 @@ def _posture_path(scene: ArmScene, q_start: np.ndarray) -> Callable[[np.ndarray]
 
 
 def _dense_check(scene: MovingScene, q_plant: np.ndarray, trajectory: Trajectory, keep: float, *,
-                 stop_short: bool = False) -> tuple[float, str, np.ndarray]:
+                 stop_short: bool = False, carry: Callable[[np.ndarray], np.ndarray] | None = None
+                 ) -> tuple[float, str, np.ndarray]:
     """Smallest clearance along a posture trajectory (inside ``scene.collisions``), the pair, and the sample
     times with their clearances (rows ``[t, distance]``).
 
@@ -111,7 +113,8 @@ def _dense_check(scene: MovingScene, q_plant: np.ndarray, trajectory: Trajectory
     no arm point can reach by moving more than d - ``keep`` (``scene.sweep_radii`` bounds the motion), so a
     result of at least ``keep`` holds along the whole path, not only at the samples. Below ``keep`` every grid
     point is checked; with ``stop_short``, the check ends at the first sample below ``keep`` (when a pass or
-    fail is all the caller needs)."""
+    fail is all the caller needs). ``carry`` (plant q -> plant q) moves what the arms carry with them at each
+    sample; the sweep bound does not cover it, so then every grid point is checked."""
     times = np.linspace(trajectory.start_time(), trajectory.end_time(), MIN_CHECK_SAMPLES)
     q_arm = trajectory.vector_values(times)[scene.arm_in_posture]
     length = np.linalg.norm(np.diff(q_arm, axis=1), axis=0).sum()
@@ -121,14 +124,16 @@ def _dense_check(scene: MovingScene, q_plant: np.ndarray, trajectory: Trajectory
     swept = np.concatenate([[0.0], np.cumsum(scene.sweep_radii @ np.abs(np.diff(q_arm, axis=1)))])
     closest, closest_pair, samples, k = np.inf, "", [], 0
     while True:
-        distance, pair = scene.min_distance(scene.with_arm(q_plant, q_arm[:, k]), REPORTED_DISTANCE)
+        q_sample = scene.with_arm(q_plant, q_arm[:, k])
+        distance, pair = scene.min_distance(q_sample if carry is None else carry(q_sample), REPORTED_DISTANCE)
         samples.append((times[k], distance))
         if distance < closest:
             closest, closest_pair = distance, pair
         if k == len(times) - 1 or (stop_short and distance < keep):
             return closest, closest_pair, np.array(samples)
         budget = min(distance, REPORTED_DISTANCE) - keep
-        k = max(k + 1, int(np.searchsorted(swept, swept[k] + budget, side="right")) - 1) if budget > 0 else k + 1
+        k = max(k + 1, int(np.searchsorted(swept, swept[k] + budget, side="right")) - 1) if (
+            budget > 0 and carry is None) else k + 1
 
 
 def _result(start: float, trajectory: Trajectory | None, min_distance: float, method: str,
@@ -367,15 +372,24 @@ def straight_line_tool_motion(planning: PlanningScene, q_plant: np.ndarray, robo
 
 
 def check_arms_trajectory(planning: PlanningScene, q_plant: np.ndarray, robot: str, arms: list[str], trajectory: Trajectory,
-                          min_distance: float, allow_contact: tuple[str, ...] = (), *, stop_short: bool = False
-                          ) -> tuple[float, str]:
+                          min_distance: float, allow_contact: tuple[str, ...] = (), *, stop_short: bool = False,
+                          carried: Sequence[tuple[str, Body, RigidTransform]] = ()) -> tuple[float, str]:
     """Smallest clearance of ``robot``'s ``arms`` moving together along posture ``trajectory`` (their links
     against everything else and against each other), checked along the whole path, and the closest pair
-    (``stop_short``: once one is below ``min_distance``, that clearance and its pair)."""
+    (``stop_short``: once one is below ``min_distance``, that clearance and its pair). ``carried``: (arm, free
+    body, X_GB) of each object an arm holds, moved with its tool frame G."""
     scene = ArmsScene([planning.arm(robot, arm) for arm in arms])
     q_plant = np.array(q_plant, dtype=float)
     q_plant[posture_indices(planning.station, robot)] = trajectory.value(trajectory.start_time()).ravel()
+
+    def carry(q: np.ndarray) -> np.ndarray:
+        for arm, body, X_GB in carried:
+            X_WB = planning.arm(robot, arm).X_WG(q) @ X_GB
+            start = body.floating_positions_start()
+            q[start:start + 7] = np.concatenate([X_WB.rotation().ToQuaternion().wxyz(), X_WB.translation()])
+        return q
+
     with scene.collisions(allow_contact):
         distance, pair, _ = _dense_check(scene, q_plant, trajectory, min_distance - DISTANCE_SLACK,
-                                         stop_short=stop_short)
+                                         stop_short=stop_short, carry=carry if carried else None)
     return distance, pair
