@@ -122,7 +122,8 @@ def test_the_arms_encoders_read_off_and_the_pd_servos_the_reading(stations):
         if sensing == "ideal":
             assert np.allclose(offsets, 0.0, atol=2e-4) and station.encoder_offsets  # the robot's, not read
             continue
-        expected = np.array([station.encoder_offsets[j] for j in layout.posture_joints])
+        expected = np.array([station.encoder_offsets[station.plant.GetJointByName(j, layout.model).position_start()]
+                             for j in layout.posture_joints])
         assert np.allclose(offsets, expected, atol=2e-4)
         arm = [k for k, j in enumerate(layout.posture_joints) if j.startswith("r_")]
         assert np.abs(offsets[arm]).max() > 0.2 * ENCODER_SIGMA["revolute"]  # the arm's joints too

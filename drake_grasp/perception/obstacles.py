@@ -54,8 +54,7 @@ def view_points(depth: np.ndarray, camera: CameraModel, stride: int = 1) -> np.n
 
 def occupancy(views: Sequence[tuple[np.ndarray, CameraModel]], options: OccupancyOptions) -> np.ndarray:
     """Boolean grid (nx, ny, nz) of the voxels that the frames ``views`` (depth, camera) see occupied."""
-    lower, upper = np.asarray(options.lower, float), np.asarray(options.upper, float)
-    shape = np.maximum(np.ceil((upper - lower) / options.voxel).astype(int), 1)
+    lower, shape = np.asarray(options.lower, float), grid_shape(options)
     counts = np.zeros(int(np.prod(shape)), dtype=np.int32)
     for depth, camera in views:
         p_W = view_points(depth, camera, options.stride)
@@ -65,20 +64,28 @@ def occupancy(views: Sequence[tuple[np.ndarray, CameraModel]], options: Occupanc
     return (counts >= options.min_points).reshape(shape)
 
 
-def in_view(views: Sequence[tuple[np.ndarray, CameraModel]], options: OccupancyOptions, near: float = 0.2
-            ) -> np.ndarray:
-    """Boolean grid (nx, ny, nz) of the voxels whose centres some frame of ``views`` had in its field of view
-    (in front of the camera by ``near`` m or more, inside its image), whether it saw them or something in front."""
+def grid_shape(options: OccupancyOptions) -> tuple[int, int, int]:
+    """The grid's voxels along x, y and z."""
     lower, upper = np.asarray(options.lower, float), np.asarray(options.upper, float)
-    shape = np.maximum(np.ceil((upper - lower) / options.voxel).astype(int), 1)
-    index = np.indices(shape).reshape(3, -1).T
-    p_W = lower + (index + 0.5) * options.voxel
+    return tuple(int(n) for n in np.maximum(np.ceil((upper - lower) / options.voxel).astype(int), 1))
+
+
+def in_view(views: Sequence[tuple[np.ndarray, CameraModel]], options: OccupancyOptions, near: float = 0.2,
+            where: np.ndarray | None = None) -> np.ndarray:
+    """Boolean grid (nx, ny, nz) of the voxels whose centres some frame of ``views`` had in its field of view
+    (in front of the camera by ``near`` m or more, inside its image), whether it saw them or something in front;
+    only the voxels ``where`` says (a boolean grid; default all) are looked at, the others are False."""
+    shape = grid_shape(options)
+    index = np.argwhere(np.ones(shape, bool) if where is None else where)
+    p_W = np.asarray(options.lower, float) + (index + 0.5) * options.voxel
     seen = np.zeros(len(p_W), bool)
     for _, camera in views:
         uv, z = camera.project(p_W)
         seen |= (z > near) & (uv[:, 0] >= -0.5) & (uv[:, 0] < camera.width - 0.5) & (uv[:, 1] >= -0.5) & (
             uv[:, 1] < camera.height - 0.5)
-    return seen.reshape(shape)
+    grid = np.zeros(shape, bool)
+    grid[tuple(index.T)] = seen
+    return grid
 
 
 def solid_below(obstacles: np.ndarray, viewed: np.ndarray) -> np.ndarray:
@@ -130,7 +137,9 @@ def obstacle_boxes(views: Sequence[tuple[np.ndarray, CameraModel]], options: Occ
         dropped = index[~np.asarray(keep(p_W), bool)]
         grid[tuple(dropped.T)] = False
     if options.unseen_below and grid.any():
-        grid = solid_below(grid, in_view(views, options))
+        # Only the columns that hold an obstacle can grow downwards: the field of view is looked up there alone.
+        columns = np.broadcast_to(grid.any(axis=2, keepdims=True), grid.shape)
+        grid = solid_below(grid, in_view(views, options, where=columns))
     lower = np.asarray(options.lower, float)
     return [ObstacleBox(lower + (first + last + 1) * options.voxel / 2, (last - first + 1) * options.voxel)
             for first, last in merge_boxes(grid)]

@@ -153,18 +153,18 @@ def joint_chain(plant: MultibodyPlant, body: Body) -> list[Joint]:
     return joints[::-1]
 
 
-def encoder_offsets(joints: list[Joint], seed: int) -> dict[str, float]:
-    """How far each one-degree-of-freedom joint's encoder of a robot reads off (rad or m, by joint name): the
-    robot's own offsets, one draw per joint name from the robot's ``seed``."""
-    return {joint.name(): float(ENCODER_SIGMA[joint.type_name()] * np.random.default_rng(
+def encoder_offsets(joints: list[Joint], seed: int) -> dict[int, float]:
+    """How far each one-degree-of-freedom joint's encoder of a robot reads off (rad or m, by the joint's index in
+    the plant's positions): the robot's own offsets, one draw per joint name from the robot's ``seed``."""
+    return {joint.position_start(): float(ENCODER_SIGMA[joint.type_name()] * np.random.default_rng(
         [seed, zlib.crc32(joint.name().encode())]).standard_normal()) for joint in joints if has_encoder(joint)}
 
 
-def encoder_reading(plant: MultibodyPlant, q: np.ndarray, offsets: dict[str, float]) -> np.ndarray:
-    """The plant's positions ``q`` as encoders off by ``offsets`` (by joint name) read them."""
+def encoder_reading(q: np.ndarray, offsets: dict[int, float]) -> np.ndarray:
+    """The plant's positions ``q`` as encoders off by ``offsets`` (by position index) read them."""
     q_read = np.array(q, float)
-    for name, offset in offsets.items():
-        q_read[plant.GetJointByName(name).position_start()] += offset
+    for index, offset in offsets.items():
+        q_read[index] += offset
     return q_read
 
 
@@ -175,15 +175,16 @@ def has_encoder(joint: Joint) -> bool:
 
 class KinematicCameraPose(_SeededSystem):
     """``X_WC`` as the robot knows it: forward kinematics of the measured plant positions (``state`` in, the
-    whole plant's, held with the frames) with its encoders' ``offsets`` (by joint name: :func:`encoder_offsets`)
+    whole plant's, held with the frames) with its encoders' ``offsets`` (by position: :func:`encoder_offsets`)
     on the joints between the world and the camera body, times a per-trial mounting error of X_BC; ``X_WB``,
     the camera body's pose from the same encoders (for a camera whose mount on it was calibrated)."""
 
-    def __init__(self, plant: MultibodyPlant, body: Body, X_BC: RigidTransform, offsets: dict[str, float]):
+    def __init__(self, plant: MultibodyPlant, body: Body, X_BC: RigidTransform, offsets: dict[int, float]):
         super().__init__()
         self._plant, self._body, self._X_BC = plant, body, X_BC
         self._context = plant.CreateDefaultContext()
-        self._offsets = {j.name(): offsets[j.name()] for j in joint_chain(plant, body) if j.name() in offsets}
+        chain = {j.position_start() for j in joint_chain(plant, body)}
+        self._offsets = {index: offset for index, offset in offsets.items() if index in chain}
         self._state = self.DeclareVectorInputPort("state", plant.num_multibody_states())
         # Recomputed when the held encoders or the trial's seed change, not at every step.
         depends = {self.input_port_ticket(self._state.get_index()), self.all_parameters_ticket()}
@@ -195,7 +196,7 @@ class KinematicCameraPose(_SeededSystem):
     def _measured_body(self, context: Context) -> RigidTransform:
         """X_WB from the encoders as read."""
         q = self._state.Eval(context)[:self._plant.num_positions()]
-        self._plant.SetPositions(self._context, encoder_reading(self._plant, q, self._offsets))
+        self._plant.SetPositions(self._context, encoder_reading(q, self._offsets))
         return self._body.EvalPoseInWorld(self._context)
 
     def _calc(self, context: Context, output: AbstractValue) -> None:

@@ -88,8 +88,9 @@ class Station:
     meshcat: Meshcat | None = None
     visualizer: MeshcatVisualizer | None = None
     stopwatch: Stopwatch = field(default_factory=Stopwatch)  # its cameras' and sensor models' seconds
-    # How far each joint's encoder of its robots reads off (by name; the readings carry it under realistic sensing).
-    encoder_offsets: dict[str, float] = field(default_factory=dict)
+    # How far each joint's encoder of its robots reads off (by index in the plant's positions; the readings carry
+    # it under realistic sensing).
+    encoder_offsets: dict[int, float] = field(default_factory=dict)
 
     # Every method takes the station diagram's own context: the root context when the station is simulated
     # alone, ``station.diagram.GetMyMutableContextFromRoot(root)`` when it is part of a larger diagram.
@@ -277,7 +278,7 @@ def build_station(scenario: Scenario, *, meshcat: Meshcat | None = None, source:
         _exclude_collisions(plant, scene_graph, hold.holder.model_instance(), hold.object.body())
 
     robots: dict[str, RobotLayout] = {}
-    encoders: dict[str, float] = {}  # the robots' encoder offsets by joint name (read under realistic sensing)
+    encoders: dict[int, float] = {}  # the robots' encoder offsets by position (read under realistic sensing)
     for name, driver in scenario.robots.items():
         layout = configure_robot(plant, name, driver, source)
         robots[name] = layout
@@ -324,13 +325,14 @@ def build_station(scenario: Scenario, *, meshcat: Meshcat | None = None, source:
                    encoders)
 
 
-def _add_encoders(builder: DiagramBuilder, plant: MultibodyPlant, layout: RobotLayout, offsets: dict[str, float],
+def _add_encoders(builder: DiagramBuilder, plant: MultibodyPlant, layout: RobotLayout, offsets: dict[int, float],
                   position_command: InputPort) -> tuple[InputPort, OutputPort]:
-    """A robot's encoders off by its ``offsets`` (by joint name: ``perception.sensing.encoder_offsets``), between
+    """A robot's encoders off by its ``offsets`` (by position: ``perception.sensing.encoder_offsets``), between
     the plant and the robot's command and readings: the posture command goes to the drivers'
     ``position_command`` less the offsets (the PD servos what the encoders read), and the model's state is read
     plus them. Returns the command input and the measured state."""
-    posture = np.array([offsets.get(j, 0.0) for j in layout.posture_joints])
+    posture = np.array([offsets.get(plant.GetJointByName(j, layout.model).position_start(), 0.0)
+                        for j in layout.posture_joints])
     state = np.zeros(plant.num_positions(layout.model) + plant.num_velocities(layout.model))
     state[layout.position_slices[layout.posture_actuator_indices()]] = posture
     command = builder.AddNamedSystem(f"{layout.name}_encoder_command", Adder(2, len(posture)))
@@ -346,7 +348,7 @@ def _add_encoders(builder: DiagramBuilder, plant: MultibodyPlant, layout: RobotL
 
 def _add_camera(builder: DiagramBuilder, plant: MultibodyPlant, scene_graph: SceneGraph, name: str,
                 config: CameraConfig, source: str, realistic: bool, stopwatch: Stopwatch,
-                encoders: dict[str, float]) -> None:
+                encoders: dict[int, float]) -> None:
     """An RgbdSensor for ``config`` (rendered by RenderEngineVtk) whose images are sampled and held at
     ``config.fps``, as a real camera's frames are (ApplyCameraConfig would also publish them over LCM);
     exported as ``<name>.rgb_image`` / ``.depth_image`` / ``.label_image``, its pose as ``<name>.X_WC`` (live)

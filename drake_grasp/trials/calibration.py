@@ -179,8 +179,7 @@ def _hand_eye(station: Station, context, camera_name: str, truth: CameraModel, b
     offsets = {j.position_start(): ENCODER_SIGMA[j.type_name()] * rng.standard_normal()
                for j in every if has_encoder(j)}
     # A robot whose encoders its scenario models reads off by its own offsets (the ones its trials read).
-    offsets |= {j.position_start(): station.encoder_offsets[j.name()] for j in every
-                if j.name() in station.encoder_offsets}
+    offsets |= station.encoder_offsets
     height = board.size[1]
     # The board clamped by its edge between the fingers (they close along y_G): its face along y_G, its printed
     # top away from the palm along x_G. Unknown to the fit.

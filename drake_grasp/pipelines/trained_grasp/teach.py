@@ -122,7 +122,7 @@ def read_encoders(station: Station, context: Context) -> Context:
     off by the robot's own offset, ``station.encoder_offsets``, as in a trial)."""
     plant = station.plant
     reading = plant.CreateDefaultContext()
-    plant.SetPositions(reading, encoder_reading(plant, plant.GetPositions(station.plant_context(context)),
+    plant.SetPositions(reading, encoder_reading(plant.GetPositions(station.plant_context(context)),
                                                 station.encoder_offsets))
     return reading
 

@@ -291,8 +291,8 @@ def held_objects_rig(holders: tuple[str, ...], objects: tuple[str, ...], scenari
         estimators, annotators = [recogniser], [recogniser.annotate]
     planning = PlanningScene(station)
     rig = build_trial_rig(planning, robot=ROBOT, camera=CAMERA, estimators=estimators,
-                          transform=TaughtGraspTransform(planning, known=tuple(instances + others) if recognising
-                                                         else ()), targets=instances,
+                          transform=TaughtGraspTransform(planning, known=tuple(instances + others)),
+                          targets=instances,
                           motion=replace(MOTION, lift_height=lift_height), annotators=annotators,
                           look_timeout=LOOK_TIMEOUT, reference_plane=FLOOR,
                           calibration=CameraModel.from_yaml(HEAD_CAMERA))
