@@ -3,6 +3,8 @@ commands ends in exit status 2 and one ``error:`` line naming the file, field or
 all-black frame is not bad input: a valid run that finds nothing."""
 
 import json
+import re
+from pathlib import Path
 
 import cv2
 import numpy as np
@@ -31,6 +33,10 @@ def files(tmp_path):
     (tmp_path / "resume").mkdir()
     (tmp_path / "resume" / "trials.jsonl").write_text('{"trial": 0}\nGARBAGE\n{"trial": 1}\n')
     (tmp_path / "trajectory.json").write_text("{not json")
+    shipped = Path(__file__).parents[1] / "drake_grasp" / "scenarios" / "data" / "pr2_tripod.yaml"
+    (tmp_path / "uncalibrated.yaml").write_text(re.sub(
+        r"\n( +)encoder_offsets: true[^\n]*", r"\n\1encoder_offsets: true\n\1encoder_calibration: {elbow: 0.1}",
+        shipped.read_text()))
     return tmp_path
 
 
@@ -57,6 +63,8 @@ BATTERY = [
     ("a malformed trajectory file", ["stream", "--trajectory", "trajectory.json", "--simulate"],
      "trajectory.json: not valid JSON"),
     ("a count out of range", ["reproduce", "trained-grasp", "--trials", "0"], "--trials must be at least 1 (got 0)"),
+    ("an encoder calibration of a joint the robot lacks", ["scene", "uncalibrated.yaml"],
+     "'robots.pr2.encoder_calibration': no posture joint 'elbow'"),
     ("a camera the scenario lacks", ["calibrate", "pr2_tripod", "--camera", "nope"], "no camera 'nope'"),
     ("an unknown object", ["perceive", "--method", "color-markers", "--object", "anvil", *_frames()], "anvil"),
 ]

@@ -44,22 +44,14 @@ def _arm_poses(q: np.ndarray):
             @ RigidTransform(RotationMatrix.MakeXRotation(q[2])))
 
 
-def test_hand_eye_recovers_the_camera_the_board_and_an_encoder_offset():
-    """Views synthesised from a known camera, board mount and pitch-encoder offset, corners with 0.1 px noise:
-    the fit finds all three; from the encoders as read (no offset fitted) the camera is worse."""
+def _hand_eye_views(rng, X_RC, X_GB, offset: float, count: int, board, intrinsics):
+    """``count`` views of a board mounted at X_GB on the three-joint arm before a camera at X_RC: the encoders'
+    readings (the pitch joint reading ``offset`` more than it stands) and the corners with 0.1 px noise."""
     import cv2
-    from pydrake.math import RigidTransform, RollPitchYaw
 
-    from drake_grasp.perception.calibration import Intrinsics, solve_hand_eye
-
-    rng = np.random.default_rng(3)
-    board, intrinsics = Checkerboard(square=0.025), Intrinsics(580.0, 580.0, 320.0, 240.0)
-    X_RC = RigidTransform(RollPitchYaw(-2.2, 0.0, np.pi / 2), [1.2, 0.0, 0.9])  # looking back at the arm
-    X_GB = RigidTransform(RollPitchYaw(0.0, np.pi / 2, 0.0), [0.12, 0.0, 0.0])
-    offset = np.radians(0.3)  # the pitch joint reads 0.3 deg more than it stands
     readings, corners = [], []
     for _ in range(500):
-        if len(corners) == 20:
+        if len(corners) == count:
             break
         q = np.array([rng.uniform(-0.5, 0.5), rng.uniform(-0.6, 0.2), rng.uniform(-0.6, 0.6)])
         X_CB = X_RC.inverse() @ _arm_poses(q) @ X_GB
@@ -71,7 +63,23 @@ def test_hand_eye_recovers_the_camera_the_board_and_an_encoder_offset():
         if np.all((uv > 0) & (uv < [640, 480])):
             readings.append(q + [0.0, offset, 0.0])
             corners.append(uv)
-    assert len(corners) == 20
+    assert len(corners) == count
+    return readings, corners
+
+
+def test_hand_eye_recovers_the_camera_the_board_and_an_encoder_offset():
+    """Views synthesised from a known camera, board mount and pitch-encoder offset, corners with 0.1 px noise:
+    the fit finds all three; from the encoders as read (no offset fitted) the camera is worse."""
+    from pydrake.math import RigidTransform, RollPitchYaw
+
+    from drake_grasp.perception.calibration import Intrinsics, solve_hand_eye
+
+    rng = np.random.default_rng(3)
+    board, intrinsics = Checkerboard(square=0.025), Intrinsics(580.0, 580.0, 320.0, 240.0)
+    X_RC = RigidTransform(RollPitchYaw(-2.2, 0.0, np.pi / 2), [1.2, 0.0, 0.9])  # looking back at the arm
+    X_GB = RigidTransform(RollPitchYaw(0.0, np.pi / 2, 0.0), [0.12, 0.0, 0.0])
+    offset = np.radians(0.3)  # the pitch joint reads 0.3 deg more than it stands
+    readings, corners = _hand_eye_views(rng, X_RC, X_GB, offset, 20, board, intrinsics)
 
     def kinematics(correction):
         return [_arm_poses(q - [0.0, correction[0], 0.0]) for q in readings]
@@ -80,7 +88,7 @@ def test_hand_eye_recovers_the_camera_the_board_and_an_encoder_offset():
     error = fit.X_RC.inverse() @ X_RC
     assert np.linalg.norm(error.translation()) < 0.5e-3 and fit.reprojection_rms_px < 0.2
     assert abs(np.degrees(fit.offsets[0] - offset)) < 0.05
-    assert np.linalg.norm((fit.X_GB.inverse() @ X_GB).translation()) < 0.5e-3
+    assert len(fit.X_GB) == 1 and np.linalg.norm((fit.X_GB[0].inverse() @ X_GB).translation()) < 0.5e-3
     assert fit.views == 20 and fit.views_dropped == 0
     as_read = solve_hand_eye(lambda _: kinematics([0.0]), corners, board, intrinsics, offset_sigma=np.zeros(0))
     assert np.linalg.norm((as_read.X_RC.inverse() @ X_RC).translation()) > 3 * np.linalg.norm(error.translation())
@@ -89,6 +97,39 @@ def test_hand_eye_recovers_the_camera_the_board_and_an_encoder_offset():
     kept = solve_hand_eye(kinematics, corners, board, intrinsics, offset_sigma=np.radians([0.2]))
     assert kept.views_dropped == 1 and kept.views == 19
     assert np.linalg.norm((kept.X_RC.inverse() @ X_RC).translation()) < 0.5e-3
+
+
+def test_hand_eye_fits_a_board_mount_for_each_grip():
+    """Two grips of the board (a robot showing it with each arm in turn), each with its own mount: one fit finds
+    both mounts and the camera; a grip numbered without a view, or a view without a grip, is refused."""
+    from pydrake.math import RigidTransform, RollPitchYaw
+
+    from drake_grasp.perception.calibration import Intrinsics, solve_hand_eye
+
+    rng = np.random.default_rng(4)
+    board, intrinsics = Checkerboard(square=0.025), Intrinsics(580.0, 580.0, 320.0, 240.0)
+    X_RC = RigidTransform(RollPitchYaw(-2.2, 0.0, np.pi / 2), [1.2, 0.0, 0.9])
+    mounts = [RigidTransform(RollPitchYaw(0.0, np.pi / 2, 0.0), [0.12, 0.0, 0.0]),
+              RigidTransform(RollPitchYaw(0.3, np.pi / 2, 0.0), [0.10, 0.01, 0.0])]
+    offset = np.radians(0.25)
+    readings, corners, grips = [], [], []
+    for grip, X_GB in enumerate(mounts):
+        r, c = _hand_eye_views(rng, X_RC, X_GB, offset, 12, board, intrinsics)
+        readings, corners, grips = readings + r, corners + c, grips + [grip] * len(c)
+
+    def kinematics(correction):
+        return [_arm_poses(q - [0.0, correction[0], 0.0]) for q in readings]
+
+    fit = solve_hand_eye(kinematics, corners, board, intrinsics, offset_sigma=np.radians([0.2]), grips=grips)
+    assert np.linalg.norm((fit.X_RC.inverse() @ X_RC).translation()) < 0.5e-3
+    assert [np.linalg.norm((X.inverse() @ X_GB).translation()) < 0.5e-3 for X, X_GB in zip(fit.X_GB, mounts)] == \
+        [True, True]
+    assert abs(np.degrees(fit.offsets[0] - offset)) < 0.05
+    with pytest.raises(ValueError, match="grips must number"):
+        solve_hand_eye(kinematics, corners, board, intrinsics, offset_sigma=np.radians([0.2]),
+                       grips=[0 if g == 0 else 2 for g in grips])
+    with pytest.raises(ValueError, match="a grip each"):
+        solve_hand_eye(kinematics, corners, board, intrinsics, offset_sigma=np.radians([0.2]), grips=grips[:-1])
 
 
 def test_calibrate_a_rendered_camera_and_measure_its_table(tmp_path):
@@ -114,15 +155,36 @@ def test_calibrate_a_rendered_camera_and_measure_its_table(tmp_path):
     assert (out / "views" / "hand_eye0.png").is_file() and (out / "views" / "support.png").is_file()
 
 
-def test_the_pr2_calibrates_its_head_camera(tmp_path):
-    """The board in the PR2's right gripper, its head turning between views: the camera in the head's frame
-    within the issue's 3 mm and 0.3 deg."""
+def test_the_pr2_calibrates_its_head_camera_and_its_arms(tmp_path):
+    """The board in each of the PR2's grippers in turn, its head turning between views: the camera in the head's
+    frame within the issue's 3 mm and 0.3 deg, and the encoder offsets of both arms' joints that the views tell
+    apart (not a chain's last joint, whose turn the board's or the camera's mount takes up) within 0.05 deg of
+    the robot's own, written for its driver to take off."""
+    from drake_grasp.perception.calibration import encoder_calibration_of
+    from drake_grasp.scenarios.scenario import load_scenario
+    from drake_grasp.scenarios.station import build_station
+
     out = tmp_path / "head"
     assert main(["calibrate", "pr2_tripod", "--camera", "head", "--views", "15", "--seed", "5",
                  "--out", str(out)]) == 0
     report = json.loads((out / "report.json").read_text())
     assert report["hand_eye"]["mount_frame"] == "pr2::head_tilt_link"
-    assert "head_tilt_joint" in report["hand_eye"]["offsets_fitted"]
+    assert report["hand_eye"]["arms"] == ["right", "left"]
+    measured = encoder_calibration_of(out / "camera.yaml")
+    assert set(measured) == set(report["hand_eye"]["offsets_fitted"]) and "head_tilt_joint" in measured
+    scenario = load_scenario("pr2_tripod")
+    scenario.sensing = "realistic"
+    station = build_station(scenario)
+    observable = [name for name in measured if not name.endswith(("wrist_roll_joint", "head_tilt_joint"))]
+    assert len(observable) == 13
+    for name in observable:
+        own = station.encoder_offsets[station.plant.GetJointByName(name).position_start()]
+        assert abs(np.degrees(measured[name] - own)) < 0.05, name
+    # The driver that takes the calibration off reads those joints within the same 0.05 deg.
+    scenario.robots["pr2"].encoder_calibration = measured
+    calibrated = build_station(scenario)
+    for name in observable:
+        assert abs(np.degrees(calibrated.encoder_offsets[station.plant.GetJointByName(name).position_start()])) < 0.05
     assert report["focal_error_pct"] < 0.5 and report["principal_point_error_px"] < 2.0
     assert report["extrinsics_error"]["translation_mm"] < 3.0 and report["extrinsics_error"]["rotation_deg"] < 0.3
     camera = CameraModel.from_yaml(out / "camera.yaml")
@@ -152,3 +214,14 @@ def test_calibrate_errors_are_one_line(tmp_path, capsys, argv, expected):
     assert main([*argv, "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and expected in err[0]
+
+
+def test_a_bad_encoder_calibration_file_is_one_error_naming_it(tmp_path):
+    from drake_grasp.errors import UserError
+    from drake_grasp.perception.calibration import encoder_calibration_of
+
+    with pytest.raises(UserError, match="encoders.yaml: cannot read the robot's encoder calibration"):
+        encoder_calibration_of(tmp_path / "camera.yaml")
+    (tmp_path / "encoders.yaml").write_text("encoder_calibration: {elbow: high}\n")
+    with pytest.raises(UserError, match="encoders.yaml: not an encoder calibration: field 'encoder_calibration'"):
+        encoder_calibration_of(tmp_path / "camera.yaml")

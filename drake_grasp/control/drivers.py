@@ -31,7 +31,9 @@ class RobotDriver:
     the robot's own links feel no gravity (a perfectly gravity-compensating controller); payloads and
     contacts still load the joints. With ``encoder_offsets``, under realistic sensing each posture joint's
     encoder reads off by the robot's own fixed offset, drawn from ``encoder_seed``
-    (:mod:`drake_grasp.perception.sensing`), and the PD servos the reading.
+    (:mod:`drake_grasp.perception.sensing`), and the PD servos the reading; ``encoder_calibration`` (joint name
+    to rad or m: what a kinematic calibration measured, ``calibrate``'s ``encoders.yaml``) the driver takes off
+    each reading, as a PR2's calibrated joint offsets.
     """
 
     model: str = ""
@@ -41,5 +43,6 @@ class RobotDriver:
     gravity_compensated: bool = True
     encoder_offsets: bool = False
     encoder_seed: int = 0  # which robot: its encoders' offsets
+    encoder_calibration: dict[str, float] = dc.field(default_factory=dict)
     arms: dict[str, ArmDriver] = dc.field(default_factory=dict)
     grippers: dict[str, GripperDriver] = dc.field(default_factory=dict)

@@ -14,12 +14,13 @@ is (:func:`find_corners` puts the corners in the board's own order, which ``solv
 from __future__ import annotations
 
 import json
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import cv2
 import numpy as np
+import yaml
 from pydrake.common.eigen_geometry import Quaternion
 from pydrake.math import RigidTransform, RotationMatrix
 
@@ -27,6 +28,7 @@ from drake_grasp.errors import UserError
 from drake_grasp.perception.camera import CameraModel
 
 SUPPORT_FILE = "table.json"  # beside a calibration's camera.yaml: the support's pose as that camera measured it
+ENCODERS_FILE = "encoders.yaml"  # beside it after a hand-eye calibration: the robot's encoder offsets it measured
 _SUBPIX = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 40, 1e-4)
 
 
@@ -201,10 +203,10 @@ def mean_pose(poses: list[RigidTransform]) -> RigidTransform:
 @dataclass
 class HandEye:
     """An eye-to-hand calibration: the camera fixed in frame R (the world, or the body it is mounted on), the
-    board fixed in the gripper's frame G, and the encoders' offsets the fit found."""
+    board fixed in each gripper's frame G (one pose a grip), and the encoders' offsets the fit found."""
 
     X_RC: RigidTransform
-    X_GB: RigidTransform
+    X_GB: list[RigidTransform]  # by grip (see solve_hand_eye's ``grips``)
     offsets: np.ndarray
     reprojection_rms_px: float
     views: int  # the views the fit kept
@@ -224,67 +226,78 @@ OUTLIER_VIEW_PX = 1.0  # px: a view is dropped only past this RMS as well as OUT
 
 
 def solve_hand_eye(kinematics: Callable[[np.ndarray], list[RigidTransform]], corners: list[np.ndarray],
-                   board: Checkerboard, intrinsics: Intrinsics, *, offset_sigma: np.ndarray, lift: float = 0.0,
-                   iterations: int = 40) -> HandEye:
+                   board: Checkerboard, intrinsics: Intrinsics, *, offset_sigma: np.ndarray,
+                   grips: Sequence[int] | None = None, lift: float = 0.0, iterations: int = 40) -> HandEye:
     """X_RC, X_GB and the encoders' offsets from views of a board carried by a gripper before a camera fixed in
     R: ``kinematics(offsets)`` gives the gripper's pose X_RG at each view from the robot's encoders, each
     corrected by ``offsets`` (rad or m, one per joint of ``offset_sigma``, their prior standard deviations), and
-    ``corners`` the board's corners found in each view.
+    ``corners`` the board's corners found in each view. ``grips`` numbers, for each view, the grip the board is
+    in (0, 1, ...: a robot showing it with each arm in turn; all 0 by default): each grip has its own X_GB.
 
-    Park and Martin's closed form (``cv2.calibrateHandEye`` on X_GR and X_CB, the eye-to-hand arrangement) from
-    the encoders as read starts a Levenberg-Marquardt fit of the transforms and the offsets to every corner's
-    reprojection, X_CB_i = X_RC^-1 X_RG_i(offsets) X_GB, with a Gaussian prior on the offsets (a robot's
-    kinematic calibration); views that then reproject far worse than the others (OUTLIER_VIEW times the median
-    and OUTLIER_VIEW_PX) are dropped once and the fit redone. Needs 3 or more views with the gripper turned about
-    two axes."""
+    Park and Martin's closed form (``cv2.calibrateHandEye`` on X_GR and X_CB, the eye-to-hand arrangement, over
+    the first grip's views) from the encoders as read starts a Levenberg-Marquardt fit of the transforms and the
+    offsets to every corner's reprojection, X_CB_i = X_RC^-1 X_RG_i(offsets) X_GB(grip i), with a Gaussian prior
+    on the offsets (a robot's kinematic calibration); views that then reproject far worse than the others
+    (OUTLIER_VIEW times the median and OUTLIER_VIEW_PX) are dropped once and the fit redone. Needs 3 or more
+    views of the first grip with the gripper turned about two axes, and one of each other grip."""
     offset_sigma = np.asarray(offset_sigma, float)
     X_RG = kinematics(np.zeros(len(offset_sigma)))
-    if len(X_RG) != len(corners) or len(X_RG) < 3:
-        raise ValueError(f"hand-eye calibration needs 3 or more views with a gripper pose each (got {len(X_RG)} "
-                         f"poses, {len(corners)} views)")
+    grips_ = np.zeros(len(corners), int) if grips is None else np.asarray(grips, int)
+    if len(X_RG) != len(corners) or len(grips_) != len(corners) or np.sum(grips_ == 0) < 3:
+        raise ValueError(f"hand-eye calibration needs 3 or more views of the first grip with a gripper pose and a "
+                         f"grip each (got {len(X_RG)} poses, {len(corners)} views, {len(grips_)} grips)")
+    if set(grips_) != set(range(grips_.max() + 1)):
+        raise ValueError(f"hand-eye calibration: grips must number 0 to {grips_.max()}, each with a view")
     keep = np.ones(len(corners), bool)
-    x, per_view = _fit_hand_eye(kinematics, corners, keep, board, intrinsics, offset_sigma, lift, iterations)
+    x, per_view = _fit_hand_eye(kinematics, corners, grips_, keep, board, intrinsics, offset_sigma, lift, iterations)
     worse = per_view > max(OUTLIER_VIEW * float(np.median(per_view)), OUTLIER_VIEW_PX)
-    if worse.any() and (~worse).sum() >= 3:
+    if worse.any() and np.sum(~worse & (grips_ == 0)) >= 3 and set(grips_[~worse]) == set(grips_):
         keep = ~worse
-        x, per_view = _fit_hand_eye(kinematics, corners, keep, board, intrinsics, offset_sigma, lift, iterations)
+        x, per_view = _fit_hand_eye(kinematics, corners, grips_, keep, board, intrinsics, offset_sigma, lift,
+                                    iterations)
     rms = float(np.sqrt(np.mean(per_view[keep] ** 2)))
-    return HandEye(_vector_pose(x[:6]), _vector_pose(x[6:12]), x[12:].copy(), rms, int(keep.sum()),
-                   int((~keep).sum()))
+    count = grips_.max() + 1
+    return HandEye(_vector_pose(x[:6]), [_vector_pose(x[6 + 6 * k:12 + 6 * k]) for k in range(count)],
+                   x[6 + 6 * count:].copy(), rms, int(keep.sum()), int((~keep).sum()))
 
 
 def _fit_hand_eye(kinematics: Callable[[np.ndarray], list[RigidTransform]], corners: list[np.ndarray],
-                  keep: np.ndarray, board: Checkerboard, intrinsics: Intrinsics, offset_sigma: np.ndarray,
-                  lift: float, iterations: int) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`solve_hand_eye`'s fit on the views ``keep`` marks: the parameters (X_RC and X_GB as rotation
-    vector and translation, then the offsets) and every view's reprojection RMS (px) under them."""
-    X_RG = [X for X, k in zip(kinematics(np.zeros(len(offset_sigma))), keep) if k]
-    X_CB = [board_pose_in_camera(c, board, intrinsics, lift) for c, k in zip(corners, keep) if k]
+                  grips: np.ndarray, keep: np.ndarray, board: Checkerboard, intrinsics: Intrinsics,
+                  offset_sigma: np.ndarray, lift: float, iterations: int) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`solve_hand_eye`'s fit on the views ``keep`` marks: the parameters (X_RC and each grip's X_GB as
+    rotation vector and translation, then the offsets) and every view's reprojection RMS (px) under them."""
+    X_RG = kinematics(np.zeros(len(offset_sigma)))
+    X_CB = [board_pose_in_camera(c, board, intrinsics, lift) if k else None for c, k in zip(corners, keep)]
+    first = [i for i in range(len(corners)) if keep[i] and grips[i] == 0]
     X_GR = [X.inverse() for X in X_RG]
-    R_RC, t_RC = cv2.calibrateHandEye([X.rotation().matrix() for X in X_GR], [X.translation() for X in X_GR],
-                                      [X.rotation().matrix() for X in X_CB], [X.translation() for X in X_CB],
+    R_RC, t_RC = cv2.calibrateHandEye([X_GR[i].rotation().matrix() for i in first], [X_GR[i].translation() for i in first],
+                                      [X_CB[i].rotation().matrix() for i in first], [X_CB[i].translation() for i in first],
                                       method=cv2.CALIB_HAND_EYE_PARK)
     X_RC = RigidTransform(RotationMatrix(R_RC), t_RC.ravel())
-    X_GB = mean_pose([X_GR[i] @ X_RC @ X_CB[i] for i in range(len(X_CB))])
+    count = int(grips.max()) + 1
+    X_GB = [mean_pose([X_GR[i] @ X_RC @ X_CB[i] for i in range(len(corners)) if keep[i] and grips[i] == k])
+            for k in range(count)]
     corners_B = board.corners_B(lift)
     distortion = np.asarray(intrinsics.distortion, float)
+    first_offset = 6 + 6 * count
 
     def errors(x: np.ndarray) -> np.ndarray:
         """(views, corners, 2) every view's reprojection error."""
-        X_CR, X_GB_ = _vector_pose(x[:6]).inverse(), _vector_pose(x[6:12])
+        X_CR = _vector_pose(x[:6]).inverse()
+        X_GB_ = [_vector_pose(x[6 + 6 * k:12 + 6 * k]) for k in range(count)]
         out = []
-        for X, c in zip(kinematics(x[12:]), corners):
-            X_CB_i = X_CR @ X @ X_GB_
+        for X, c, grip in zip(kinematics(x[first_offset:]), corners, grips):
+            X_CB_i = X_CR @ X @ X_GB_[grip]
             uv, _ = cv2.projectPoints(corners_B, _pose_vector(X_CB_i)[:3], X_CB_i.translation(), intrinsics.K,
                                       distortion)
             out.append(uv.reshape(-1, 2) - c)
         return np.array(out)
 
     def residual(x: np.ndarray) -> np.ndarray:
-        return np.concatenate([errors(x)[keep].ravel(), PRIOR_PX * x[12:] / offset_sigma])
+        return np.concatenate([errors(x)[keep].ravel(), PRIOR_PX * x[first_offset:] / offset_sigma])
 
-    x = np.concatenate([_pose_vector(X_RC), _pose_vector(X_GB), np.zeros(len(offset_sigma))])
-    steps = np.concatenate([[1e-6] * 3, [1e-7] * 3, [1e-6] * 3, [1e-7] * 3, 1e-3 * offset_sigma])
+    x = np.concatenate([_pose_vector(X_RC), *(_pose_vector(X) for X in X_GB), np.zeros(len(offset_sigma))])
+    steps = np.concatenate([[1e-6] * 3, [1e-7] * 3] * (1 + count) + [1e-3 * offset_sigma])
     r, damping = residual(x), 1e-3
     for _ in range(iterations):
         J = np.empty((r.size, x.size))
@@ -310,6 +323,21 @@ def _fit_hand_eye(kinematics: Callable[[np.ndarray], list[RigidTransform]], corn
 def support_of(camera_file: str | Path) -> RigidTransform:
     """X_WT of the support measured by the calibration that wrote ``camera_file``: its ``table.json`` beside it."""
     return read_support(Path(camera_file).with_name(SUPPORT_FILE))
+
+
+def encoder_calibration_of(camera_file: str | Path) -> dict[str, float]:
+    """The encoder offsets (joint name to rad or m) the hand-eye calibration that wrote ``camera_file`` measured:
+    its ``encoders.yaml`` beside it (a driver's ``encoder_calibration``)."""
+    path = Path(camera_file).with_name(ENCODERS_FILE)
+    try:
+        offsets = yaml.safe_load(path.read_text())["encoder_calibration"]
+        return {str(name): float(value) for name, value in offsets.items()}
+    except OSError as error:
+        raise UserError(f"{path}: cannot read the robot's encoder calibration ({error.strerror}); `drake-grasp "
+                        "calibrate` with a hand-eye calibration writes it beside camera.yaml") from None
+    except (yaml.YAMLError, KeyError, TypeError, ValueError, AttributeError) as error:
+        raise UserError(f"{path}: not an encoder calibration: field 'encoder_calibration' must map joint names to "
+                        f"numbers ({error})") from None
 
 
 def read_support(path: str | Path) -> RigidTransform:

@@ -16,7 +16,8 @@ Exported ports (``name`` is a robot, gripper or camera name from the scenario):
   drives,
   ``<robot>.position_measured``, ``<robot>.velocity_estimated``, ``<robot>.<gripper>_opening_measured``,
   ``<robot>.state`` (as its encoders read them: a driver's ``encoder_offsets`` under realistic sensing puts each
-  posture joint's reading off by the robot's own offset, ``Station.encoder_offsets``; the truth otherwise)
+  posture joint's reading off by the robot's own offset less what its ``encoder_calibration`` takes off,
+  ``Station.encoder_offsets``; the truth otherwise)
 * ``body_poses``, ``query_object``, ``contact_results``
 """
 
@@ -49,6 +50,7 @@ from pydrake.systems.framework import Context, Diagram, DiagramBuilder, InputPor
 from pydrake.systems.primitives import Adder, ConstantVectorSource, ZeroOrderHold
 from pydrake.systems.sensors import CameraConfig, RgbdSensor
 
+from drake_grasp.control.drivers import RobotDriver
 from drake_grasp.control.joint_pd import (
     RobotLayout,
     RobotStateDemux,
@@ -88,8 +90,8 @@ class Station:
     meshcat: Meshcat | None = None
     visualizer: MeshcatVisualizer | None = None
     stopwatch: Stopwatch = field(default_factory=Stopwatch)  # its cameras' and sensor models' seconds
-    # How far each joint's encoder of its robots reads off (by index in the plant's positions; the readings carry
-    # it under realistic sensing).
+    # How far each joint's reading of its robots is off (by index in the plant's positions): the encoder's own
+    # offset less the driver's calibration of it. The readings carry it under realistic sensing.
     encoder_offsets: dict[int, float] = field(default_factory=dict)
 
     # Every method takes the station diagram's own context: the root context when the station is simulated
@@ -284,8 +286,7 @@ def build_station(scenario: Scenario, *, meshcat: Meshcat | None = None, source:
         robots[name] = layout
         commands = add_robot_drivers(builder, plant, layout)
         state = plant.get_state_output_port(layout.model)
-        offsets = encoder_offsets([plant.GetJointByName(j, layout.model) for j in layout.posture_joints],
-                                  driver.encoder_seed) if driver.encoder_offsets else {}
+        offsets = calibrated_offsets(plant, layout, driver, source) if driver.encoder_offsets else {}
         encoders.update(offsets)
         if offsets and scenario.sensing == "realistic":
             commands["position_command"], state = _add_encoders(builder, plant, layout, offsets,
@@ -323,6 +324,24 @@ def build_station(scenario: Scenario, *, meshcat: Meshcat | None = None, source:
     diagram.set_name("station")
     return Station(diagram, plant, scene_graph, scenario, robots, cameras, holds, meshcat, visualizer, stopwatch,
                    encoders)
+
+
+def calibrated_offsets(plant: MultibodyPlant, layout: RobotLayout, driver: RobotDriver, source: str
+                       ) -> dict[int, float]:
+    """How far each posture joint of a robot reads off (by position): its encoder's own offset
+    (``perception.sensing.encoder_offsets`` of the driver's ``encoder_seed``) less the offset its driver's
+    ``encoder_calibration`` measured."""
+    joints = {j: plant.GetJointByName(j, layout.model) for j in layout.posture_joints}
+    unknown = sorted(set(driver.encoder_calibration) - set(joints))
+    if unknown:
+        raise UserError(f"{source}: 'robots.{layout.name}.encoder_calibration': no posture joint '{unknown[0]}' "
+                        f"(joints: {', '.join(joints)})")
+    offsets = encoder_offsets(list(joints.values()), driver.encoder_seed)
+    for name, measured in driver.encoder_calibration.items():
+        start = joints[name].position_start()
+        if start in offsets:
+            offsets[start] -= float(measured)
+    return offsets
 
 
 def _add_encoders(builder: DiagramBuilder, plant: MultibodyPlant, layout: RobotLayout, offsets: dict[int, float],

@@ -36,6 +36,7 @@ from drake_grasp.catalogue import COVER_LIFT
 from drake_grasp.errors import UserError
 from drake_grasp.io import atomic_write_text, write_png
 from drake_grasp.perception.calibration import (
+    ENCODERS_FILE,
     SUPPORT_FILE,
     Checkerboard,
     HandEye,
@@ -49,7 +50,14 @@ from drake_grasp.perception.calibration import (
 )
 from drake_grasp.perception.camera import CameraModel
 from drake_grasp.perception.drawing import draw_text
-from drake_grasp.perception.sensing import ENCODER_SIGMA, EXPOSURE_RANGE, camera_colour, has_encoder, joint_chain
+from drake_grasp.perception.sensing import (
+    ENCODER_SIGMA,
+    EXPOSURE_RANGE,
+    camera_colour,
+    encoder_reading,
+    has_encoder,
+    joint_chain,
+)
 from drake_grasp.planning.ik import IkOptions, solve_arm_ik
 from drake_grasp.planning.scene import PlanningScene
 from drake_grasp.poses import pose_error
@@ -75,9 +83,12 @@ Look = Callable[[RigidTransform], tuple[np.ndarray, "np.ndarray | None"]]  # a v
 
 
 def _cleared(scenario: Scenario) -> Scenario:
-    """The scenario without its free objects (a cleared table): only welded models and robots stay."""
+    """The scenario without its free objects (a cleared table): only welded models and robots stay, the robots'
+    readings raw (their encoders' calibration is what a hand-eye calibration measures)."""
     welded = {d.add_weld.child.split("::")[0] for d in scenario.directives if d.add_weld is not None}
     robots = {r.model for r in scenario.robots.values()}
+    for driver in scenario.robots.values():
+        driver.encoder_calibration = {}
     scenario.directives = [d for d in scenario.directives
                            if d.add_model is None or d.add_model.name in welded | robots]
     scenario.holds = []
@@ -141,13 +152,13 @@ def _lying_poses(X_WS: RigidTransform, camera: CameraModel, board: Checkerboard)
     return [X for X in poses if _in_view(camera, X, board)]
 
 
-def _robot_arm(station: Station, arm: str | None) -> tuple[str, str]:
-    """The robot and arm that present the board: the first robot's ``arm`` (default: its first)."""
+def _robot_arms(station: Station, arm: str | None) -> tuple[str, list[str]]:
+    """The robot and arms that present the board in turn: the first robot's ``arm`` (default: every arm)."""
     robot = next(iter(station.scenario.robots))
     arms = station.scenario.robots[robot].arms
     if arm is not None and arm not in arms:
         raise UserError(f"calibrate: '--arm': robot '{robot}' has no arm '{arm}' (arms: {', '.join(arms)})")
-    return robot, arm or next(iter(arms))
+    return robot, [arm] if arm is not None else list(arms)
 
 
 def _mount(station: Station, camera_name: str) -> Body | None:
@@ -159,22 +170,24 @@ def _mount(station: Station, camera_name: str) -> Body | None:
 def _hand_eye(station: Station, context, camera_name: str, truth: CameraModel, board: Checkerboard,
               intrinsics: Intrinsics, rng: np.random.Generator, *, views: int, arm: str | None, look: Look,
               out: Path) -> tuple[HandEye, dict[str, Any]]:
-    """The robot holds ``board`` in its gripper and shows it to the camera at ``views`` poses its arm reaches
-    (Drake IK to a pose facing the camera; a camera on a head turns it too, up to MOUNT_TURN a joint). Its
-    encoders are each off by a fixed offset (the robot's own where the station models its encoders, else drawn
-    with realistic sensing's ENCODER_SIGMA); :func:`solve_hand_eye` fits
-    the camera in its mount frame (the world for a fixed camera), the board in the gripper and the offsets of
-    the joints between them."""
+    """The robot holds ``board`` in a gripper and shows it to the camera at ``views`` poses an arm reaches, with
+    each of its arms in turn (``arm`` alone where given): Drake IK to a pose facing the camera; a camera on a
+    head turns it too, up to MOUNT_TURN a joint. Its encoders are each off by a fixed offset (the robot's own
+    where the station models its encoders, else drawn with realistic sensing's ENCODER_SIGMA);
+    :func:`solve_hand_eye` fits the camera in its mount frame (the world for a fixed camera), the board in each
+    gripper and the offsets of the joints between them: the robot's kinematic calibration, its readings' offsets
+    (``encoder_calibration``, by joint name) for its driver to take off."""
     plant, plant_context = station.plant, station.plant_context(context)
-    robot, arm = _robot_arm(station, arm)
+    robot, arms = _robot_arms(station, arm)
     planning = PlanningScene(station)
-    scene = planning.arm(robot, arm)
     mount = _mount(station, camera_name)
     mount_joints = [] if mount is None else [j for j in joint_chain(plant, mount) if j.num_positions() == 1]
-    arm_joints = [j for j in joint_chain(plant, scene.G.body()) if j.num_positions() == 1]
-    # The joints whose offsets the views tell apart: those between the camera and the gripper (the torso, in
+    arm_joints = {name: [j for j in joint_chain(plant, planning.arm(robot, name).G.body()) if j.num_positions() == 1]
+                  for name in arms}
+    # The joints whose offsets the views tell apart: those between the camera and a gripper (the torso, in
     # both chains, cancels).
-    fitted = [j for j in arm_joints + mount_joints if (j in arm_joints) != (j in mount_joints) and has_encoder(j)]
+    fitted = [j for name in arms for j in arm_joints[name] if j not in mount_joints and has_encoder(j)]
+    fitted += [j for j in mount_joints if not any(j in chain for chain in arm_joints.values()) and has_encoder(j)]
     every = [plant.get_joint(i) for i in plant.GetJointIndices()]
     offsets = {j.position_start(): ENCODER_SIGMA[j.type_name()] * rng.standard_normal()
                for j in every if has_encoder(j)}
@@ -188,75 +201,73 @@ def _hand_eye(station: Station, context, camera_name: str, truth: CameraModel, b
     q_home = plant.GetPositions(plant_context).copy()
     measuring = plant.CreateDefaultContext()
 
-    def read(q: np.ndarray) -> np.ndarray:
-        """The encoders' reading of ``q``."""
-        q_read = q.copy()
-        for start, offset in offsets.items():
-            q_read[start] += offset
-        return q_read
-
-    def frames(q_read: np.ndarray) -> tuple[RigidTransform, RigidTransform]:
-        """X_WR and X_RG with the plant at ``q_read``."""
+    def frames(q_read: np.ndarray, grip: int) -> tuple[RigidTransform, RigidTransform]:
+        """X_WR and X_RG of arm ``arms[grip]`` with the plant at ``q_read``."""
         plant.SetPositions(measuring, q_read)
         X_WR = RigidTransform() if mount is None else mount.EvalPoseInWorld(measuring)
-        return X_WR, X_WR.inverse() @ scene.G.CalcPoseInWorld(measuring)
+        return X_WR, X_WR.inverse() @ planning.arm(robot, arms[grip]).G.CalcPoseInWorld(measuring)
 
-    readings, found, tried = [], [], 0
-    bar = progress(None, total=views, desc="hand-eye views", unit="view")
-    while len(found) < views and tried < 6 * views:
-        tried += 1
-        q = q_home.copy()
-        for joint in mount_joints:
-            if joint.type_name() == "revolute":
-                q[joint.position_start()] += rng.uniform(-MOUNT_TURN, MOUNT_TURN)
-        plant.SetPositions(plant_context, q)
-        camera = station.camera_model(camera_name, context)  # where the turned head looks
-        X_WB_wanted = _held_pose(rng, camera, board, HAND_DISTANCE, flip=bool(rng.integers(2)))
-        result = solve_arm_ik(planning, q, (robot, arm), X_WB_wanted @ X_GB.inverse(),
-                              IkOptions(position_tolerance=0.02, orientation_tolerance=np.radians(8.0), restarts=3,
-                                        seed=int(rng.integers(2 ** 31))))
-        if not result.success:
-            continue
-        q[scene.posture_indices] = result.q
-        plant.SetPositions(plant_context, q)
-        X_WB = scene.G.CalcPoseInWorld(plant_context) @ X_GB
-        if not _in_view(camera, X_WB, board):
-            continue
-        rgb, corners = look(X_WB)
-        if corners is None:
-            continue
-        readings.append(read(q))
-        found.append(corners)
-        bar.update(1)
-        if len(found) <= 2:
-            write_png(out / "views" / f"hand_eye{len(found) - 1}.png", _annotate(rgb, corners))
+    readings, found, grips, tried = [], [], [], 0
+    bar = progress(None, total=views * len(arms), desc="hand-eye views", unit="view")
+    for grip, name in enumerate(arms):
+        scene = planning.arm(robot, name)
+        shown, tries = 0, 0
+        while shown < views and tries < 6 * views:
+            tries += 1
+            q = q_home.copy()
+            for joint in mount_joints:
+                if joint.type_name() == "revolute":
+                    q[joint.position_start()] += rng.uniform(-MOUNT_TURN, MOUNT_TURN)
+            plant.SetPositions(plant_context, q)
+            camera = station.camera_model(camera_name, context)  # where the turned head looks
+            X_WB_wanted = _held_pose(rng, camera, board, HAND_DISTANCE, flip=bool(rng.integers(2)))
+            result = solve_arm_ik(planning, q, (robot, name), X_WB_wanted @ X_GB.inverse(),
+                                  IkOptions(position_tolerance=0.02, orientation_tolerance=np.radians(8.0), restarts=3,
+                                            seed=int(rng.integers(2 ** 31))))
+            if not result.success:
+                continue
+            q[scene.posture_indices] = result.q
+            plant.SetPositions(plant_context, q)
+            X_WB = scene.G.CalcPoseInWorld(plant_context) @ X_GB
+            if not _in_view(camera, X_WB, board):
+                continue
+            rgb, corners = look(X_WB)
+            if corners is None:
+                continue
+            readings.append(encoder_reading(q, offsets))
+            found.append(corners)
+            grips.append(grip)
+            shown += 1
+            bar.update(1)
+            if shown <= 2:
+                write_png(out / "views" / f"hand_eye{len(found) - 1}.png", _annotate(rgb, corners))
+        tried += tries
+        if shown < 3:
+            raise UserError(f"calibrate: the {robot}'s {name} arm showed the board whole in only {shown} of {tries} "
+                            "poses (is the camera facing the arm's reach? '--extrinsics board' takes them from a "
+                            "board lying on the support instead)")
     bar.close()
     plant.SetPositions(plant_context, q_home)
-    if len(found) < 3:
-        raise UserError(f"calibrate: the {robot}'s {arm} arm showed the board whole in only {len(found)} of "
-                        f"{tried} poses (is the camera facing the arm's reach? '--extrinsics board' takes them from a "
-                        "board lying on the support instead)")
+
+    def corrected(q_read: np.ndarray, correction: np.ndarray) -> np.ndarray:
+        """The reading ``q_read`` less ``correction`` on the fitted joints."""
+        return encoder_reading(q_read, {j.position_start(): -dq for j, dq in zip(fitted, correction)})
 
     def kinematics(correction: np.ndarray) -> list[RigidTransform]:
-        poses = []
-        for q_read in readings:
-            q_fixed = q_read.copy()
-            for joint, dq in zip(fitted, correction):
-                q_fixed[joint.position_start()] -= dq
-            poses.append(frames(q_fixed)[1])
-        return poses
+        return [frames(corrected(q_read, correction), grip)[1] for q_read, grip in zip(readings, grips)]
 
-    fit = solve_hand_eye(kinematics, found, board, intrinsics, lift=COVER_LIFT,
+    fit = solve_hand_eye(kinematics, found, board, intrinsics, grips=grips, lift=COVER_LIFT,
                          offset_sigma=np.array([ENCODER_SIGMA[j.type_name()] for j in fitted]))
-    X_WR_read, _ = frames(read(q_home))
+    X_WR_read, _ = frames(corrected(encoder_reading(q_home, offsets), fit.offsets), 0)
     X_WR_true = RigidTransform() if mount is None else mount.EvalPoseInWorld(plant_context)
     translation, rotation = pose_error(fit.X_RC, X_WR_true.inverse() @ truth.X_WC)
     true_offsets = np.array([offsets[j.position_start()] for j in fitted])
-    return fit, {"method": "hand-eye", "robot": robot, "arm": arm, "views": fit.views,
+    return fit, {"method": "hand-eye", "robot": robot, "arms": arms, "views": fit.views,
                  "views_dropped": fit.views_dropped, "poses_tried": tried,
                  "reprojection_rms_px": round(fit.reprojection_rms_px, 4),
                  "mount_frame": "world" if mount is None else mount.scoped_name().to_string(),
                  "offsets_fitted": [j.name() for j in fitted],
+                 "encoder_calibration": {j.name(): float(dq) for j, dq in zip(fitted, fit.offsets)},
                  "offset_error_deg_max": round(float(np.degrees(np.max(np.abs(fit.offsets - true_offsets)))), 4)
                  if len(fitted) else None,
                  "X_WC": X_WR_read @ fit.X_RC,
@@ -393,6 +404,12 @@ def run_calibration(scenario: str | Path, camera_name: str, out: Path, *, views:
                       "report.json; the renderer's camera has none)\n" + yaml.safe_dump(camera.to_dict(),
                                                                                          sort_keys=False))
     fields["camera_file"] = str(out / "camera.yaml")
+    if extrinsics == "hand-eye":
+        atomic_write_text(out / ENCODERS_FILE, "# drake-grasp calibrate: the robot's encoder offsets the hand-eye fit "
+                          "measured (rad, m), for its driver to take off its readings\n" + yaml.safe_dump(
+                              {"robot": fields["hand_eye"]["robot"],
+                               "encoder_calibration": fields["hand_eye"]["encoder_calibration"]}, sort_keys=False))
+        fields["encoders_file"] = str(out / ENCODERS_FILE)
     support_md = ""
     if mount_frame is None and _support_pose(station, context, board_frame, required=False) is not None:
         marks, seen, support_name = _support(station, context, truth, lying_board, intrinsics, frame=board_frame,

@@ -35,6 +35,7 @@ from drake_grasp.grasping.targets import GraspTarget, GraspTargets, PlanFailure,
 from drake_grasp.grasping.taught import TaughtGrasp
 from drake_grasp.grasping.transforms import grasp_pose, pregrasp_pose
 from drake_grasp.paths import models_root
+from drake_grasp.perception.calibration import encoder_calibration_of
 from drake_grasp.perception.camera import CameraModel
 from drake_grasp.perception.camera_pose import ReferencePlane
 from drake_grasp.perception.methods import PoseMethod, make_method
@@ -260,6 +261,8 @@ def held_objects_rig(holders: tuple[str, ...], objects: tuple[str, ...], scenari
     method, which finds it by its own markers (the pair is told, which is where is seen)."""
     scenario = load_scenario(scenario_name)
     scenario.sensing = sensing
+    # The robot's driver takes off the encoder offsets its own calibration measured (beside its camera's).
+    scenario.robots[ROBOT].encoder_calibration = encoder_calibration_of(HEAD_CAMERA)
     scenario.cameras[CAMERA].label = False  # perception and scoring never read labels; rendering them costs
     instances = []
     held = [held_object(name) for name in objects]
