@@ -333,3 +333,21 @@ def test_the_decision_rests_on_the_images_and_the_calibration_not_the_plants_tab
             np.testing.assert_allclose(place.GetAsMatrix4(), place_again.GetAsMatrix4(), atol=1e-12)
     np.testing.assert_allclose(targets.world.boxes[0].p_WB, targets_again.world.boxes[0].p_WB, atol=1e-12)
     pc.pose_class_rig.cache_clear()
+
+
+def test_each_object_names_one_segment_the_likeliest_labelling_of_the_frame():
+    """Three segments, largest first, over two objects' classes: the largest looks a little more like the box
+    than the small one does, but the small one is nothing else, so the largest is the pen; a third segment
+    that is likely only as an object already named stays unnamed, and so does one no object is likely for."""
+    from types import SimpleNamespace
+
+    from drake_grasp.perception.pose_classifier import label_segments
+
+    classes = (SimpleNamespace(object="box"), SimpleNamespace(object="box"), SimpleNamespace(object="pen"))
+    probabilities = np.array([[0.30, 0.25, 0.45],   # box 0.55 over pen 0.45
+                              [0.50, 0.49, 0.01],   # box 0.99
+                              [0.40, 0.29, 0.01]])  # box again, less: a part cut off the box
+    assert label_segments(probabilities, classes) == [2, 0, None]
+    assert label_segments(probabilities[:1], classes) == [0]  # alone, the box's likeliest class
+    nothing = np.array([[0.005, 0.004, 0.991]]) @ np.diag([1.0, 1.0, 0.0])
+    assert label_segments(nothing, classes) == [None]

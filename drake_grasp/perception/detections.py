@@ -74,8 +74,9 @@ class SceneDetection(Detection):
     objects: list[PoseClassDetection] = field(default_factory=list)
 
     def of(self, object_name: str) -> PoseClassDetection | None:
-        """The largest segment classified as ``object_name`` (None: none was); a smaller one is a part the
-        segmentation cut off (a screwdriver's far marker past its dark shaft)."""
+        """The largest valid segment classified as ``object_name`` (None: none was). The pose classifier names
+        each object at most once (``pose_classifier.label_segments``): a segment whose object another segment is
+        is invalid."""
         return next((o for o in self.objects if o.valid and o.object == object_name), None)
 
 

@@ -107,6 +107,45 @@ class ObjectModel:
     orient_by_part: bool = False
 
 
+LABEL_FLOOR = 0.01  # an object this unlikely for a segment is not named there (the segment is left unnamed)
+LABEL_CHOICES = 3  # the objects most likely for a segment that the labelling tries there
+LABEL_SEGMENTS = 8  # the largest segments the labelling names jointly; smaller ones go unnamed
+
+
+def label_segments(probabilities: np.ndarray, classes: tuple) -> list[int | None]:
+    """Each segment's class (``probabilities``: segments x classes, the MPCNN's softmax; largest segment first)
+    under the most probable labelling of the frame in which no object names two segments: each object's
+    probability the sum over its classes, its class the likeliest of them; a segment left unnamed (None) costs
+    LABEL_FLOOR. So the segment that is the box is the box's even where the largest one looks a little more like
+    one, and a part cut off an object (a screwdriver's far marker) does not take the object's name from it."""
+    names = sorted({c.object for c in classes})
+    of_object = np.array([[c.object == name for c in classes] for name in names], float)  # objects x classes
+    per_object = probabilities @ of_object.T  # segments x objects
+    best_class = [[int(np.argmax(np.where(of_object[k] > 0, p, -1.0))) for k in range(len(names))]
+                  for p in probabilities]
+    count = min(len(probabilities), LABEL_SEGMENTS)
+    choices = [[int(k) for k in np.argsort(-per_object[i])[:LABEL_CHOICES] if per_object[i, k] >= LABEL_FLOOR]
+               for i in range(count)]
+    floor = np.log(LABEL_FLOOR)
+    best: tuple[float, list[int | None]] = (-np.inf, [None] * count)
+
+    def search(i: int, used: frozenset[int], score: float, labels: list[int | None]) -> None:
+        nonlocal best
+        if score <= best[0]:
+            return  # no labelling of the rest does better: every term is at most log 1 = 0
+        if i == count:
+            best = (score, labels)
+            return
+        for k in choices[i]:
+            if k not in used:
+                search(i + 1, used | {k}, score + float(np.log(per_object[i, k])), [*labels, k])
+        search(i + 1, used, score + floor, [*labels, None])
+
+    search(0, frozenset(), 0.0, [])
+    return [None if k is None else best_class[i][k] for i, k in enumerate(best[1])] + [None] * (
+        len(probabilities) - count)
+
+
 @dataclass
 class PoseClassifier:
     """The pose-class estimator: segmentation + MPCNN on a calibrated camera's colour frames.
@@ -140,8 +179,9 @@ class PoseClassifier:
         p_WC = self.camera.X_WC.translation()
         balanced = None
         objects = []
-        for s, p in zip(segments, probabilities):
-            index = int(np.argmax(p))
+        for s, p, index in zip(segments, probabilities, label_segments(probabilities, self.classes)):
+            named = index is not None  # else a segment the objects' names are spent on: a part, or none of them
+            index = int(np.argmax(p)) if index is None else index
             c = self.classes[index]
             model = self.models[c.object]
             height = self.table_height + (model.standing_height if c.upright else model.lying_height)
@@ -161,8 +201,9 @@ class PoseClassifier:
                     p_WO = p_part - model.part_x * axis
                     located = "part"
             objects.append(PoseClassDetection(
-                valid=bool(np.all(np.isfinite(p_WO))), quality=float(p[index]), object=c.object, pose_class=index,
-                upright=c.upright, yaw=float(yaw), centroid_uv=s.centroid_uv, p_WO=p_WO,
+                valid=named and bool(np.all(np.isfinite(p_WO))), quality=float(p[index]), object=c.object,
+                pose_class=index, upright=c.upright, yaw=float(yaw), centroid_uv=s.centroid_uv, p_WO=p_WO,
+                reason="" if named else f"another segment is the {c.object}",
                 details={"box": list(s.box), "pixels": s.pixels, "located_by": located}))
         return SceneDetection(valid=True, quality=max(o.quality for o in objects), objects=objects,
                               details={"segments": len(segments)})
