@@ -395,7 +395,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--extrinsics", choices=["hand-eye", "board"],
                    help="hand-eye: the scenario's robot shows a board held in its gripper (the default with a robot); "
                         "board: a board lying on the support at measured poses (the default without)")
-    p.add_argument("--arm", help="the robot's arm that holds the board (default: its first)")
+    p.add_argument("--arm", help="the one arm of the robot that shows the board (default: each arm in turn)")
 
     p = command("dataset", cmd_dataset, "generate a rendered dataset (pose-class: the 44-class pose database)")
     p.add_argument("pipeline", choices=pipeline_names())
