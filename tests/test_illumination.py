@@ -119,3 +119,18 @@ def test_the_test_lights_replace_the_three_in_both_designs(tmp_path):
     assert {s.illumination for s in images if s.split == "test1"} == set(lights)
     assert {s.illumination for s in images if s.split == "train"} == set(TRAINING)
     assert len(images) == len(database.design()) - 44 * 15 * (len(TEST) - len(lights))
+
+
+def test_generated_lamps_are_spots_and_bulbs_of_their_own_drawn_from_the_seed():
+    """A colour dictionary's extra lamps: valid Drake lights, spots and bare bulbs in turn, each with a fill, the
+    same for the same generator and others for another; none is a shipped light."""
+    from drake_grasp.scenarios.illumination import ILLUMINATIONS, generated_lights, lights_of
+
+    lamps = generated_lights(np.random.default_rng(3), 4)
+    assert list(lamps) == ["lamp0", "lamp1", "lamp2", "lamp3"] and not set(lamps) & set(ILLUMINATIONS)
+    parsed = [lights_of(name, text) for name, text in lamps.items()]
+    assert [[light.type for light in lights] for lights in parsed] == [["spot", "directional"],
+                                                                       ["point", "directional"]] * 2
+    assert all(1.3 <= lights[0].position[2] <= 2.2 and 0.6 <= lights[0].intensity <= 1.3 for lights in parsed)
+    assert generated_lights(np.random.default_rng(3), 4) == lamps
+    assert generated_lights(np.random.default_rng(4), 4) != lamps

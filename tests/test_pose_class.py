@@ -351,3 +351,26 @@ def test_each_object_names_one_segment_the_likeliest_labelling_of_the_frame():
     assert label_segments(probabilities[:1], classes) == [0]  # alone, the box's likeliest class
     nothing = np.array([[0.005, 0.004, 0.991]]) @ np.diag([1.0, 1.0, 0.0])
     assert label_segments(nothing, classes) == [None]
+
+
+def test_an_object_is_put_down_beside_a_destination_just_too_tight(station):
+    """A pen lying 6 cm from the destination leaves no turn of the box on the destination itself 1 cm clear of
+    it: the box is put down a centimetre or so away from the pen instead (success is within 3 cm); at 4.5 cm no
+    spot within 1.5 cm will do."""
+    X_WT = pc.table_top(station, station.diagram.CreateDefaultContext())
+    transform = pc.PoseClassGraspTransform(planning_for(station), X_WT)
+    destination = X_WT @ np.array([*pc.DESTINATION_T, 0.0])
+    box = PoseClassDetection(True, 0.9, object="box", pose_class=0, yaw=0.0, p_WO=X_WT @ np.array([0.15, 0.1, 0.02]))
+    task = pc.PoseClassTask("box", destination)
+    gaps = []
+    for gap in (0.06, 0.045):
+        pen = PoseClassDetection(True, 0.8, object="pen", pose_class=0, yaw=np.pi / 2,
+                                 p_WO=destination + X_WT.rotation() @ [gap, 0.0, 0.006])
+        gaps.append(transform.targets(_request([box, pen], station), task))
+    tight, taken = gaps
+    assert isinstance(tight, GraspTargets) and 0.0 < tight.info["place_shift_m"] <= 0.015
+    for alternative in tight.objects[0]:
+        for X_WG_place in alternative[pc.ARM].X_WG_places:
+            away = X_WT.inverse() @ X_WG_place.translation() - X_WT.inverse() @ destination
+            assert away[0] < 0.0  # away from the pen, on its other side
+    assert isinstance(taken, PlanFailure) and "within 1.5 cm" in taken.reason

@@ -8,7 +8,7 @@ import numpy as np
 
 from drake_grasp.cli.main import main
 from drake_grasp.perception.segmentation import ColourDictionary
-from drake_grasp.pipelines.pose_class.database import SHIPPED_DICTIONARY, design
+from drake_grasp.pipelines.pose_class.database import DICTIONARY_CENTRES, SHIPPED_DICTIONARY, design
 
 
 def test_the_design_counts_are_the_papers():
@@ -49,7 +49,8 @@ def test_a_dictionary_can_be_fitted_from_the_seed(tmp_path):
     assert main(["dataset", "pose-class", "--seed", "6", "--images", "2", "--fit-dictionary", "--out", str(out)]) == 0
     report = json.loads((out / "report.json").read_text())
     fitted = ColourDictionary.load(out / "dictionary.npz")
-    assert report["dictionary_fitted"] and len(fitted.centres) == 30 and 0 < fitted.key.sum() < 30
+    assert report["dictionary_fitted"] and len(fitted.centres) == DICTIONARY_CENTRES
+    assert 0 < fitted.key.sum() < DICTIONARY_CENTRES
     assert not np.array_equal(fitted.centres, ColourDictionary.load(SHIPPED_DICTIONARY).centres)
 
 

@@ -55,7 +55,7 @@ from drake_grasp.pipelines.pose_class.trial import (
     set_objects,
     table_top,
 )
-from drake_grasp.scenarios.illumination import TEST, TRAINING
+from drake_grasp.scenarios.illumination import TEST, TRAINING, generated_lights
 from drake_grasp.scenarios.station import Station
 
 
@@ -155,19 +155,26 @@ def render(spec_object: str, upright: bool, yaw_deg: float, illumination: str, r
     return images
 
 
+DICTIONARY_LAMPS = 6  # lamps beyond the training lights that a dictionary's photographs are taken under
+DICTIONARY_CENTRES = 45  # K-means centres (the paper's m = 30 covers its lights; the lamps' colours want more)
+
+
 def fitted_dictionary(seed: int, camera_path: str | Path | None = None, views_per_light: int = 3) -> ColourDictionary:
-    """The colour dictionary from photographs of each object under the training lights (the object's crop,
-    cut with the render's label as a photographer frames it) and of the empty table (its free area as the
-    calibrated camera of ``camera_path`` sees it, where the segmentation looks; the whole frame without one),
-    white-balanced."""
+    """The colour dictionary from photographs of each object under the training lights and DICTIONARY_LAMPS
+    lamps of other kinds (spots and bulbs, :func:`generated_lights` from the seed; never a test light) (the
+    object's crop, cut with the render's label as a photographer frames it) and of the empty table (its free area
+    as the calibrated camera of ``camera_path`` sees it, where the segmentation looks; the whole frame without
+    one), white-balanced."""
     rng = np.random.default_rng([seed, 10 ** 6])
     station = _station()
+    lights = {**dict.fromkeys(TRAINING, ""), **generated_lights(np.random.default_rng([seed, 10 ** 6 + 1]),
+                                                                 DICTIONARY_LAMPS)}
     objects, background = [], []
     for name in POSE_CLASS_OBJECTS:
         body = int(station.plant.GetBodyByName("body", station.plant.GetModelInstanceByName(name)).index())
-        for light in TRAINING:
+        for light, text in lights.items():
             for _ in range(views_per_light):
-                images = render(name, False, rng.uniform(0, 360), light, rng, ("rgb", "label"))
+                images = render(name, False, rng.uniform(0, 360), light, rng, ("rgb", "label"), lights=text)
                 ys, xs = np.nonzero(images["label"] == body)
                 if len(ys):
                     objects.append(grey_world(images["rgb"])[ys.min():ys.max() + 1, xs.min():xs.max() + 1])
@@ -175,14 +182,14 @@ def fitted_dictionary(seed: int, camera_path: str | Path | None = None, views_pe
     if camera_path is not None:
         rows, cols = np.nonzero(workspace_roi(camera_path))
         r0, c0, h, w = rows.min(), cols.min(), rows.max() - rows.min() + 1, cols.max() - cols.min() + 1
-    for light in TRAINING:
-        empty, context = _station(light), _context(light)
+    for light, text in lights.items():
+        empty, context = _station(light, text), _context(light, text)
         _place(empty, context, "", False, 0.0, np.zeros(2))
         frame = grey_world(camera_colour(empty.render(CAMERA, context, ("rgb",))["rgb"], rng,
                                          rng.uniform(*EXPOSURE_RANGE)))
         background += [frame[r0 + i * h // 3:r0 + (i + 1) * h // 3, c0 + j * w // 3:c0 + (j + 1) * w // 3]
                        for i in range(3) for j in range(3)]
-    return ColourDictionary.fit(objects, background, seed=seed, white_balance=True)
+    return ColourDictionary.fit(objects, background, m=DICTIONARY_CENTRES, seed=seed, white_balance=True)
 
 
 def crop(rgb: np.ndarray, dictionary: ColourDictionary, roi: np.ndarray | None = None,

@@ -91,6 +91,10 @@ GRIP_WIDTH = {"box": BOX_SIZE[1], "screwdriver": 2 * SCREWDRIVER_HANDLE_RADIUS, 
 SQUEEZE = {"box": 0.010}
 SQUEEZE_DEFAULT = 0.002
 PLACE_CLEARANCE = 0.01  # m between the put-down object's footprint and any other object's, as perception sees them
+# m (table x, y): where the object is put down, the destination first, then ever further from it in eight directions,
+# up to 1.5 cm (success is within 3 cm of it)
+PLACE_SHIFTS = [(0.0, 0.0)] + [(r * np.cos(a), r * np.sin(a)) for r in (0.005, 0.01, 0.015)
+                               for a in np.radians(np.arange(0.0, 360.0, 45.0))]
 # rad: how far an object's yaw may be from its class centre's (half a class: a right class leaves that open), for
 # the footprints the put-down keeps clear of each other; FAN_STEPS axes span it.
 YAW_SPREAD = np.radians(CLASS_SPAN_DEG / 2)
@@ -259,12 +263,18 @@ class PoseClassGraspTransform:
         # Put down only where the object's footprint keeps clear of every other segment's, as perception sees
         # them, whatever yaw their classes leave open (an object lying by the free area's edge may reach over
         # the destination).
+        # Where that leaves no turn, it is put down as near the destination as one does (PLACE_SHIFTS).
         others = [footprint(o) for o in seen.objects if o is not found]
-        clear_turns = [turn for turn in np.radians(PLACE_TURNS_DEG)
-                       if all(footprint_distance(footprint(found, task.destination_W, turn), other) >= PLACE_CLEARANCE
-                              for other in others)]
-        if not clear_turns:
-            return PlanFailure("unreachable", f"the destination is taken: no turn of the {task.object} there keeps "
+        for shift in PLACE_SHIFTS:
+            destination = task.destination_W + self._X_WT.rotation() @ np.array([*shift, 0.0])
+            clear_turns = [turn for turn in np.radians(PLACE_TURNS_DEG)
+                           if all(footprint_distance(footprint(found, destination, turn), other) >= PLACE_CLEARANCE
+                                  for other in others)]
+            if clear_turns:
+                break
+        else:
+            return PlanFailure("unreachable", f"the destination is taken: no turn of the {task.object} within "
+                                              f"{np.linalg.norm(PLACE_SHIFTS[-1]) * 100:.1f} cm of it keeps "
                                               f"{PLACE_CLEARANCE * 100:.0f} cm from the other objects seen")
         close_width = max(0.0, GRIP_WIDTH[task.object] - SQUEEZE.get(task.object, SQUEEZE_DEFAULT))
         alternatives = []
@@ -275,12 +285,13 @@ class PoseClassGraspTransform:
             places = []
             for place_turn in clear_turns:
                 R_turn = RotationMatrix.MakeZRotation(place_turn)
-                p = task.destination_W + R_turn @ offset
+                p = destination + R_turn @ offset
                 places.append(RigidTransform(R_turn @ R, [p[0], p[1], height + PLACE_DROP]))
             alternatives.append({ARM: GraspTarget(ARM, X_WG, pregrasp_pose(X_WG, MOTION.pregrasp_distance),
                                                   task.object, X_WG_places=tuple(places), close_width=close_width)})
         return GraspTargets(self._planning.believed_positions(), [alternatives], preferred=ARM,
-                            info={"pose_class": found.pose_class, "p_WO": found.p_WO}, world=self._world)
+                            info={"pose_class": found.pose_class, "p_WO": found.p_WO,
+                                  "place_shift_m": float(np.linalg.norm(shift))}, world=self._world)
 
 
 # ------------------------------------------------------------------------------------------- the rig
