@@ -39,3 +39,14 @@ def test_a_dual_arm_trial_grasps_both_objects():
     assert record["setting"] == "dual-arm" and record["scenario"] == "pr2_dual" and record["arm"] == "both"
     assert result.outcome == "success", result.reason
     assert result.translation_error_mm < 10 and result.rotation_error_deg < 10
+
+
+def test_arms_whose_lifts_meet_are_planned_with_the_first_standing_lifted():
+    """Seed 20270226's trial 77 (0.6.2, tuned on): planned with the first arm standing at its grasp or its
+    pre-grasp, the two grippers' lifts met (1.2 mm apart together); with it standing where its lift ends, the
+    second arm's lift keeps clear of it and both objects are held."""
+    grasps = load_taught_grasps(models_root() / "grasps")
+    spec = dual_design(1, first_index=77)[0]
+    result = run_dual_trial(spec, 20270226, grasps)
+    assert result.outcome == "success", result.reason
+    assert result.standing == "lift" and result.record()["standing"] == "lift"

@@ -11,7 +11,8 @@ In a trial's diagram they sit between the grasp transform and the robot::
   candidates, as many as the next block may try, each solved when that block first reads it.
 * :class:`TrajectoryOptimizationSystem`: ``solutions`` -> ``plan`` (``GraspPlan | PlanFailure``): the shared
   grasp motion (:mod:`drake_grasp.planning.grasp_motion`) for each solution until one plans end to end; with
-  several objects, each object's arm in turn (the arm planned first standing at its grasp), both orders,
+  several objects, each object's arm in turn (the arm planned first standing at its grasp, its pre-grasp or its
+  lift's end), both orders,
   then the arms run together and checked against each other (:func:`run_together`: where their paths would
   cross, one arm waits for the other).
 * :class:`TrajectorySource`: the planner's ``mode`` -> ``position_command``, ``velocity_command``: the plan's
@@ -241,14 +242,16 @@ class TrajectoryOptimizationSystem(LeafSystem):
     def _plan_together(self, solutions: IkSolutions, q_now: np.ndarray) -> GraspPlan | PlanFailure:
         """Each object by its own arm (the arms of its targets), planned one arm after the other with those
         planned before standing where the next would meet them: at their grasp, else (their paths crossing
-        the next's way in) at their pre-grasp; in each order; then run together and checked."""
+        the next's way in) at their pre-grasp, else (the lifts meeting) at their lift's end; in each order; then
+        run together and checked. ``info["standing"]`` says which."""
         arms = [tuple(next(iter(alternatives)).keys()) for alternatives in solutions.targets.objects]
         failures = []
-        for standing in ("approach", "to_pregrasp"):
+        for standing in ("approach", "to_pregrasp", "lift"):
             for order in (list(range(len(arms))), list(range(len(arms)))[::-1]):
                 plan = self._plan_in_order(solutions, q_now, order, arms, standing)
                 if isinstance(plan, GraspPlan):
                     plan.info["arm"] = "both" if len(arms) == 2 else "all"
+                    plan.info["standing"] = standing
                     return plan
                 failures.append(plan)
         return failures[0]

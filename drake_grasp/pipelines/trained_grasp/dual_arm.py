@@ -44,12 +44,14 @@ PAIRS = [(("wrench", "top"), ("screwdriver", "top")), (("screwdriver", "top"), (
 
 @dataclass
 class DualTrialResult(TrialResult):
-    """A dual-arm trial's result: the single-arm fields and the plan's ``waits`` (None: it did not plan)."""
+    """A dual-arm trial's result: the single-arm fields, the plan's ``waits`` and where the arm planned first
+    stood while the other was planned (``standing``: "approach", "to_pregrasp" or "lift"; None: it did not plan)."""
 
     waits: list[dict[str, Any]] | None = None
+    standing: str | None = None
 
     def record(self) -> dict[str, Any]:
-        return {**super().record(), "waits": self.waits}
+        return {**super().record(), "waits": self.waits, "standing": self.standing}
 
 
 def dual_design(trials: int, first_index: int = 0) -> list[TrialSpec]:
@@ -85,6 +87,7 @@ def run_dual_trial(spec: TrialSpec, seed: int, grasps: dict[tuple[str, str, str]
     fill_common(result, outcome, X_WO_true0, [m.symmetry for m in rig.methods])
     if outcome.status.plan is not None:
         result.waits = outcome.status.plan.info.get("waits", [])
+        result.standing = outcome.status.plan.info.get("standing")
 
     def score() -> dict[str, Any]:
         """Both arms' holds; the trial's outcome the first arm's failure, if any."""
