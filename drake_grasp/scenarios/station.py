@@ -286,7 +286,7 @@ def build_station(scenario: Scenario, *, meshcat: Meshcat | None = None, source:
         robots[name] = layout
         commands = add_robot_drivers(builder, plant, layout)
         state = plant.get_state_output_port(layout.model)
-        offsets = calibrated_offsets(plant, layout, driver, source) if driver.encoder_offsets else {}
+        offsets = _calibrated_offsets(plant, layout, driver, source) if driver.encoder_offsets else {}
         encoders.update(offsets)
         if offsets and scenario.sensing == "realistic":
             commands["position_command"], state = _add_encoders(builder, plant, layout, offsets,
@@ -326,7 +326,7 @@ def build_station(scenario: Scenario, *, meshcat: Meshcat | None = None, source:
                    encoders)
 
 
-def calibrated_offsets(plant: MultibodyPlant, layout: RobotLayout, driver: RobotDriver, source: str
+def _calibrated_offsets(plant: MultibodyPlant, layout: RobotLayout, driver: RobotDriver, source: str
                        ) -> dict[int, float]:
     """How far each posture joint of a robot reads off (by position): its encoder's own offset
     (``perception.sensing.encoder_offsets`` of the driver's ``encoder_seed``) less the offset its driver's
