@@ -124,7 +124,8 @@ def test_the_test_lights_replace_the_three_in_both_designs(tmp_path):
 def test_generated_lamps_are_spots_and_bulbs_of_their_own_drawn_from_the_seed():
     """A colour dictionary's extra lamps: valid Drake lights, spots and bare bulbs in turn, each with a fill, the
     same for the same generator and others for another; none is a shipped light."""
-    from drake_grasp.scenarios.illumination import ILLUMINATIONS, generated_lights, lights_of
+    from drake_grasp.pipelines.pose_class.database import generated_lights
+    from drake_grasp.scenarios.illumination import ILLUMINATIONS, lights_of
 
     lamps = generated_lights(np.random.default_rng(3), 4)
     assert list(lamps) == ["lamp0", "lamp1", "lamp2", "lamp3"] and not set(lamps) & set(ILLUMINATIONS)

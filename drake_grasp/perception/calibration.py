@@ -256,17 +256,32 @@ def solve_hand_eye(kinematics: Callable[[np.ndarray], list[RigidTransform]], cor
         x, per_view = _fit_hand_eye(kinematics, corners, grips_, keep, board, intrinsics, offset_sigma, lift,
                                     iterations)
     rms = float(np.sqrt(np.mean(per_view[keep] ** 2)))
-    count = grips_.max() + 1
-    return HandEye(_vector_pose(x[:6]), [_vector_pose(x[6 + 6 * k:12 + 6 * k]) for k in range(count)],
-                   x[6 + 6 * count:].copy(), rms, int(keep.sum()), int((~keep).sum()))
+    X_RC, X_GB, offsets = _unpack(x, int(grips_.max()) + 1)
+    return HandEye(X_RC, X_GB, offsets.copy(), rms, int(keep.sum()), int((~keep).sum()))
+
+
+def _unpack(x: np.ndarray, grips: int) -> tuple[RigidTransform, list[RigidTransform], np.ndarray]:
+    """The hand-eye fit's parameters: X_RC, each of the ``grips`` X_GB (rotation vector and translation each),
+    then the encoders' offsets."""
+    poses = [_vector_pose(x[6 * k:6 * k + 6]) for k in range(1 + grips)]
+    return poses[0], poses[1:], x[6 * (1 + grips):]
 
 
 def _fit_hand_eye(kinematics: Callable[[np.ndarray], list[RigidTransform]], corners: list[np.ndarray],
                   grips: np.ndarray, keep: np.ndarray, board: Checkerboard, intrinsics: Intrinsics,
                   offset_sigma: np.ndarray, lift: float, iterations: int) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`solve_hand_eye`'s fit on the views ``keep`` marks: the parameters (X_RC and each grip's X_GB as
-    rotation vector and translation, then the offsets) and every view's reprojection RMS (px) under them."""
+    """:func:`solve_hand_eye`'s fit on the views ``keep`` marks: the parameters (:func:`_unpack`) and every
+    view's reprojection RMS (px) under them."""
     X_RG = kinematics(np.zeros(len(offset_sigma)))
+    # The offsets kinematics was last given and its poses: the Jacobian's columns for X_RC and X_GB leave the
+    # offsets as they are, so the arm's forward kinematics is not redone for them.
+    last: list = [np.zeros(len(offset_sigma)), X_RG]
+
+    def gripper_poses(offsets: np.ndarray) -> list[RigidTransform]:
+        if not np.array_equal(offsets, last[0]):
+            last[:] = [offsets.copy(), kinematics(offsets)]
+        return last[1]
+
     X_CB = [board_pose_in_camera(c, board, intrinsics, lift) if k else None for c, k in zip(corners, keep)]
     first = [i for i in range(len(corners)) if keep[i] and grips[i] == 0]
     X_GR = [X.inverse() for X in X_RG]
@@ -279,14 +294,13 @@ def _fit_hand_eye(kinematics: Callable[[np.ndarray], list[RigidTransform]], corn
             for k in range(count)]
     corners_B = board.corners_B(lift)
     distortion = np.asarray(intrinsics.distortion, float)
-    first_offset = 6 + 6 * count
 
     def errors(x: np.ndarray) -> np.ndarray:
         """(views, corners, 2) every view's reprojection error."""
-        X_CR = _vector_pose(x[:6]).inverse()
-        X_GB_ = [_vector_pose(x[6 + 6 * k:12 + 6 * k]) for k in range(count)]
+        X_RC_, X_GB_, offsets = _unpack(x, count)
+        X_CR = X_RC_.inverse()
         out = []
-        for X, c, grip in zip(kinematics(x[first_offset:]), corners, grips):
+        for X, c, grip in zip(gripper_poses(offsets), corners, grips):
             X_CB_i = X_CR @ X @ X_GB_[grip]
             uv, _ = cv2.projectPoints(corners_B, _pose_vector(X_CB_i)[:3], X_CB_i.translation(), intrinsics.K,
                                       distortion)
@@ -294,7 +308,7 @@ def _fit_hand_eye(kinematics: Callable[[np.ndarray], list[RigidTransform]], corn
         return np.array(out)
 
     def residual(x: np.ndarray) -> np.ndarray:
-        return np.concatenate([errors(x)[keep].ravel(), PRIOR_PX * x[first_offset:] / offset_sigma])
+        return np.concatenate([errors(x)[keep].ravel(), PRIOR_PX * _unpack(x, count)[2] / offset_sigma])
 
     x = np.concatenate([_pose_vector(X_RC), *(_pose_vector(X) for X in X_GB), np.zeros(len(offset_sigma))])
     steps = np.concatenate([[1e-6] * 3, [1e-7] * 3] * (1 + count) + [1e-3 * offset_sigma])

@@ -16,7 +16,6 @@ from __future__ import annotations
 import copy
 from pathlib import Path
 
-import numpy as np
 import yaml
 from pydrake.common.yaml import yaml_load_typed
 from pydrake.geometry import LightParameter, RenderEngineVtkParams, Rgba
@@ -50,31 +49,6 @@ TEST: dict[str, list[LightParameter]] = {
     "mixed": [_light("camera", 0.6, (0.0, -0.2, 1.0)), _light("world", 0.6, (-0.8, 0.5, -0.6), WARM)],
 }
 ILLUMINATIONS = {**TRAINING, **TEST}
-
-
-def generated_lights(rng: np.random.Generator, count: int) -> dict[str, str]:
-    """``count`` lamps of a kind no training light is, for a colour dictionary's photographs: each a spot (cone
-    25-45 deg, aimed at the table's middle) or a bare bulb, 1.3-2.2 m over the floor above the table's area, of
-    intensity 0.6-1.3 and a tint up to 30 % off white in any hue, with a dim directional fill from above or the
-    camera. Named ``lamp<k>``, each as its lights' YAML text (:func:`lights_of`)."""
-    lights = {}
-    for k in range(count):
-        position = [rng.uniform(-0.4, 0.6), rng.uniform(-0.6, 0.6), rng.uniform(1.3, 2.2)]
-        tint = 1.0 - rng.uniform(0.0, 0.3) * rng.uniform(0.0, 1.0, 3)
-        tint /= tint.max()
-        lamp = {"type": "spot" if k % 2 == 0 else "point", "frame": "world", "intensity": rng.uniform(0.6, 1.3),
-                "position": position, "attenuation_values": [1.0, 0.0, 0.0],
-                "color": {"rgba": [*tint.tolist(), 1.0]}}
-        if lamp["type"] == "spot":
-            aim = np.array([rng.uniform(0.0, 0.3), rng.uniform(-0.2, 0.2), 0.72])
-            lamp |= {"direction": (aim - position).tolist(), "cone_angle": rng.uniform(25.0, 45.0)}
-        from_camera = bool(rng.integers(2))
-        fill = {"type": "directional", "frame": "camera" if from_camera else "world",
-                "intensity": rng.uniform(0.1, 0.25), "direction": [0.0, 0.0, 1.0 if from_camera else -1.0]}
-        text = yaml.safe_dump([lamp, fill], sort_keys=True)
-        _parse_lights(text, f"generated lamp {k}")
-        lights[f"lamp{k}"] = text
-    return lights
 
 
 def illuminated(camera: str, illumination: str) -> str:

@@ -30,6 +30,7 @@ from typing import Any
 
 import cv2
 import numpy as np
+import yaml
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import Context
 
@@ -55,7 +56,7 @@ from drake_grasp.pipelines.pose_class.trial import (
     set_objects,
     table_top,
 )
-from drake_grasp.scenarios.illumination import TEST, TRAINING, generated_lights
+from drake_grasp.scenarios.illumination import TEST, TRAINING, lights_of
 from drake_grasp.scenarios.station import Station
 
 
@@ -153,6 +154,30 @@ def render(spec_object: str, upright: bool, yaw_deg: float, illumination: str, r
     if "label" in kinds:
         images["label"] = station.render(CAMERA, context, ("label",))["label"]
     return images
+
+
+def generated_lights(rng: np.random.Generator, count: int) -> dict[str, str]:
+    """``count`` lamps of a kind no training light is, for a colour dictionary's photographs: each a spot (cone
+    25-45 deg, aimed at the table's middle, on its top) or a bare bulb, 1.3-2.2 m over the floor above the table, of
+    intensity 0.6-1.3 and a tint up to 30 % off white in any hue, with a dim directional fill from above or the
+    camera. Named ``lamp<k>``, each as its lights' YAML text (:func:`lights_of`)."""
+    lights = {}
+    for k in range(count):
+        position = [rng.uniform(-0.4, 0.6), rng.uniform(-0.6, 0.6), rng.uniform(1.3, 2.2)]
+        tint = 1.0 - rng.uniform(0.0, 0.3) * rng.uniform(0.0, 1.0, 3)
+        tint /= tint.max()
+        lamp = {"type": "spot" if k % 2 == 0 else "point", "frame": "world", "intensity": rng.uniform(0.6, 1.3),
+                "position": position, "attenuation_values": [1.0, 0.0, 0.0],
+                "color": {"rgba": [*tint.tolist(), 1.0]}}
+        if lamp["type"] == "spot":
+            aim = np.array([rng.uniform(0.0, 0.3), rng.uniform(-0.2, 0.2), _table_top().translation()[2]])
+            lamp |= {"direction": (aim - position).tolist(), "cone_angle": rng.uniform(25.0, 45.0)}
+        from_camera = bool(rng.integers(2))
+        fill = {"type": "directional", "frame": "camera" if from_camera else "world",
+                "intensity": rng.uniform(0.1, 0.25), "direction": [0.0, 0.0, 1.0 if from_camera else -1.0]}
+        lights[f"lamp{k}"] = yaml.safe_dump([lamp, fill], sort_keys=True)
+        lights_of(f"lamp{k}", lights[f"lamp{k}"])  # a valid light set, or an error naming the lamp
+    return lights
 
 
 DICTIONARY_LAMPS = 6  # lamps beyond the training lights that a dictionary's photographs are taken under
