@@ -634,13 +634,15 @@ class TaughtGraspTransform:
     X_WG = X_WO X_OG (eq. 4) for each grasp equivalent to the taught one under the object's symmetry (the ones
     approaching from the robot's side first), with its pre-grasp ``MOTION.pregrasp_distance`` back along the
     approach; the arm on the side the object was seen is tried first. ``known``: the model instances of every
-    object the station holds that the robot knows (the presented ones and, where it recognises, the others; the
-    planning scene puts those it did not see out of view)."""
+    object the station holds that the robot could recognise (the planning scene puts those it did not see out
+    of view); none where the objects are told (a diagram of one's own: the held objects are the known ones)."""
 
-    def __init__(self, planning: PlanningScene, known: tuple[str, ...]):
+    def __init__(self, planning: PlanningScene, known: tuple[str, ...] = ()):
         self._planning = planning  # its belief: the world as believed, rebuilt for each request
         self._known = known
-        leave_unknown_out_of_renders(planning.station, planning.belief, known)
+        station = planning.station
+        told = tuple(station.plant.GetModelInstanceName(h.object.model_instance()) for h in station.holds)
+        leave_unknown_out_of_renders(station, planning.belief, known or told)
 
     def targets(self, request: PlanRequest, task: TaughtTask) -> GraspTargets | PlanFailure:
         if task is None:
